@@ -1,0 +1,1 @@
+"""Finite elements: element kernels, assembly, central node, modal analysis."""
