@@ -1,0 +1,436 @@
+"""Case files: TOML with unit-suffixed keys -> frozen dataclasses in SI.
+
+A case file has the sections ``[case] [pinion] [gear] [pair] [material] [mesh] [rom]
+[contact] [manoeuvre] [lumped]``. Every key carries its unit as a suffix (``module_mm``,
+``backlash_um``, ``speed_start_rpm``); the suffix is converted once here (see
+:mod:`nlrom.units`) and the dataclass field is the key without its suffix, in SI
+(``module_mm = 3`` becomes ``GearSpec.module == 0.003`` metres, angles in radians, speeds in
+rad/s). Unknown keys, missing keys, wrong types and out-of-range values raise
+:class:`CaseError` naming the file, the section, the key, the value and the allowed range.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from nlrom.units import split_suffix, to_si
+
+
+class NlromInputError(ValueError):
+    """Bad input (case file, geometry, options): the CLI prints it on one line and exits 2."""
+
+
+class CaseError(NlromInputError):
+    """A case file that cannot be accepted."""
+
+
+@dataclass(frozen=True)
+class Key:
+    """One case-file key: its type, allowed range (in the file's units) and default.
+
+    ``lo``/``hi`` are inclusive unless ``lo_open``/``hi_open``; ``choices`` restricts
+    strings; ``default=REQUIRED`` makes the key mandatory; ``None`` default means optional.
+    """
+
+    name: str
+    kind: type
+    lo: float | None = None
+    hi: float | None = None
+    default: Any = "__required__"
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] | None = None
+    is_list: bool = False
+    doc: str = ""
+
+    @property
+    def field(self) -> str:
+        return split_suffix(self.name)[0]
+
+    def allowed(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        kind = {int: "an integer", float: "a number", str: "a string", bool: "true/false"}[self.kind]
+        if self.lo is None and self.hi is None:
+            rng = ""
+        else:
+            left = ("(" if self.lo_open else "[") + (f"{self.lo:g}" if self.lo is not None else "-inf")
+            right = (f"{self.hi:g}" if self.hi is not None else "inf") + (")" if self.hi_open else "]")
+            rng = f" in {left}, {right}"
+        return ("a list of " if self.is_list else "") + kind + rng
+
+
+REQUIRED = "__required__"
+
+
+def _gear_keys() -> tuple[Key, ...]:
+    return (
+        Key("teeth", int, 5, 2000, doc="number of teeth"),
+        Key("module_mm", float, 0, 100, lo_open=True, doc="normal module m_n"),
+        Key("pressure_angle_deg", float, 10, 35, doc="normal pressure angle of the basic rack"),
+        Key("helix_angle_deg", float, -45, 45, default=0.0,
+            doc="reference helix angle; its sign is the hand (+ right, - left)"),
+        Key("profile_shift", float, -1.0, 1.5, default=0.0, doc="profile shift coefficient x"),
+        Key("addendum_factor", float, 0.5, 2.0, default=1.0, doc="tip height h_a / m_n"),
+        Key("dedendum_factor", float, 0.5, 2.5, default=1.25, doc="rack addendum h_fP / m_n"),
+        Key("rack_tip_radius_factor", float, 0.01, 0.6, default=0.25,
+            doc="tip radius of the generating rack rho_fP / m_n"),
+        Key("face_width_mm", float, 0, 2000, lo_open=True, doc="face width b of teeth and rim"),
+        Key("web_thickness_mm", float, 0, 2000, lo_open=True, doc="axial thickness of the web"),
+        Key("bore_diameter_mm", float, 0, 5000, lo_open=True, doc="bore diameter"),
+        Key("hub_diameter_mm", float, 0, 5000, lo_open=True, default=None,
+            doc="outer diameter of the hub (default 1.6 x bore)"),
+        Key("hub_width_mm", float, 0, 2000, lo_open=True, default=None,
+            doc="axial width of the hub (default: face width)"),
+        Key("rim_thickness_mm", float, 0, 1000, lo_open=True, default=None,
+            doc="radial rim thickness below the root circle (default 3 m_n)"),
+    )
+
+
+SCHEMA: dict[str, tuple[Key, ...]] = {
+    "case": (
+        Key("name", str, default=None, doc="case name (default: the file stem)"),
+        Key("description", str, default="", doc="free text"),
+    ),
+    "pinion": _gear_keys(),
+    "gear": _gear_keys(),
+    "pair": (
+        Key("backlash_um", float, 0, 5000, lo_open=True,
+            doc="total circumferential backlash on the operating pitch circle, j_wt"),
+        Key("centre_distance_mm", float, 0, 1e5, lo_open=True, default=None,
+            doc="operating centre distance (default: zero-backlash distance of the shifts)"),
+        Key("backlash_share_pinion", float, 0, 1, default=0.5,
+            doc="share of the backlash made by thinning the pinion teeth"),
+    ),
+    "material": (
+        Key("youngs_modulus_GPa", float, 1, 1000, doc="Young's modulus E"),
+        Key("poisson_ratio", float, 0, 0.5, hi_open=True, doc="Poisson ratio nu"),
+        Key("density_kg_m3", float, 100, 30000, doc="density rho"),
+    ),
+    "mesh": (
+        Key("dim", int, 2, 3, default=2, doc="2: plane stress tri6; 3: tet10"),
+        Key("flank_element_size_mm", float, 0, 100, lo_open=True, default=None,
+            doc="element size on the flanks and root fillet (default m_n / 4)"),
+        Key("body_element_size_mm", float, 0, 1000, lo_open=True, default=None,
+            doc="element size in rim, web and hub (default 1.5 m_n)"),
+        Key("axial_element_size_mm", float, 0, 1000, lo_open=True, default=None,
+            doc="3D: layer thickness across the face (default: body element size)"),
+        Key("profile_points", int, 8, 2000, default=48,
+            doc="points per involute flank and per fillet handed to gmsh"),
+    ),
+    "rom": (
+        Key("positions_per_mesh", int, 2, 1024, default=32, doc="mesh positions N per mesh cycle"),
+        Key("auxiliary_nodes", int, 0, 500, default=8, doc="MoGeSeC auxiliary nodes per body"),
+        Key("cutoff_frequency_Hz", float, 0, 1e6, lo_open=True, default=20000.0,
+            doc="highest fixed-interface mode frequency kept"),
+    ),
+    "contact": (
+        Key("restitution_coefficient", float, 0, 1, default=0.6, doc="coefficient of restitution e"),
+        Key("torques_Nm", float, 0, 1e6, lo_open=True, default=(), is_list=True,
+            doc="pinion torques of the loaded tooth contact analysis"),
+        Key("tip_relief_um", float, 0, 1000, default=0.0, doc="linear tip relief depth at the tip"),
+        Key("lead_crowning_um", float, 0, 1000, default=0.0, doc="lead crowning depth at the face ends"),
+    ),
+    "manoeuvre": (
+        Key("kind", str, choices=("constant", "ramp"), default="ramp",
+            doc="constant speed or linear speed ramp of the pinion"),
+        Key("speed_start_rpm", float, 0, 1e6, default=1000.0, doc="pinion speed at t = 0"),
+        Key("speed_end_rpm", float, 0, 1e6, default=None, doc="pinion speed at the end (ramp)"),
+        Key("duration_s", float, 0, 1e5, lo_open=True, default=1.0, doc="duration of the manoeuvre"),
+        Key("torques_Nm", float, 0, 1e6, lo_open=True, default=(), is_list=True,
+            doc="pinion torques to run"),
+    ),
+    "lumped": (
+        Key("mesh_damping_ratio", float, 0, 1, default=0.05, doc="mesh damping ratio zeta_m"),
+        Key("pinion_radial_bearing_stiffness_N_per_m", float, 0, 1e13, default=1e8),
+        Key("gear_radial_bearing_stiffness_N_per_m", float, 0, 1e13, default=1e8),
+        Key("pinion_axial_bearing_stiffness_N_per_m", float, 0, 1e13, default=5e7),
+        Key("gear_axial_bearing_stiffness_N_per_m", float, 0, 1e13, default=5e7),
+        Key("bearing_damping_ratio", float, 0, 1, default=0.02, doc="bearing damping ratio"),
+        Key("stiffness_source", str, choices=("fourier", "pem", "iso6336", "ltca_fit", "fe_ltca"),
+            default="pem", doc="where the lumped mesh stiffness comes from"),
+        Key("mesh_stiffness_mean_N_per_m", float, 0, 1e13, default=None,
+            doc="fourier source: mean drive-side stiffness k1m"),
+        Key("mesh_stiffness_harmonics_N_per_m", float, 0, 1e13, default=(), is_list=True,
+            doc="fourier source: harmonic amplitudes k1a_n"),
+        Key("mesh_stiffness_phases_deg", float, -360, 360, default=(), is_list=True,
+            doc="fourier source: harmonic phases phi1_n"),
+        Key("backside_stiffness_mean_N_per_m", float, 0, 1e13, default=None,
+            doc="fourier source: mean back-side stiffness k2m"),
+        Key("backside_stiffness_harmonics_N_per_m", float, 0, 1e13, default=(), is_list=True),
+        Key("backside_stiffness_phases_deg", float, -360, 360, default=(), is_list=True),
+        Key("speed_acceleration_rad_s2", float, 0, 1e6, default=None,
+            doc="run-up rate alpha (overrides the manoeuvre duration)"),
+    ),
+}
+
+
+@dataclass(frozen=True)
+class GearSpec:
+    """One gear as the case gives it, in SI (m, rad)."""
+
+    teeth: int
+    module: float
+    pressure_angle: float
+    helix_angle: float
+    profile_shift: float
+    addendum_factor: float
+    dedendum_factor: float
+    rack_tip_radius_factor: float
+    face_width: float
+    web_thickness: float
+    bore_diameter: float
+    hub_diameter: float
+    hub_width: float
+    rim_thickness: float
+
+
+@dataclass(frozen=True)
+class PairSpec:
+    backlash: float
+    centre_distance: float | None
+    backlash_share_pinion: float
+
+
+@dataclass(frozen=True)
+class MaterialSpec:
+    youngs_modulus: float
+    poisson_ratio: float
+    density: float
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    dim: int
+    flank_element_size: float
+    body_element_size: float
+    axial_element_size: float
+    profile_points: int
+
+
+@dataclass(frozen=True)
+class RomSpec:
+    positions_per_mesh: int
+    auxiliary_nodes: int
+    cutoff_frequency: float
+
+
+@dataclass(frozen=True)
+class ContactSpec:
+    restitution_coefficient: float
+    torques: tuple[float, ...]
+    tip_relief: float
+    lead_crowning: float
+
+
+@dataclass(frozen=True)
+class ManoeuvreSpec:
+    kind: str
+    speed_start: float
+    speed_end: float
+    duration: float
+    torques: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class LumpedSpec:
+    mesh_damping_ratio: float
+    pinion_radial_bearing_stiffness: float
+    gear_radial_bearing_stiffness: float
+    pinion_axial_bearing_stiffness: float
+    gear_axial_bearing_stiffness: float
+    bearing_damping_ratio: float
+    stiffness_source: str
+    mesh_stiffness_mean: float | None
+    mesh_stiffness_harmonics: tuple[float, ...]
+    mesh_stiffness_phases: tuple[float, ...]
+    backside_stiffness_mean: float | None
+    backside_stiffness_harmonics: tuple[float, ...]
+    backside_stiffness_phases: tuple[float, ...]
+    speed_acceleration: float | None
+
+
+@dataclass(frozen=True)
+class Case:
+    """A whole case in SI. ``inputs_hash`` identifies the parsed content."""
+
+    name: str
+    description: str
+    path: str
+    pinion: GearSpec
+    gear: GearSpec
+    pair: PairSpec
+    material: MaterialSpec
+    mesh: MeshSpec
+    rom: RomSpec
+    contact: ContactSpec
+    manoeuvre: ManoeuvreSpec
+    lumped: LumpedSpec
+
+    @property
+    def inputs_hash(self) -> str:
+        return content_hash(dataclasses.asdict(self) | {"path": None})
+
+    def gears(self) -> dict[str, GearSpec]:
+        return {"pinion": self.pinion, "gear": self.gear}
+
+
+def content_hash(obj: Any) -> str:
+    """Short stable hash of a JSON-able structure (dataclasses via ``asdict``)."""
+    text = json.dumps(obj, sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _check_value(where: str, key: Key, value: Any) -> Any:
+    """Type- and range-check one value in file units; returns it converted to SI."""
+    def bad(why: str) -> CaseError:
+        return CaseError(f"{where} {key.name} = {value!r}: {why}; allowed: {key.allowed()}")
+
+    def one(v: Any) -> Any:
+        if key.kind is str:
+            if not isinstance(v, str):
+                raise bad("must be a string")
+            if key.choices and v not in key.choices:
+                raise bad("unknown choice")
+            return v
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise bad(f"must be {'an integer' if key.kind is int else 'a number'}")
+        if key.kind is int and not isinstance(v, int):
+            raise bad("must be an integer")
+        if not math.isfinite(v):
+            raise bad("must be finite")
+        if key.lo is not None and (v < key.lo or (key.lo_open and v == key.lo)):
+            raise bad("out of range")
+        if key.hi is not None and (v > key.hi or (key.hi_open and v == key.hi)):
+            raise bad("out of range")
+        return v if key.kind is int else to_si(float(v), split_suffix(key.name)[1])
+
+    if key.is_list:
+        if not isinstance(value, list):
+            raise bad("must be a list")
+        return tuple(one(v) for v in value)
+    return one(value)
+
+
+def _parse_section(file: str, section: str, table: dict[str, Any]) -> dict[str, Any]:
+    where = f"{file}: [{section}]"
+    keys = {k.name: k for k in SCHEMA[section]}
+    for name in table:
+        if name not in keys:
+            raise CaseError(f"{where} {name}: unknown key; known keys: {', '.join(keys)}")
+    out: dict[str, Any] = {}
+    for key in keys.values():
+        if key.name in table:
+            out[key.field] = _check_value(where, key, table[key.name])
+        elif key.default == REQUIRED:
+            raise CaseError(f"{where} {key.name}: missing key; allowed: {key.allowed()}")
+        else:
+            default = key.default
+            out[key.field] = to_si(default, split_suffix(key.name)[1]) if isinstance(default, float) else default
+    return out
+
+
+def _gear_from(file: str, name: str, v: dict[str, Any]) -> GearSpec:
+    where = f"{file}: [{name}]"
+    module, face = v["module"], v["face_width"]
+    if v["hub_diameter"] is None:
+        v["hub_diameter"] = 1.6 * v["bore_diameter"]
+    if v["hub_width"] is None:
+        v["hub_width"] = face
+    if v["rim_thickness"] is None:
+        v["rim_thickness"] = 3.0 * module
+    transverse_module = module / math.cos(v["helix_angle"])
+    root_radius = transverse_module * v["teeth"] / 2 + module * (v["profile_shift"] - v["dedendum_factor"])
+    rim_inner = root_radius - v["rim_thickness"]
+    mm = 1e3
+    if v["web_thickness"] > face:
+        raise CaseError(f"{where} web_thickness_mm = {v['web_thickness'] * mm:g}: "
+                        f"must not exceed face_width_mm = {face * mm:g}")
+    if v["hub_width"] < v["web_thickness"]:
+        raise CaseError(f"{where} hub_width_mm = {v['hub_width'] * mm:g}: must be at least "
+                        f"web_thickness_mm = {v['web_thickness'] * mm:g}")
+    if v["hub_diameter"] <= v["bore_diameter"]:
+        raise CaseError(f"{where} hub_diameter_mm = {v['hub_diameter'] * mm:g}: must exceed "
+                        f"bore_diameter_mm = {v['bore_diameter'] * mm:g}")
+    if v["hub_diameter"] / 2 >= rim_inner:
+        raise CaseError(f"{where} hub_diameter_mm = {v['hub_diameter'] * mm:g}: must be below the rim "
+                        f"inner diameter {2 * rim_inner * mm:.3f} mm (root diameter "
+                        f"{2 * root_radius * mm:.3f} mm minus twice rim_thickness_mm = "
+                        f"{v['rim_thickness'] * mm:g})")
+    return GearSpec(**v)
+
+
+def parse_case(text: str, file: str = "<case>") -> Case:
+    """Parse TOML text into a :class:`Case`; ``file`` names the source in error messages."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise CaseError(f"{file}: not valid TOML: {err}") from None
+    for section in data:
+        if section not in SCHEMA:
+            raise CaseError(f"{file}: [{section}]: unknown section; known sections: {', '.join(SCHEMA)}")
+        if not isinstance(data[section], dict):
+            raise CaseError(f"{file}: {section}: must be a [section] table")
+    for section in ("pinion", "gear", "pair", "material"):
+        if section not in data:
+            raise CaseError(f"{file}: [{section}]: missing section")
+    values = {s: _parse_section(file, s, data.get(s, {})) for s in SCHEMA}
+    pinion = _gear_from(file, "pinion", values["pinion"])
+    gear = _gear_from(file, "gear", values["gear"])
+    _check_pair_consistency(file, pinion, gear)
+
+    m = values["mesh"]
+    m["flank_element_size"] = m["flank_element_size"] or pinion.module / 4
+    m["body_element_size"] = m["body_element_size"] or 1.5 * pinion.module
+    m["axial_element_size"] = m["axial_element_size"] or m["body_element_size"]
+    man = values["manoeuvre"]
+    if man["speed_end"] is None:
+        man["speed_end"] = man["speed_start"]
+    if man["kind"] == "constant" and man["speed_end"] != man["speed_start"]:
+        raise CaseError(f"{file}: [manoeuvre] speed_end_rpm: must equal speed_start_rpm for kind 'constant'")
+    info = values["case"]
+    return Case(
+        name=info["name"] or Path(file).stem,
+        description=info["description"],
+        path=file,
+        pinion=pinion,
+        gear=gear,
+        pair=PairSpec(**values["pair"]),
+        material=MaterialSpec(**values["material"]),
+        mesh=MeshSpec(**m),
+        rom=RomSpec(**values["rom"]),
+        contact=ContactSpec(**values["contact"]),
+        manoeuvre=ManoeuvreSpec(**man),
+        lumped=LumpedSpec(**values["lumped"]),
+    )
+
+
+def _check_pair_consistency(file: str, pinion: GearSpec, gear: GearSpec) -> None:
+    """The two gears of an external pair share module and pressure angle, opposite hands."""
+    deg = 180 / math.pi
+    if not math.isclose(pinion.module, gear.module, rel_tol=1e-9):
+        raise CaseError(f"{file}: [gear] module_mm = {gear.module * 1e3:g}: must equal the pinion's "
+                        f"module_mm = {pinion.module * 1e3:g}")
+    if not math.isclose(pinion.pressure_angle, gear.pressure_angle, rel_tol=1e-9):
+        raise CaseError(f"{file}: [gear] pressure_angle_deg = {gear.pressure_angle * deg:g}: must equal "
+                        f"the pinion's pressure_angle_deg = {pinion.pressure_angle * deg:g}")
+    if not math.isclose(pinion.helix_angle, -gear.helix_angle, abs_tol=1e-12):
+        raise CaseError(f"{file}: [gear] helix_angle_deg = {gear.helix_angle * deg:g}: an external pair "
+                        f"needs the opposite hand of the pinion's helix_angle_deg = "
+                        f"{pinion.helix_angle * deg:g}, i.e. {-pinion.helix_angle * deg:g}")
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate a case file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise CaseError(f"{path}: cannot read case file: {err.strerror}") from None
+    return parse_case(text, str(path))

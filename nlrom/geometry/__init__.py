@@ -1,0 +1,6 @@
+"""Gear geometry: rack-generated involute profiles and pair kinematics."""
+from nlrom.geometry.gear import GearGeometry, GeometryError, ToothProfile, build_gear_geometry, tooth_profile
+from nlrom.geometry.pair import ContactPoint, PairGeometry, pair_geometry
+
+__all__ = ["GearGeometry", "GeometryError", "ToothProfile", "build_gear_geometry", "tooth_profile",
+           "ContactPoint", "PairGeometry", "pair_geometry"]

@@ -1,0 +1,231 @@
+"""Pair kinematics: centre distance, working pressure angle, contact ratios, line of action,
+and the contact points of every tooth pair at a mesh position.
+
+Pair frame (transverse plane): pinion centre O1 = (0, 0), gear centre O2 = (a, 0). The pinion
+turns counter-clockwise (positive phi_p), the gear clockwise (positive phi_g); a gear point with
+local coordinates x_l is at O2 + R(pi - phi_g) x_l, so tooth 0 of the gear faces the pinion.
+
+Drive line of action: from T1 = r_b1 (cos a_w, -sin a_w) on the pinion base circle in the
+direction n_d = (sin a_w, cos a_w) to T2 on the gear base circle, length L = a sin a_w.
+The coast line of action is its mirror image (y -> -y). A point of the drive line at distance
+xi from T1 touches pinion tooth j when (involute unwound clockwise from eta_b1)
+
+    xi = r_b1 (eta_b1 + phi_p + 2 pi j / z1 + a_w)
+
+and the gear's drive flank of tooth k when L - xi = r_b2 (eta_b2 - phi_g + 2 pi k / z2 + a_w).
+The coast line is the mirror image: phi -> -phi, j -> -j. The mesh cycle is one transverse base
+pitch p_bt along the line of action; mesh position tau in [0, 1) puts pair j = 0 at
+xi = xi_A + tau p_bt, xi_A being the start of active contact (gear tip circle).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from nlrom.case import Case
+from nlrom.geometry.gear import GearGeometry, GeometryError, build_gear_geometry, tooth_profile
+from nlrom.geometry.involute import involute, inverse_involute
+
+FLANKS = ("drive", "coast")
+
+
+@dataclass(frozen=True)
+class ContactPoint:
+    """One tooth pair's contact point on one flank at one axial position (SI)."""
+
+    flank: str
+    pinion_tooth: int
+    gear_tooth: int
+    axial_position: float
+    line_of_action_distance: float  #: from T1 (drive) or T1' (coast)
+    pinion_radius: float
+    pinion_roll_angle: float
+    gear_radius: float
+    gear_roll_angle: float
+    point: tuple[float, float]  #: pair-frame coordinates
+
+
+@dataclass(frozen=True)
+class PairGeometry:
+    pinion: GearGeometry
+    gear: GearGeometry
+    centre_distance: float
+    working_pressure_angle: float
+    zero_backlash_centre_distance: float
+    backlash: float  #: total circumferential backlash on the operating pitch circle j_wt
+    transverse_contact_ratio: float
+    overlap_ratio: float
+    face_width: float
+    line_of_action_length: float  #: T1 T2 = a sin(a_w)
+    active_start: float  #: xi_A, from T1
+    active_end: float  #: xi_E, from T1
+
+    @property
+    def base_pitch(self) -> float:
+        return self.pinion.base_pitch
+
+    @property
+    def gear_ratio(self) -> float:
+        return self.gear.teeth / self.pinion.teeth
+
+    @property
+    def backlash_line_of_action(self) -> float:
+        """Transverse backlash along the line of action: j_bt = j_wt cos(a_w)."""
+        return self.backlash * math.cos(self.working_pressure_angle)
+
+    @property
+    def working_pitch_radii(self) -> tuple[float, float]:
+        c = math.cos(self.working_pressure_angle)
+        return self.pinion.base_radius / c, self.gear.base_radius / c
+
+    def pinion_angle(self, position: float) -> float:
+        """phi_p that puts drive pair j = 0 at xi_A + position p_bt (mid-plane)."""
+        g = self.pinion
+        xi = self.active_start + position * self.base_pitch
+        return xi / g.base_radius - g.base_half_angle - self.working_pressure_angle
+
+    def gear_angle(self, pinion_angle: float, flank: str = "drive") -> float:
+        """Rigid gear angle phi_g at which the given flanks just touch (no load).
+
+        Drive: r_b2 phi_g = r_b1 phi_p + r_b1 (eta_b1 - inv a_w) + r_b2 (eta_b2 - inv a_w).
+        Coast: the gear turned on (forward) by j_bt / r_b2."""
+        p, g, inv_w = self.pinion, self.gear, involute(self.working_pressure_angle)
+        offset = (p.base_radius * (p.base_half_angle - inv_w)
+                  + g.base_radius * (g.base_half_angle - inv_w)) / g.base_radius
+        if flank == "coast":
+            offset += self.backlash_line_of_action / g.base_radius
+        return pinion_angle * p.base_radius / g.base_radius + offset
+
+    def contact_points(self, position: float, flank: str = "drive",
+                       axial_positions=(0.0,)) -> list[ContactPoint]:
+        """Contact points of all tooth pairs in contact at mesh position ``position``.
+
+        Helical gears: the pinion section at axial position w is turned by w tan(beta) / r_1,
+        which moves its contact point along the line of action by w tan(beta_b) (sign of the
+        pinion's hand)."""
+        if flank not in FLANKS:
+            raise ValueError(f"flank must be one of {FLANKS}, not {flank!r}")
+        p, g = self.pinion, self.gear
+        phi_p = self.pinion_angle(position)
+        alpha_w = self.working_pressure_angle
+        points = []
+        for w in axial_positions:
+            twist = float(p.twist_angle(w))
+            sign = 1.0 if flank == "drive" else -1.0
+            # xi of tooth j = base + j p_bt (drive) or base - j p_bt (coast)
+            base = p.base_radius * (p.base_half_angle + sign * (phi_p + twist) + alpha_w)
+            j_lo = math.ceil((self.active_start - base) / self.base_pitch - 1e-12)
+            j_hi = math.floor((self.active_end - base) / self.base_pitch + 1e-12)
+            for n in range(j_lo, j_hi + 1):
+                xi = base + n * self.base_pitch
+                pinion_tooth = (sign * n) % p.teeth if flank == "drive" else (-n) % p.teeth
+                gear_tooth = (-pinion_tooth if flank == "drive" else 1 - pinion_tooth) % g.teeth
+                points.append(self._contact_point(flank, int(pinion_tooth), int(gear_tooth), w, xi))
+        return points
+
+    def _contact_point(self, flank, pinion_tooth, gear_tooth, w, xi) -> ContactPoint:
+        p, g, a_w = self.pinion, self.gear, self.working_pressure_angle
+        along_gear = self.line_of_action_length - xi
+        ys = 1.0 if flank == "drive" else -1.0
+        t1 = np.array([p.base_radius * math.cos(a_w), -ys * p.base_radius * math.sin(a_w)])
+        direction = np.array([math.sin(a_w), ys * math.cos(a_w)])
+        point = t1 + xi * direction
+        return ContactPoint(
+            flank=flank, pinion_tooth=pinion_tooth, gear_tooth=gear_tooth, axial_position=float(w),
+            line_of_action_distance=float(xi), pinion_radius=math.hypot(p.base_radius, xi),
+            pinion_roll_angle=xi / p.base_radius, gear_radius=math.hypot(g.base_radius, along_gear),
+            gear_roll_angle=along_gear / g.base_radius, point=(float(point[0]), float(point[1])))
+
+    def gear_to_pair_frame(self, local_points: np.ndarray, gear_angle: float) -> np.ndarray:
+        """Gear-local points -> pair frame: O2 + R(pi - phi_g) x_l."""
+        angle = math.pi - gear_angle
+        c, s = math.cos(angle), math.sin(angle)
+        x, y = local_points[..., 0], local_points[..., 1]
+        return np.stack([self.centre_distance + c * x - s * y, s * x + c * y], axis=-1)
+
+
+def working_pressure_angle_from_shifts(case: Case) -> float:
+    """inv a_wt = inv a_t + 2 tan(a_n) (x1 + x2) / (z1 + z2) (zero-backlash meshing)."""
+    p, g = case.pinion, case.gear
+    alpha_t = math.atan(math.tan(p.pressure_angle) / math.cos(p.helix_angle))
+    value = involute(alpha_t) + 2 * math.tan(p.pressure_angle) * (p.profile_shift + g.profile_shift) / (
+        p.teeth + g.teeth)
+    return inverse_involute(value)
+
+
+def pair_geometry(case: Case) -> PairGeometry:
+    """Build both gears (teeth thinned for the backlash) and the pair kinematics."""
+    p_spec, g_spec = case.pinion, case.gear
+    beta = p_spec.helix_angle
+    alpha_n = p_spec.pressure_angle
+    alpha_t = math.atan(math.tan(alpha_n) / math.cos(beta))
+    m_t = p_spec.module / math.cos(beta)
+    r1, r2 = m_t * p_spec.teeth / 2, m_t * g_spec.teeth / 2
+    alpha_w0 = working_pressure_angle_from_shifts(case)
+    a0 = (r1 + r2) * math.cos(alpha_t) / math.cos(alpha_w0)
+    a = case.pair.centre_distance or a0
+    cos_w = (r1 + r2) * math.cos(alpha_t) / a
+    if cos_w >= 1.0:
+        raise GeometryError(f"[pair] centre_distance_mm = {a * 1e3:g}: below the base-circle sum; "
+                            f"allowed: above {(r1 + r2) * math.cos(alpha_t) * 1e3:.4f} mm")
+    alpha_w = math.acos(cos_w)
+    # unthinned thickness on the working pitch circles and the backlash they leave
+    rw1, rw2 = r1 * math.cos(alpha_t) / cos_w, r2 * math.cos(alpha_t) / cos_w
+    def working_thickness(spec, r, rw):
+        s_ref = m_t * (math.pi / 2 + 2 * spec.profile_shift * math.tan(alpha_n))
+        return 2 * rw * (s_ref / (2 * r) + involute(alpha_t) - involute(alpha_w))
+    geometric_backlash = 2 * math.pi * rw1 / p_spec.teeth - working_thickness(p_spec, r1, rw1) - \
+        working_thickness(g_spec, r2, rw2)
+    if geometric_backlash < -1e-12:
+        raise GeometryError(f"[pair] centre_distance_mm = {a * 1e3:g}: the teeth interfere; allowed: at "
+                            f"least the zero-backlash distance {a0 * 1e3:.4f} mm")
+    extra = case.pair.backlash - geometric_backlash  # made by thinning, measured on working circles
+    share = case.pair.backlash_share_pinion
+    pinion = build_gear_geometry("pinion", p_spec, share * extra * r1 / rw1)
+    gear = build_gear_geometry("gear", g_spec, (1 - share) * extra * r2 / rw2)
+
+    length = a * math.sin(alpha_w)
+    xi_end = math.sqrt(pinion.tip_radius ** 2 - pinion.base_radius ** 2)
+    xi_start = length - math.sqrt(gear.tip_radius ** 2 - gear.base_radius ** 2)
+    contact_ratio = (xi_end - xi_start) / pinion.base_pitch
+    face = min(p_spec.face_width, g_spec.face_width)
+    overlap = face * math.sin(abs(beta)) / (math.pi * p_spec.module)
+    _check_meshing(pinion, gear, a, length, xi_start, xi_end, contact_ratio)
+    return PairGeometry(
+        pinion=pinion, gear=gear, centre_distance=a, working_pressure_angle=alpha_w,
+        zero_backlash_centre_distance=a0, backlash=case.pair.backlash,
+        transverse_contact_ratio=contact_ratio, overlap_ratio=overlap, face_width=face,
+        line_of_action_length=length, active_start=xi_start, active_end=xi_end)
+
+
+def _check_meshing(pinion, gear, a, length, xi_start, xi_end, contact_ratio) -> None:
+    """Contact ratio >= 1, no involute or fillet interference, tip-to-root clearance."""
+    if contact_ratio < 1.0:
+        raise GeometryError(f"[pinion]/[gear] addendum_factor: transverse contact ratio "
+                            f"{contact_ratio:.4f} < 1, the pair cannot mesh continuously; "
+                            f"allowed: contact ratio >= 1 (raise the addendum factors)")
+    pinion_form = math.sqrt(pinion.form_radius ** 2 - pinion.base_radius ** 2)
+    gear_form = math.sqrt(gear.form_radius ** 2 - gear.base_radius ** 2)
+    if xi_start < pinion_form - 1e-12:
+        raise GeometryError(
+            f"[gear] addendum_factor: interference, the gear tip reaches the pinion below its form "
+            f"circle (start of active profile at {math.hypot(pinion.base_radius, max(xi_start, 0)) * 1e3:.4f}"
+            f" mm, pinion form radius {pinion.form_radius * 1e3:.4f} mm); allowed: gear tip radius up to "
+            f"{math.hypot(gear.base_radius, length - pinion_form) * 1e3:.4f} mm")
+    if length - xi_end < gear_form - 1e-12:
+        raise GeometryError(
+            f"[pinion] addendum_factor: interference, the pinion tip reaches the gear below its form "
+            f"circle (gear form radius {gear.form_radius * 1e3:.4f} mm); allowed: pinion tip radius up "
+            f"to {math.hypot(pinion.base_radius, length - gear_form) * 1e3:.4f} mm")
+    for tip, root in ((pinion, gear), (gear, pinion)):
+        clearance = a - tip.tip_radius - root.root_radius
+        if clearance < 0:
+            raise GeometryError(f"[{tip.name}] addendum_factor: the {tip.name} tip cuts the {root.name} "
+                                f"root (tip-to-root clearance {clearance * 1e3:.4f} mm); allowed: >= 0")
+
+
+def profiles(pair: PairGeometry, points_per_curve: int = 48):
+    """Tooth profiles of both gears, keyed by body name."""
+    return {g.name: tooth_profile(g, points_per_curve) for g in (pair.pinion, pair.gear)}
