@@ -27,7 +27,7 @@ def free_modes(annulus):
 
 def test_annulus_mass_and_polar_inertia_from_mass_matrix(annulus):
     """m = rho t pi (Ro^2 - Ri^2), J_z = rho t pi (Ro^4 - Ri^4) / 2, to 0.1% (curved
-    quadratic edges; with 40 cells round the measured error is ~1e-5)."""
+    quadratic edges; with 40 cells round the measured errors are ~1e-6 and ~3e-6)."""
     nodes, _, _, mass = annulus
     rho_t = STEEL.density * FACE_WIDTH
     assert total_mass(mass, nodes) == pytest.approx(

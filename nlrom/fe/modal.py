@@ -119,6 +119,9 @@ def modal_assurance_criterion(modes_a, modes_b, weighting=None) -> np.ndarray:
 
 def _quadratic_form(matrix, field) -> float:
     vector = field.ravel()
+    if matrix.shape != (vector.size, vector.size):
+        raise ValueError(f"mass matrix {matrix.shape} does not match {field.shape[0]} nodes "
+                         f"with {field.shape[1]} coordinates (pass 2D nodes without z)")
     return float(vector @ (matrix @ vector))
 
 
