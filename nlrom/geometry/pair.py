@@ -229,3 +229,44 @@ def _check_meshing(pinion, gear, a, length, xi_start, xi_end, contact_ratio) -> 
 def profiles(pair: PairGeometry, points_per_curve: int = 48):
     """Tooth profiles of both gears, keyed by body name."""
     return {g.name: tooth_profile(g, points_per_curve) for g in (pair.pinion, pair.gear)}
+
+
+def _gear_summary(g: GearGeometry) -> dict:
+    return {
+        "teeth": g.teeth,
+        "base_radius_mm": g.base_radius * 1e3,
+        "pitch_radius_mm": g.pitch_radius * 1e3,
+        "tip_radius_mm": g.tip_radius * 1e3,
+        "root_radius_mm": g.root_radius * 1e3,
+        "form_radius_mm": g.form_radius * 1e3,
+        "transverse_module_mm": g.transverse_module * 1e3,
+        "transverse_pressure_angle_deg": math.degrees(g.transverse_pressure_angle),
+        "helix_angle_deg": math.degrees(g.helix_angle),
+        "base_helix_angle_deg": math.degrees(g.base_helix_angle),
+        "reference_thickness_mm": g.reference_thickness * 1e3,
+        "tip_thickness_mm": g.tip_thickness * 1e3,
+        "thinning_um": g.thinning * 1e6,
+    }
+
+
+def geometry_summary(pair: PairGeometry) -> dict:
+    """Derived quantities in engineering units, as ``nlrom geometry --json`` prints them."""
+    return {
+        "pinion": _gear_summary(pair.pinion),
+        "gear": _gear_summary(pair.gear),
+        "pair": {
+            "centre_distance_mm": pair.centre_distance * 1e3,
+            "zero_backlash_centre_distance_mm": pair.zero_backlash_centre_distance * 1e3,
+            "working_pressure_angle_deg": math.degrees(pair.working_pressure_angle),
+            "transverse_contact_ratio": pair.transverse_contact_ratio,
+            "overlap_ratio": pair.overlap_ratio,
+            "total_contact_ratio": pair.transverse_contact_ratio + pair.overlap_ratio,
+            "gear_ratio": pair.gear_ratio,
+            "base_pitch_mm": pair.base_pitch * 1e3,
+            "line_of_action_length_mm": pair.line_of_action_length * 1e3,
+            "active_start_mm": pair.active_start * 1e3,
+            "active_end_mm": pair.active_end * 1e3,
+            "backlash_um": pair.backlash * 1e6,
+            "backlash_line_of_action_um": pair.backlash_line_of_action * 1e6,
+        },
+    }

@@ -1,0 +1,118 @@
+"""``nlrom <verb>``: a thin layer that parses, calls the library, prints and writes files.
+
+Bad input (case files, options, impossible geometry, failed meshes) prints one line on stderr
+and exits with code 2, with no traceback and no partial output file.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from nlrom.case import NlromInputError, load_case
+
+EXIT_BAD_INPUT = 2
+
+
+def _print_json(data) -> None:
+    print(json.dumps(data, indent=2, default=float))
+
+
+def cmd_geometry(args) -> int:
+    from nlrom.geometry import geometry_summary, pair_geometry
+
+    summary = geometry_summary(pair_geometry(load_case(args.case)))
+    if args.json:
+        _print_json(summary)
+        return 0
+    for body in ("pinion", "gear"):
+        g = summary[body]
+        print(f"{body:7s} z = {g['teeth']:4d}  r_b = {g['base_radius_mm']:9.4f} mm  r = {g['pitch_radius_mm']:9.4f} mm"
+              f"  r_a = {g['tip_radius_mm']:9.4f} mm  r_f = {g['root_radius_mm']:9.4f} mm"
+              f"  s_a = {g['tip_thickness_mm']:.3f} mm")
+    p = summary["pair"]
+    print(f"pair    a = {p['centre_distance_mm']:.4f} mm  alpha_w = {p['working_pressure_angle_deg']:.4f} deg"
+          f"  eps_alpha = {p['transverse_contact_ratio']:.4f}  eps_beta = {p['overlap_ratio']:.4f}"
+          f"  j_bt = {p['backlash_line_of_action_um']:.2f} um")
+    return 0
+
+
+def cmd_mesh(args) -> int:
+    from nlrom.mesh import body_meshes
+
+    case = load_case(args.case)
+    formats = ["msh", "vtu", *[f for f in args.format if f not in ("msh", "vtu")]]
+    reports = body_meshes(case, args.dim, args.mesh_dir, formats, verbose=args.verbose)
+    out = {}
+    for name, report in reports.items():
+        body = report.body
+        out[name] = {"nodes": len(body.nodes), "elements": len(body.elements), "element_type": body.element_type,
+                     "dim": body.dim, "dofs": body.nodes.size, "teeth": body.teeth,
+                     "nodes_per_sector": body.nodes_per_sector, "min_quality": report.min_quality,
+                     "files": [str(f) for f in report.files], "cached": report.cached,
+                     "time_s": report.seconds}
+    if args.json:
+        _print_json(out)
+        return 0
+    for name, o in out.items():
+        print(f"{name:7s} {o['nodes']:8d} nodes {o['elements']:8d} {o['element_type']}  min quality "
+              f"{o['min_quality']:.3f}  {o['time_s']:.2f} s{' (cached)' if o['cached'] else ''}")
+        for f in o["files"]:
+            print(f"        {f}")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    """Until the dynamics exist: geometry and meshes of the demo case."""
+    demo = Path(__file__).resolve().parents[1] / "cases" / "demo.toml"
+    args.case = str(demo)
+    start = time.perf_counter()
+    cmd_geometry(argparse.Namespace(case=args.case, json=False))
+    cmd_mesh(argparse.Namespace(case=args.case, dim=None, mesh_dir=args.mesh_dir, format=[], json=False,
+                                verbose=False))
+    print(f"demo done in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="nlrom", description="Nonlinear dynamics of gear pairs.")
+    verbs = parser.add_subparsers(dest="verb", required=True)
+
+    p = verbs.add_parser("geometry", help="derived gear and pair quantities")
+    p.add_argument("case")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_geometry)
+
+    p = verbs.add_parser("mesh", help="gmsh tooth-and-web meshes of both bodies")
+    p.add_argument("case")
+    p.add_argument("--dim", type=int, choices=(2, 3), default=None, help="default: the case's [mesh] dim")
+    p.add_argument("--format", action="append", default=[], metavar="EXT",
+                   help="extra meshio format by extension (inp, bdf, vtk, ...); repeatable")
+    p.add_argument("--mesh-dir", default="meshes")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--verbose", action="store_true", help="show gmsh's messages")
+    p.set_defaults(run=cmd_mesh)
+
+    p = verbs.add_parser("demo", help="run the main job on the embedded demo case")
+    p.add_argument("--mesh-dir", default="meshes")
+    p.set_defaults(run=cmd_demo)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except NlromInputError as err:
+        print(f"nlrom {args.verb}: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,106 @@
+"""Mesh files: the cache (.npz, no pickle) and the exchange formats written by meshio
+(.msh with physical groups, .vtu, and on request any format meshio writes: .inp, .bdf, ...).
+
+Every file is written under a temporary name and renamed, so an interrupted run leaves no
+partial mesh behind.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import meshio
+import numpy as np
+
+from nlrom.mesh.body import TOOTH_GROUPS, BodyMesh
+from nlrom.mesh.sector import REGIONS
+
+FORMAT_VERSION = 1
+_MESHIO_CELL = {"tri6": "triangle6", "tet10": "tetra10", "line3": "line3", "triangle6": "triangle6"}
+
+
+def _atomic(path: Path, write) -> None:
+    tmp = path.with_name(path.name + ".partial")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def save_cache(body: BodyMesh, path: Path, inputs_hash: str) -> None:
+    arrays = {f"group_{g}": v for g, v in body.node_groups.items()}
+    arrays |= {f"boundary_{g}": v for g, v in body.boundary.items()}
+
+    def write(tmp):
+        with open(tmp, "wb") as fh:
+            np.savez(fh, nodes=body.nodes, elements=body.elements, element_region=body.element_region,
+                     element_thickness=body.element_thickness, tooth_permutation=body.tooth_permutation,
+                     meta=np.array([FORMAT_VERSION, body.dim, body.teeth, body.nodes_per_sector]),
+                     inputs_hash=np.array(inputs_hash), name=np.array(body.name),
+                     element_type=np.array(body.element_type), **arrays)
+    _atomic(path, write)
+
+
+def load_cache(path: Path, inputs_hash: str) -> BodyMesh | None:
+    """The cached mesh if the file is readable, current and made from the same inputs."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            version, dim, teeth, per_sector = (int(v) for v in data["meta"])
+            if version != FORMAT_VERSION or str(data["inputs_hash"]) != inputs_hash:
+                return None
+            return BodyMesh(
+                name=str(data["name"]), dim=dim, element_type=str(data["element_type"]),
+                nodes=data["nodes"], elements=data["elements"], element_region=data["element_region"],
+                element_thickness=data["element_thickness"], teeth=teeth, nodes_per_sector=per_sector,
+                tooth_permutation=data["tooth_permutation"],
+                node_groups={g: data[f"group_{g}"] for g in TOOTH_GROUPS},
+                boundary={g: data[f"boundary_{g}"] for g in TOOTH_GROUPS})
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def to_meshio(body: BodyMesh) -> meshio.Mesh:
+    """meshio mesh with one cell block per region and per tooth boundary group; gmsh physical
+    groups named ``hub``, ``web``, ``rim``, ``bore`` and ``tooth<j>_<group>``."""
+    points = body.nodes if body.dim == 3 else np.column_stack([body.nodes, np.zeros(len(body.nodes))])
+    cells, physical, field_data = [], [], {}
+    for name, code in REGIONS.items():
+        block = body.elements[body.element_region == code]
+        if len(block):
+            field_data[name] = np.array([code + 1, body.dim])
+            cells.append((_MESHIO_CELL[body.element_type], block))
+            physical.append(np.full(len(block), code + 1))
+    tag = len(REGIONS) + 1
+    for group in TOOTH_GROUPS:
+        per_tooth = body.boundary[group]
+        names = ["bore"] if group == "bore" else [f"tooth{j:03d}_{group}" for j in range(body.teeth)]
+        blocks = [per_tooth.reshape(-1, per_tooth.shape[-1])] if group == "bore" else list(per_tooth)
+        for name, block in zip(names, blocks):
+            field_data[name] = np.array([tag, body.dim - 1])
+            cells.append((_MESHIO_CELL[body.boundary_type], block))
+            physical.append(np.full(len(block), tag))
+            tag += 1
+    region = [np.full(len(b), -1) for _, b in cells]
+    for k, (_, block) in enumerate(cells[: len(REGIONS)]):
+        region[k] = np.full(len(block), k)
+    return meshio.Mesh(points, cells, cell_data={"gmsh:physical": physical, "gmsh:geometrical": physical,
+                                                 "region": region}, field_data=field_data)
+
+
+def write_exchange(body: BodyMesh, stem: Path, formats: list[str]) -> list[Path]:
+    """Write ``stem.<ext>`` for each format (``msh`` is gmsh 2.2 with physical groups)."""
+    mesh = to_meshio(body)
+    written = []
+    for ext in formats:
+        path = stem.with_suffix("." + ext)
+        file_format = {"msh": "gmsh22"}.get(ext) or meshio._helpers._filetypes_from_path(path)[0]
+        if ext == "vtu":  # VTK files take the volume (or area) cells only
+            volume = meshio.Mesh(mesh.points, [mesh.cells[i] for i in range(len(REGIONS)) if i < len(mesh.cells)
+                                               and mesh.cells[i].type == _MESHIO_CELL[body.element_type]])
+            _atomic(path, lambda tmp: meshio.write(tmp, volume, file_format="vtu"))
+        else:
+            _atomic(path, lambda tmp: meshio.write(tmp, mesh, file_format=file_format))
+        written.append(path)
+    return written

@@ -1,0 +1,105 @@
+"""Every kind of bad input gives a clear error naming the key, value and allowed range; the CLI
+exits 2 with one line on stderr and leaves no output behind."""
+import subprocess
+import sys
+
+import pytest
+
+from nlrom.case import CaseError, parse_case
+from nlrom.cli import main
+from nlrom.geometry import GeometryError, pair_geometry
+
+from conftest import CASES
+
+DEMO = (CASES / "demo.toml").read_text()
+
+
+def edited(old, new, text=DEMO, count=1):
+    assert old in text
+    return text.replace(old, new, count)
+
+
+CASE_ERRORS = [
+    ("unknown key", edited("teeth = 20\n", "teeth = 20\ntooth_count = 20\n"), ["[pinion]", "tooth_count", "unknown key"]),
+    ("missing key", edited("teeth = 20\n", ""), ["[pinion]", "teeth", "missing", "[5, 2000]"]),
+    ("wrong type", edited("teeth = 20\n", "teeth = 20.5\n"), ["[pinion]", "teeth = 20.5", "integer"]),
+    ("out of range", edited("module_mm = 3.0\n", "module_mm = -3.0\n"), ["module_mm = -3.0", "(0, 100]"]),
+    ("non-positive backlash", edited("backlash_um = 100.0", "backlash_um = 0.0"), ["[pair]", "backlash_um = 0.0", "(0, 5000]"]),
+    ("unknown section", DEMO + "\n[gears]\nx = 1\n", ["[gears]", "unknown section"]),
+    ("web wider than face", edited("web_thickness_mm = 6.0", "web_thickness_mm = 16.0"), ["web_thickness_mm = 16", "face_width_mm = 10"]),
+    ("hub into the rim", edited("hub_diameter_mm = 26.0", "hub_diameter_mm = 46.0"), ["hub_diameter_mm = 46", "rim inner diameter"]),
+    ("mismatched module", edited("module_mm = 3.0\n", "module_mm = 3.0\n", count=1).replace(
+        "teeth = 30\nmodule_mm = 3.0", "teeth = 30\nmodule_mm = 2.0"), ["[gear] module_mm = 2", "must equal"]),
+    ("same hand", edited("[pinion]\n", "[pinion]\nhelix_angle_deg = 15.0\n").replace(
+        "[gear]\n", "[gear]\nhelix_angle_deg = 15.0\n"), ["helix_angle_deg = 15", "opposite hand"]),
+]
+
+GEOMETRY_ERRORS = [
+    ("undercut", edited("dedendum_factor = 1.25\nrack_tip_radius_factor = 0.38",
+                         "dedendum_factor = 1.45\nrack_tip_radius_factor = 0.2"), ["[pinion] profile_shift = 0", "undercuts", "profile_shift >="]),
+    ("pointed tip", edited("teeth = 20\n", "teeth = 20\nprofile_shift = 1.2\n"), ["[pinion]", "pointed tip", "0.2 m_n"]),
+    ("contact ratio below 1", DEMO.replace("addendum_factor = 1.0", "addendum_factor = 0.5"),
+     ["contact ratio", "< 1", "addendum_factor"]),
+    ("interference", (CASES / "ev_helical.toml").read_text().replace(
+        "addendum_factor = 0.95", "addendum_factor = 1.0"), ["[gear] addendum_factor", "interference"]),
+    ("centre distance too small", edited("[pair]\n", "[pair]\ncentre_distance_mm = 74.0\n"),
+     ["[pair] centre_distance_mm = 74", "interfere", "75.0000"]),
+]
+
+
+@pytest.mark.parametrize("label, text, fragments", CASE_ERRORS, ids=[c[0] for c in CASE_ERRORS])
+def test_case_errors_name_key_value_and_range(label, text, fragments):
+    with pytest.raises(CaseError) as err:
+        parse_case(text, "bad.toml")
+    message = str(err.value)
+    assert message.startswith("bad.toml: ")
+    for fragment in fragments:
+        assert fragment in message
+
+
+@pytest.mark.parametrize("label, text, fragments", GEOMETRY_ERRORS, ids=[c[0] for c in GEOMETRY_ERRORS])
+def test_impossible_geometry_is_refused(label, text, fragments):
+    with pytest.raises(GeometryError) as err:
+        pair_geometry(parse_case(text, "bad.toml"))
+    for fragment in fragments:
+        assert fragment in str(err.value)
+
+
+@pytest.mark.parametrize("label, text, fragments", (CASE_ERRORS + GEOMETRY_ERRORS)[::3])
+def test_cli_exits_2_with_one_line_and_leaves_no_mesh(tmp_path, capsys, label, text, fragments):
+    case_file = tmp_path / "bad.toml"
+    case_file.write_text(text)
+    mesh_dir = tmp_path / "meshes"
+    assert main(["mesh", str(case_file), "--mesh-dir", str(mesh_dir)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("nlrom mesh: error: ")
+    assert not mesh_dir.exists() or not any(mesh_dir.rglob("*"))
+
+
+def test_cli_error_has_no_traceback_in_a_real_process(tmp_path):
+    case_file = tmp_path / "bad.toml"
+    case_file.write_text(GEOMETRY_ERRORS[0][1])
+    proc = subprocess.run([sys.executable, "-m", "nlrom.cli", "geometry", str(case_file), "--json"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and proc.stdout == ""
+    assert "undercuts" in proc.stderr
+
+
+def test_missing_case_file(capsys):
+    assert main(["geometry", "no/such/case.toml"]) == 2
+    assert "cannot read case file" in capsys.readouterr().err
+
+
+def test_failed_mesh_leaves_no_files(tmp_path, monkeypatch, capsys):
+    """A gmsh failure mid-way raises MeshError (exit 2) and writes nothing."""
+    import nlrom.mesh as mesh_pkg
+    from nlrom.mesh.sector import MeshError
+
+    def failing(*args, **kwargs):
+        raise MeshError("[mesh] gmsh failed to mesh the pinion sector: synthetic failure")
+    monkeypatch.setattr(mesh_pkg, "mesh_sector", failing)
+    mesh_dir = tmp_path / "meshes"
+    assert main(["mesh", str(CASES / "demo.toml"), "--mesh-dir", str(mesh_dir)]) == 2
+    assert "synthetic failure" in capsys.readouterr().err
+    assert not any(p.is_file() for p in mesh_dir.rglob("*"))
