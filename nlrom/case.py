@@ -167,6 +167,16 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("backside_stiffness_phases_deg", float, -360, 360, default=(), is_list=True),
         Key("speed_acceleration_rad_s2", float, 0, 1e6, default=None,
             doc="run-up rate alpha (overrides the manoeuvre duration)"),
+        Key("pinion_mass_kg", float, 0, 1e6, lo_open=True, default=None,
+            doc="pinion mass (default: solid cylinder of the pitch circle)"),
+        Key("gear_mass_kg", float, 0, 1e6, lo_open=True, default=None,
+            doc="gear mass (default: solid cylinder of the pitch circle)"),
+        Key("pinion_inertia_kg_m2", float, 0, 1e6, lo_open=True, default=None,
+            doc="pinion polar inertia (default: solid cylinder of the pitch circle)"),
+        Key("gear_inertia_kg_m2", float, 0, 1e6, lo_open=True, default=None,
+            doc="gear polar inertia (default: solid cylinder of the pitch circle)"),
+        Key("half_backlash_um", float, 0, 5000, default=None,
+            doc="half backlash b along the tooth normal (default: j_bt cos(beta_b) / 2)"),
     ),
 }
 
@@ -254,6 +264,11 @@ class LumpedSpec:
     backside_stiffness_harmonics: tuple[float, ...]
     backside_stiffness_phases: tuple[float, ...]
     speed_acceleration: float | None
+    pinion_mass: float | None = None
+    gear_mass: float | None = None
+    pinion_inertia: float | None = None
+    gear_inertia: float | None = None
+    half_backlash: float | None = None
 
 
 @dataclass(frozen=True)

@@ -96,6 +96,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--verbose", action="store_true", help="show gmsh's messages")
     p.set_defaults(run=cmd_mesh)
 
+    from nlrom.lumped.cli import add_parser as add_lumped_parser
+    add_lumped_parser(verbs)
+
     p = verbs.add_parser("demo", help="run the main job on the embedded demo case")
     p.add_argument("--mesh-dir", default="meshes")
     p.set_defaults(run=cmd_demo)

@@ -1,0 +1,236 @@
+"""Compiled kernels of the 6-DOF helical pair: right-hand side and an event-aware fixed-step RK4.
+
+Plain arrays and scalars only. The same source also runs without numba as the pure
+numpy/Python twin (:func:`nlrom.lumped.twin.python_kernels` executes this file with an identity
+decorator), which the tests hold against the compiled version to round-off.
+
+State (10): ``[y_p, z_p, y_g, z_g, x, dy_p, dz_p, dy_g, dz_g, dx]`` with
+x = R_p theta_p - R_g theta_g the relative torsional displacement (m) of the two vibratory
+rotations (the rigid-body rotation is removed, see :mod:`nlrom.lumped.model`).
+
+Equations (seed 000/001, re-derived in :mod:`nlrom.lumped.model`)::
+
+    lambda = cos(beta_b) (y_p - y_g + x) + sin(beta_b) (z_p - z_g)
+    F      = k1(phi) (lambda - b) + c_m dlambda     lambda >  b   (mode +1, drive flank)
+           = 0                                      |lambda| <= b (mode 0, gap)
+           = k2(phi) (lambda + b) + c_m dlambda     lambda < -b   (mode -1, back flank)
+    m_p y_p'' + c_py y_p' + k_py y_p = -cos(beta_b) F     m_g y_g'' + ... = +cos(beta_b) F
+    m_p z_p'' + c_pz z_p' + k_pz z_p = -sin(beta_b) F     m_g z_g'' + ... = +sin(beta_b) F
+    m_e x'' = F_load - cos(beta_b) F
+    phi(t) = phi_0 + z_p (Omega_0 t + alpha t^2 / 2)
+
+Nonsmoothness: each RK4 step integrates with the contact mode frozen (a smooth field, so the
+step keeps its order). When the end of a step lies across a gap edge lambda = +-b, the crossing
+time is found by Illinois regula falsi on the step length (each trial is a full RK4 step from
+the step's start), the state is advanced to just across the edge, the mode switched, and the
+rest of the step integrated in the new mode, so the output grid stays uniform. A crossing and
+return inside one step (grazing) is not seen; the step must resolve the motion.
+"""
+import math
+
+import numpy as np
+
+try:  # the python twin runs this source with an identity decorator
+    _jit = _TWIN_JIT  # noqa: F821
+except NameError:
+    from numba import njit as _numba_njit
+
+    def _jit(function):
+        return _numba_njit(cache=True)(function)
+
+
+# parameter vector layout
+MASS_PINION, MASS_GEAR, EQUIVALENT_MASS = 0, 1, 2
+KY_PINION, KZ_PINION, KY_GEAR, KZ_GEAR = 3, 4, 5, 6
+CY_PINION, CZ_PINION, CY_GEAR, CZ_GEAR = 7, 8, 9, 10
+COS_BETA, SIN_BETA, MESH_DAMPING, HALF_BACKLASH, LOAD_FORCE = 11, 12, 13, 14, 15
+PINION_TEETH, SPEED_START, ACCELERATION, PHASE_START = 16, 17, 18, 19
+PARAMETER_COUNT = 20
+STATE_SIZE = 10
+
+DRIVE, GAP, BACK = 1, 0, -1
+
+
+@_jit
+def mesh_phase(t, params):
+    """phi(t) = phi_0 + z_p (Omega_0 t + alpha t^2 / 2): exact integral of the mesh frequency."""
+    return params[PHASE_START] + params[PINION_TEETH] * (params[SPEED_START] * t + 0.5 * params[ACCELERATION] * t * t)
+
+
+@_jit
+def fourier_stiffness(row, phase):
+    """k = row[0] + sum_n row[n] cos(n phi) + row[N + n] sin(n phi) (angle-addition recurrence)."""
+    harmonics = (row.shape[0] - 1) // 2
+    c1, s1 = math.cos(phase), math.sin(phase)
+    cn, sn = c1, s1
+    value = row[0]
+    for n in range(harmonics):
+        value += row[1 + n] * cn + row[1 + harmonics + n] * sn
+        cn, sn = cn * c1 - sn * s1, sn * c1 + cn * s1
+    return value
+
+
+@_jit
+def transmission_error(state, params):
+    """lambda = cos(beta_b) (y_p - y_g + x) + sin(beta_b) (z_p - z_g)."""
+    return params[COS_BETA] * (state[0] - state[2] + state[4]) + params[SIN_BETA] * (state[1] - state[3])
+
+
+@_jit
+def contact_mode(lam, half_backlash):
+    if lam > half_backlash:
+        return DRIVE
+    if lam < -half_backlash:
+        return BACK
+    return GAP
+
+
+@_jit
+def mesh_force(t, state, mode, params, stiffness):
+    """Normal mesh force F of the frozen contact ``mode`` (seed 000 backlash function)."""
+    if mode == GAP:
+        return 0.0
+    b = params[HALF_BACKLASH]
+    cb, sb = params[COS_BETA], params[SIN_BETA]
+    lam = cb * (state[0] - state[2] + state[4]) + sb * (state[1] - state[3])
+    dlam = cb * (state[5] - state[7] + state[9]) + sb * (state[6] - state[8])
+    phase = mesh_phase(t, params)
+    if mode == DRIVE:
+        return fourier_stiffness(stiffness[0], phase) * (lam - b) + params[MESH_DAMPING] * dlam
+    return fourier_stiffness(stiffness[1], phase) * (lam + b) + params[MESH_DAMPING] * dlam
+
+
+@_jit
+def rhs(t, state, mode, params, stiffness, out):
+    """d state / dt with the contact mode frozen; writes into ``out``."""
+    force = mesh_force(t, state, mode, params, stiffness)
+    fy, fz = params[COS_BETA] * force, params[SIN_BETA] * force
+    for i in range(5):
+        out[i] = state[5 + i]
+    out[5] = (-fy - params[CY_PINION] * state[5] - params[KY_PINION] * state[0]) / params[MASS_PINION]
+    out[6] = (-fz - params[CZ_PINION] * state[6] - params[KZ_PINION] * state[1]) / params[MASS_PINION]
+    out[7] = (fy - params[CY_GEAR] * state[7] - params[KY_GEAR] * state[2]) / params[MASS_GEAR]
+    out[8] = (fz - params[CZ_GEAR] * state[8] - params[KZ_GEAR] * state[3]) / params[MASS_GEAR]
+    out[9] = (params[LOAD_FORCE] - fy) / params[EQUIVALENT_MASS]
+
+
+@_jit
+def rk4_step(t, state, h, mode, params, stiffness, work, out):
+    """One classical RK4 step of length h in a frozen mode; ``work`` is (5, n) scratch."""
+    n = state.shape[0]
+    k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
+    rhs(t, state, mode, params, stiffness, k1)
+    for i in range(n):
+        tmp[i] = state[i] + 0.5 * h * k1[i]
+    rhs(t + 0.5 * h, tmp, mode, params, stiffness, k2)
+    for i in range(n):
+        tmp[i] = state[i] + 0.5 * h * k2[i]
+    rhs(t + 0.5 * h, tmp, mode, params, stiffness, k3)
+    for i in range(n):
+        tmp[i] = state[i] + h * k3[i]
+    rhs(t + h, tmp, mode, params, stiffness, k4)
+    for i in range(n):
+        out[i] = state[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@_jit
+def crossed_edge(mode, lam, half_backlash):
+    """Which gap edge an end-of-step lambda lies across for ``mode``: +1 (lambda = b), -1
+    (lambda = -b) or 0 (none)."""
+    if mode == DRIVE:
+        return 1 if lam <= half_backlash else 0
+    if mode == BACK:
+        return -1 if lam >= -half_backlash else 0
+    if lam > half_backlash:
+        return 1
+    if lam < -half_backlash:
+        return -1
+    return 0
+
+
+@_jit
+def mode_after(mode, edge, half_backlash):
+    """Contact mode after crossing ``edge`` out of ``mode`` (no gap when b = 0)."""
+    if mode == GAP:
+        return DRIVE if edge == 1 else BACK
+    if half_backlash > 0.0:
+        return GAP
+    return BACK if mode == DRIVE else DRIVE
+
+
+@_jit
+def integrate(state0, t0, dt, n_steps, record_every, params, stiffness, out_time, out_state, out_mode):
+    """Fixed-step RK4 with gap-edge location; records every ``record_every`` steps.
+
+    ``out_time``/``out_state``/``out_mode`` hold ``n_steps // record_every + 1`` records
+    (record 0 is the initial state). Returns the number of gap-edge crossings."""
+    n = state0.shape[0]
+    b = params[HALF_BACKLASH]
+    state = state0.copy()
+    trial = np.empty(n)
+    work = np.empty((5, n))
+    t = t0
+    mode = contact_mode(transmission_error(state, params), b)
+    out_time[0] = t
+    out_state[0, :] = state
+    out_mode[0] = mode
+    events = 0
+    for step in range(1, n_steps + 1):
+        t_end = t0 + step * dt
+        for _ in range(64):  # at most this many crossings inside one step
+            h = t_end - t
+            rk4_step(t, state, h, mode, params, stiffness, work, trial)
+            edge = crossed_edge(mode, transmission_error(trial, params), b)
+            if edge == 0:
+                break
+            edge_value = b * edge
+            g_lo = transmission_error(state, params) - edge_value
+            g_hi = transmission_error(trial, params) - edge_value
+            h_lo, h_hi = 0.0, h
+            side = 0
+            g_tol = 1e-15 * (abs(edge_value) + abs(g_lo) + 1e-12)
+            for _ in range(100):
+                if g_hi == g_lo:
+                    h_mid = 0.5 * (h_lo + h_hi)
+                else:
+                    h_mid = (h_lo * g_hi - h_hi * g_lo) / (g_hi - g_lo)
+                if not (h_lo < h_mid < h_hi):
+                    h_mid = 0.5 * (h_lo + h_hi)
+                rk4_step(t, state, h_mid, mode, params, stiffness, work, trial)
+                g_mid = transmission_error(trial, params) - edge_value
+                if (g_mid > 0.0) == (g_hi > 0.0) and g_mid != 0.0:
+                    h_hi, g_hi = h_mid, g_mid
+                    if side == 1:
+                        g_lo *= 0.5
+                    side = 1
+                else:
+                    h_lo, g_lo = h_mid, g_mid
+                    if side == -1:
+                        g_hi *= 0.5
+                    side = -1
+                if abs(g_hi) <= g_tol or h_hi - h_lo <= 1e-12 * h:
+                    break
+            rk4_step(t, state, h_hi, mode, params, stiffness, work, trial)
+            state[:] = trial
+            t = t + h_hi
+            mode = mode_after(mode, edge, b)
+            events += 1
+        state[:] = trial
+        t = t_end
+        if step % record_every == 0:
+            k = step // record_every
+            out_time[k] = t
+            out_state[k, :] = state
+            out_mode[k] = mode
+    return events
+
+
+@_jit
+def record_forces(times, states, modes, params, stiffness, out_force, out_acceleration):
+    """Mesh force F and d2 lambda / dt2 at recorded samples (from the equations of motion)."""
+    derivative = np.empty(states.shape[1])
+    for i in range(times.shape[0]):
+        out_force[i] = mesh_force(times[i], states[i], modes[i], params, stiffness)
+        rhs(times[i], states[i], modes[i], params, stiffness, derivative)
+        out_acceleration[i] = params[COS_BETA] * (derivative[5] - derivative[7] + derivative[9]) + \
+            params[SIN_BETA] * (derivative[6] - derivative[8])

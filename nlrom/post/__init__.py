@@ -1,0 +1,1 @@
+"""Post-processing toolkit of the lumped models (figures, Lyapunov exponents)."""

@@ -1,0 +1,44 @@
+"""``nlrom lumped``: JSON contract and physics of the seed 000 run-up; bad input exits 2."""
+import json
+
+import pytest
+
+from conftest import CASES
+from nlrom.cli import main
+
+
+def _run_json(capsys, *argv):
+    assert main(["lumped", *argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_runup_json_and_superharmonic_peak(capsys, tmp_path):
+    """Seed 000 run-up 0 -> 10000 rpm at 500 rad/s^2: the mesh mode (4161 Hz with the
+    geometry's masses) lies above 10000 rpm, so the largest response is its second-order
+    super-harmonic resonance at half its speed, 13140 / 2 = 6570 rpm."""
+    out = _run_json(capsys, str(CASES / "helical_backside.toml"), "--study", "runup", "--png", str(tmp_path))
+    assert {"peak_speed_rpm", "band_rpm", "peak_amplitude", "amplitude_quantity"} <= out.keys()
+    primary = max(out["resonance_speeds_rpm"])
+    assert out["peak_speed_rpm"] == pytest.approx(primary / 2, rel=0.03)
+    lo, hi = out["band_rpm"]
+    assert lo < out["peak_speed_rpm"] < hi
+    assert out["peak_amplitude"] > 0
+    assert (tmp_path / "helical_backside_runup.png").stat().st_size > 10000
+
+
+def test_stiffness_json(capsys):
+    out = _run_json(capsys, str(CASES / "helical_backside.toml"), "--study", "stiffness")
+    assert out["mean_N_per_m"] == pytest.approx(out["iso6336_normal_N_per_m"], rel=1e-12)
+    assert 0 < out["peak_to_peak_N_per_m"] < out["mean_N_per_m"]
+    assert len(out["harmonics_N_per_m"]) == 10
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["cases/ev_helical.toml", "--study", "stiffness"], "stiffness_source"),
+    (["cases/helical_backside.toml", "--torque", "-5"], "--torque"),
+])
+def test_bad_input_exits_2(capsys, argv, message):
+    argv[0] = str(CASES.parent / argv[0])
+    assert main(["lumped", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
