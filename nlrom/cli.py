@@ -65,6 +65,29 @@ def cmd_mesh(args) -> int:
     return 0
 
 
+def cmd_modes(args) -> int:
+    from nlrom.fe.body_model import body_modes, render_body_modes
+    from nlrom.mesh import body_meshes
+
+    case = load_case(args.case)
+    mesh = body_meshes(case, args.dim, args.mesh_dir)[args.body].body
+    progress = None if args.json else (lambda message: print(f"  {message}", file=sys.stderr))
+    modes = body_modes(case, args.body, args.hub, args.count, mesh=mesh, progress=progress)
+    summary = modes.summary()
+    if args.png:
+        summary["png"] = [str(p) for p in render_body_modes(modes, mesh, args.png)]
+    if args.json:
+        _print_json(summary)
+        return 0
+    print(f"{args.body} ({args.hub}, {mesh.dim}D, {modes.dofs} DoFs): mass {modes.mass_kg:.4f} kg, "
+          f"polar inertia {modes.polar_inertia_kg_m2:.6e} kg m^2")
+    for k, f in enumerate(modes.frequencies_Hz, start=1):
+        print(f"  mode {k:3d}: {f:12.2f} Hz")
+    for path in summary.get("png", []):
+        print(f"  {path}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     """Until the dynamics exist: geometry and meshes of the demo case."""
     demo = Path(__file__).resolve().parents[1] / "cases" / "demo.toml"
@@ -95,6 +118,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.add_argument("--verbose", action="store_true", help="show gmsh's messages")
     p.set_defaults(run=cmd_mesh)
+
+    p = verbs.add_parser("modes", help="natural modes of one body, with off-screen PNGs")
+    p.add_argument("case")
+    p.add_argument("--body", choices=("pinion", "gear"), required=True)
+    p.add_argument("--hub", choices=("fixed", "free-rotation", "bearing"), default="free-rotation",
+                   help="central node: all held, only the rotation free (default), or bearing springs")
+    p.add_argument("--count", type=int, default=10)
+    p.add_argument("--dim", type=int, choices=(2, 3), default=None)
+    p.add_argument("--mesh-dir", default="meshes")
+    p.add_argument("--png", metavar="DIR", help="render every mode off-screen into DIR")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_modes)
 
     from nlrom.lumped.cli import add_parser as add_lumped_parser
     add_lumped_parser(verbs)

@@ -24,6 +24,13 @@ def quadratic_grid(nodes, elements, element_type):
     return pv.UnstructuredGrid(cells.ravel(), cell_types, points)
 
 
+def _quiet_vtk() -> None:
+    """Silence VTK's stderr logger (it warns about the missing X display off-screen)."""
+    import vtk
+
+    vtk.vtkLogger.SetStderrVerbosity(vtk.vtkLogger.VERBOSITY_OFF)
+
+
 def render_mode(nodes, elements, element_type, displacement, title, path,
                 amplitude_fraction=DEFAULT_AMPLITUDE_FRACTION, window_size=(1200, 900)) -> Path:
     """Write a PNG of the deformed shape coloured by |u| over the undeformed outline.
@@ -45,6 +52,7 @@ def render_mode(nodes, elements, element_type, displacement, title, path,
     import pyvista as pv
 
     pv.OFF_SCREEN = True
+    _quiet_vtk()
     element_type = get_element_type(element_type)
     undeformed = quadratic_grid(nodes, elements, element_type)
     displacement = np.asarray(displacement, dtype=float)

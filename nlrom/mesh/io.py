@@ -15,7 +15,7 @@ import numpy as np
 from nlrom.mesh.body import TOOTH_GROUPS, BodyMesh
 from nlrom.mesh.sector import REGIONS
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # bump whenever the mesher changes what it produces
 _MESHIO_CELL = {"tri6": "triangle6", "tet10": "tetra10", "line3": "line3", "triangle6": "triangle6"}
 
 
