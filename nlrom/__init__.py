@@ -1,2 +1,34 @@
-"""nlrom: nonlinear dynamics of gear pairs."""
+"""nlrom: nonlinear dynamics of gear pairs.
+
+Public API (imported on first use, so ``import nlrom`` stays light)::
+
+    case = nlrom.load_case("cases/hcr_spur.toml")
+    pair = nlrom.pair_geometry(case)
+    meshes = nlrom.body_meshes(case, dim=2)          # cached in meshes/<case>/
+    modes = nlrom.body_modes(case, "gear", count=10)
+    runup = nlrom.lumped.run_up(...)                  # see docs/lumped.md
+"""
+from __future__ import annotations
+
+import importlib
+
 __version__ = "0.1.0"
+
+_PUBLIC = {
+    "load_case": "nlrom.case", "parse_case": "nlrom.case", "Case": "nlrom.case",
+    "NlromInputError": "nlrom.case", "CaseError": "nlrom.case",
+    "pair_geometry": "nlrom.geometry", "geometry_summary": "nlrom.geometry", "PairGeometry": "nlrom.geometry",
+    "GearGeometry": "nlrom.geometry", "GeometryError": "nlrom.geometry", "tooth_profile": "nlrom.geometry",
+    "body_meshes": "nlrom.mesh", "build_body_mesh": "nlrom.mesh", "BodyMesh": "nlrom.mesh",
+    "body_model": "nlrom.fe.body_model", "body_modes": "nlrom.fe.body_model",
+    "render_body_modes": "nlrom.fe.body_model",
+}
+__all__ = sorted(_PUBLIC) + ["lumped"]
+
+
+def __getattr__(name: str):
+    if name == "lumped":
+        return importlib.import_module("nlrom.lumped")
+    if name in _PUBLIC:
+        return getattr(importlib.import_module(_PUBLIC[name]), name)
+    raise AttributeError(f"module 'nlrom' has no attribute {name!r}")

@@ -89,14 +89,16 @@ def cmd_modes(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    """Until the dynamics exist: geometry and meshes of the demo case."""
+    """Until the dynamics exist: geometry, meshes and the modes of both demo bodies (PNGs)."""
     demo = Path(__file__).resolve().parents[1] / "cases" / "demo.toml"
-    args.case = str(demo)
     start = time.perf_counter()
-    cmd_geometry(argparse.Namespace(case=args.case, json=False))
-    cmd_mesh(argparse.Namespace(case=args.case, dim=None, mesh_dir=args.mesh_dir, format=[], json=False,
+    cmd_geometry(argparse.Namespace(case=str(demo), json=False))
+    cmd_mesh(argparse.Namespace(case=str(demo), dim=None, mesh_dir=args.mesh_dir, format=[], json=False,
                                 verbose=False))
-    print(f"demo done in {time.perf_counter() - start:.1f} s")
+    for body in ("pinion", "gear"):
+        cmd_modes(argparse.Namespace(case=str(demo), body=body, hub="free-rotation", count=6, dim=None,
+                                     mesh_dir=args.mesh_dir, png=str(Path(args.output) / "modes"), json=False))
+    print(f"demo done in {time.perf_counter() - start:.1f} s; pictures in {args.output}/modes")
     return 0
 
 
@@ -136,6 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = verbs.add_parser("demo", help="run the main job on the embedded demo case")
     p.add_argument("--mesh-dir", default="meshes")
+    p.add_argument("--output", default="results/demo", help="folder for the demo's pictures")
     p.set_defaults(run=cmd_demo)
     return parser
 

@@ -39,3 +39,19 @@ def test_mesh_json_reports_each_body(tmp_path, capsys):
         assert 0.2 < o["min_quality"] <= 1
         assert [f.rsplit(".", 1)[1] for f in o["files"]] == ["msh", "vtu", "inp"]
         assert all((tmp_path / "demo").joinpath(f.rsplit("/", 1)[1]).stat().st_size > 0 for f in o["files"])
+
+
+def test_public_api_names_resolve():
+    import nlrom
+
+    for name in nlrom.__all__:
+        assert getattr(nlrom, name) is not None
+    assert nlrom.pair_geometry(nlrom.load_case(CASES / "demo.toml")).transverse_contact_ratio > 1
+
+
+def test_demo_runs_end_to_end(tmp_path, capsys):
+    assert main(["demo", "--mesh-dir", str(tmp_path / "meshes"), "--output", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert "eps_alpha" in out and "demo done" in out
+    assert len(list((tmp_path / "out" / "modes").glob("*.png"))) == 12
+    assert (tmp_path / "meshes" / "demo" / "gear_2d.msh").stat().st_size > 0
