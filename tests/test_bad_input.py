@@ -65,7 +65,8 @@ def test_impossible_geometry_is_refused(label, text, fragments):
         assert fragment in str(err.value)
 
 
-@pytest.mark.parametrize("label, text, fragments", (CASE_ERRORS + GEOMETRY_ERRORS)[::3])
+@pytest.mark.parametrize("label, text, fragments", CASE_ERRORS + GEOMETRY_ERRORS,
+                         ids=[c[0] for c in CASE_ERRORS + GEOMETRY_ERRORS])
 def test_cli_exits_2_with_one_line_and_leaves_no_mesh(tmp_path, capsys, label, text, fragments):
     case_file = tmp_path / "bad.toml"
     case_file.write_text(text)

@@ -67,8 +67,11 @@ def test_reference_thickness_is_textbook_minus_backlash_share(tmp_path):
 def test_profile_shifted_pair_centre_distance_and_contact_ratio():
     """x1 + x2 != 0: a = a_ref cos(a_t) / cos(a_w), inv a_w = inv a_t + 2 tan a (x1+x2)/(z1+z2);
     eps_a = (sqrt(ra1^2 - rb1^2) + sqrt(ra2^2 - rb2^2) - a sin a_w) / (pi m cos a_t)."""
-    for case_file in ("ev_helical.toml", "friction_helical.toml", "helical_backside.toml"):
-        case = load_case(CASES / case_file)
+    shifted_spur = (CASES / "demo.toml").read_text().replace("teeth = 20\n", "teeth = 20\nprofile_shift = 0.4\n")
+    shifted_spur = shifted_spur.replace("teeth = 30\n", "teeth = 30\nprofile_shift = 0.1\n")
+    cases = [parse_case(shifted_spur)] + [load_case(CASES / f) for f in
+                                          ("ev_helical.toml", "friction_helical.toml", "helical_backside.toml")]
+    for case in cases:
         pair = pair_geometry(case)
         p, g = case.pinion, case.gear
         beta, alpha_n = p.helix_angle, p.pressure_angle
