@@ -1,7 +1,7 @@
 """Mesh stiffness of the lumped helical models as a Fourier series of the mesh phase.
 
 Every stiffness source (case Fourier series, ISO 6336-1 method B with the Gu-Velex-Sainsot-
-Bruyere shape; the potential energy method is still to come) ends as a :class:`MeshStiffness`:
+Bruyere shape, the potential energy method of :mod:`nlrom.lumped.pem`) ends as a :class:`MeshStiffness`:
 
     k(phi) = k_m + sum_n [A_n cos(n phi) + B_n sin(n phi)],   phi = int_0^t omega_mesh dt,
 
@@ -191,7 +191,7 @@ def iso6336_gvsb_stiffness(case: Case, pair=None, harmonics: int = DEFAULT_HARMO
     return MeshStiffness(mean, tuple(mean * cos_c), tuple(mean * sin_c), "iso6336 mean + GVSB 2015 shape")
 
 
-IMPLEMENTED_SOURCES = ("fourier", "iso6336")
+IMPLEMENTED_SOURCES = ("fourier", "iso6336", "pem")
 
 
 def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, MeshStiffness]:
@@ -201,7 +201,9 @@ def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, Mesh
       k2 from the ``backside_*`` keys, or k2 = k1 when ``backside_stiffness_mean_N_per_m`` is
       absent (seed 000's Model B).
     * ``iso6336``: ISO 6336-1 method B mean with the GVSB shape, k2 = k1.
-    * ``pem``, ``ltca_fit``, ``fe_ltca``: not built yet; an input error names the key.
+    * ``pem``: potential energy method by slicing on the real teeth (:mod:`nlrom.lumped.pem`),
+      k2 = k1 (symmetric teeth, back side in phase: Model B).
+    * ``ltca_fit``, ``fe_ltca``: not built yet; an input error names the key.
     """
     lumped = case.lumped
     source = lumped.stiffness_source
@@ -220,5 +222,9 @@ def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, Mesh
     if source == "iso6336":
         drive = iso6336_gvsb_stiffness(case, pair)
         return drive, drive
+    if source == "pem":
+        from nlrom.lumped.pem import pem_stiffness
+
+        return pem_stiffness(case, pair)
     raise NlromInputError(f"{where} stiffness_source = {source!r}: not available in the lumped models yet; "
                           f"allowed: one of {', '.join(repr(s) for s in IMPLEMENTED_SOURCES)}")
