@@ -136,6 +136,15 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
             doc="pinion torques of the loaded tooth contact analysis"),
         Key("tip_relief_um", float, 0, 1000, default=0.0, doc="linear tip relief depth at the tip"),
         Key("lead_crowning_um", float, 0, 1000, default=0.0, doc="lead crowning depth at the face ends"),
+        Key("tip_relief_length_mm", float, 0, 1000, lo_open=True, default=None,
+            doc="length of the linear tip relief along the line of action (default m_n)"),
+        Key("tip_relief_flanks", str, choices=("both", "drive", "coast"), default="both",
+            doc="flanks that carry the tip relief (one only: asymmetric teeth)"),
+        Key("load_strip_half_width_mm", float, 0, 100, lo_open=True, default=None,
+            doc="half-width c of the flank strip that carries a contact load in the FE model "
+                "(default 0.3 m_n; must span a few flank elements)"),
+        Key("slices", int, 0, 200, default=0,
+            doc="slices across the face for the LTCA (0: 1 for spur, 10 for helical)"),
     ),
     "manoeuvre": (
         Key("kind", str, choices=("constant", "ramp"), default="ramp",
@@ -237,6 +246,10 @@ class ContactSpec:
     torques: tuple[float, ...]
     tip_relief: float
     lead_crowning: float
+    tip_relief_length: float | None
+    tip_relief_flanks: str
+    load_strip_half_width: float | None
+    slices: int
 
 
 @dataclass(frozen=True)

@@ -88,6 +88,34 @@ def cmd_modes(args) -> int:
     return 0
 
 
+def cmd_stiffness(args) -> int:
+    from nlrom.contact.ltca import mesh_stiffness_study
+
+    case = load_case(args.case)
+    study = mesh_stiffness_study(case, args.torque, args.positions)
+    summary = study.summary()
+    if args.png:
+        from nlrom.post.contact_figures import plot_mesh_stiffness
+
+        pictures = [str(p) for p in plot_mesh_stiffness(study, args.png, case.name)]
+        for entry in summary:
+            entry["png"] = pictures
+    if args.json:
+        _print_json(summary)
+        return 0
+    print(f"{case.name}: LTCA at {summary[0]['positions']} positions, setup {study.setup_s:.1f} s, "
+          f"solve {study.solve_s:.1f} s; ISO 6336 c_gamma_alpha b = {study.iso6336_mesh_stiffness:.4e} N/m")
+    for entry in summary:
+        for flank in ("drive", "coast"):
+            f = entry[flank]
+            print(f"  {entry['torque_Nm']:8.1f} N m {flank:5s}: k mean {f['mean_N_per_m']:.4e} N/m, p2p "
+                  f"{f['peak_to_peak_N_per_m']:.3e} N/m; STE mean {f['ste_mean_um']:.3f} um, p2p "
+                  f"{f['ste_peak_to_peak_um']:.3f} um; pairs {f['pairs_in_contact']}")
+    for path in summary[0].get("png", []):
+        print(f"  {path}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     """Until the dynamics exist: geometry, meshes and the modes of both demo bodies (PNGs)."""
     demo = Path(__file__).resolve().parents[1] / "cases" / "demo.toml"
@@ -135,6 +163,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     from nlrom.lumped.cli import add_parser as add_lumped_parser
     add_lumped_parser(verbs)
+
+    p = verbs.add_parser("stiffness", help="loaded tooth contact: STE and mesh stiffness, drive and coast")
+    p.add_argument("case")
+    p.add_argument("--torque", type=float, nargs="+", metavar="T", help="pinion torques in N m "
+                   "(default: the case's [contact] torques_Nm)")
+    p.add_argument("--positions", type=int, default=None, help="mesh positions per cycle (default [rom])")
+    p.add_argument("--png", metavar="DIR", help="write the figures into DIR")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_stiffness)
 
     p = verbs.add_parser("demo", help="run the main job on the embedded demo case")
     p.add_argument("--mesh-dir", default="meshes")

@@ -17,7 +17,10 @@ import math
 
 import numpy as np
 
-from nlrom.lumped.kernels import _jit
+try:  # the python twin (nlrom.lumped.twin.python_kernels) runs this source with an identity decorator
+    _jit = _TWIN_JIT  # noqa: F821
+except NameError:
+    from nlrom.lumped.kernels import _jit
 
 ZETA, MEAN_FORCE, FORCE_AMPLITUDE, STIFFNESS_MODULATION, FREQUENCY = 0, 1, 2, 3, 4
 
@@ -125,3 +128,41 @@ def simulate_clearance(params: np.ndarray, periods: float, steps_per_period: int
     integrate_clearance(1.0 + params[MEAN_FORCE] if x0 is None else x0, v0, tau0, period / steps_per_period, n,
                         params, out)
     return tau0 + np.arange(n + 1) * period / steps_per_period, out
+
+
+def frequency_sweep(frequencies, zeta: float = 0.05, mean_force: float = 0.1, force_amplitude: float = 0.1,
+                    settle_periods: int = 80, measure_periods: int = 20, steps_per_period: int = 256,
+                    stiffness_modulation: float = 0.0, integrate=None) -> dict:
+    """Quasi-static frequency sweep of the clearance oscillator in the order given.
+
+    At each Omega the run starts from the end state of the previous one (phase continued), so
+    a sweep up and a sweep down follow different branches where several stable periodic
+    motions coexist (the softening jump). After ``settle_periods`` the response is measured
+    over ``measure_periods``: amplitude (max - min) / 2 of x, mean, extremes, the fraction
+    of time in the gap and the Poincare spread max |x(t_k) - x(t_k - T)| (0 for period-1)."""
+    integrate = integrate or integrate_clearance
+    x, v, tau = 1.0 + mean_force, 0.0, 0.0
+    rows = {k: [] for k in ("frequency", "amplitude", "mean", "maximum", "minimum", "gap_fraction",
+                            "poincare_spread")}
+    for omega in frequencies:
+        p = clearance_parameters(zeta, mean_force, force_amplitude, float(omega), stiffness_modulation)
+        period = 2 * math.pi / omega
+        # restart the phase at a multiple of the new period: same forcing phase as the old end
+        phase = (omega_prev * tau) % (2 * math.pi) if rows["frequency"] else 0.0
+        tau0 = phase / omega
+        n = (settle_periods + measure_periods) * steps_per_period
+        out = np.empty((n + 1, 2))
+        integrate(x, v, tau0, period / steps_per_period, n, p, out)
+        tail = out[settle_periods * steps_per_period:, 0]
+        strobe = tail[::steps_per_period]
+        rows["frequency"].append(float(omega))
+        rows["amplitude"].append(0.5 * float(tail.max() - tail.min()))
+        rows["mean"].append(float(tail.mean()))
+        rows["maximum"].append(float(tail.max()))
+        rows["minimum"].append(float(tail.min()))
+        rows["gap_fraction"].append(float(np.mean(np.abs(tail) <= 1.0)))
+        rows["poincare_spread"].append(float(np.max(np.abs(np.diff(strobe)))))
+        x, v = out[-1]
+        tau = tau0 + n * period / steps_per_period
+        omega_prev = omega
+    return {k: np.array(val) for k, val in rows.items()}

@@ -1,0 +1,1 @@
+"""Static loaded tooth contact: flank compliance, local contact law, LTCA, mesh stiffness."""

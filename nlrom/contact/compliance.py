@@ -1,0 +1,117 @@
+"""Flank compliance of one FE body (2D), tabulated along the line of action.
+
+A contact load on a flank acts as a uniform pressure over an arc-length strip of half-width c
+centred on the contact point (consistent nodal forces through the flank's quadratic edges),
+in the direction of the line of action into the body. Its "displacement" is the same weighted
+mean of the nodal displacements along that direction, which makes the compliance symmetric
+(Maxwell-Betti) and mesh-independent once the strip is resolved. The hub is held
+(``fixed`` central node): the rigid rotation of the pinion is the LTCA's unknown.
+
+The loads are applied at M stations of roll distance rho (distance from the body's own
+base-circle tangent point along the line of action; involute arc length s = rho^2 / (2 r_b))
+on tooth 0, one factorisation and M solves per body and flank; the response is measured at the
+same stations on teeth -D..D. By cyclic symmetry this is the compliance of any tooth pair of
+teeth j and j + Delta; a cubic spline in (rho_load, rho_measure) interpolates between stations.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse.linalg as spla
+from scipy.interpolate import RectBivariateSpline
+
+from nlrom.fe.body_model import BodyModel
+from nlrom.geometry.gear import GearGeometry
+
+_GAUSS_T, _GAUSS_W = np.polynomial.legendre.leggauss(6)
+
+
+def load_direction(gear: GearGeometry, flank: str, roll_distance, tooth: int = 0) -> np.ndarray:
+    """Unit vector (local frame) of a contact force pressing into the flank at roll distance rho.
+
+    The involute's normal at roll angle u = rho / r_b is the tangent of the base circle at the
+    polar angle eta_b - u (drive flank; the coast flank is its mirror image y -> -y); the force
+    points into the tooth: d = (sin(eta_b - u), -cos(eta_b - u)) on the drive flank."""
+    angle = gear.base_half_angle - np.asarray(roll_distance) / gear.base_radius
+    direction = np.stack([np.sin(angle), -np.cos(angle) if flank == "drive" else np.cos(angle)], axis=-1)
+    turn = tooth * gear.angular_pitch
+    c, s = math.cos(turn), math.sin(turn)
+    return direction @ np.array([[c, s], [-s, c]])
+
+
+def strip_weights(arc_length: np.ndarray, centre: float, half_width: float) -> np.ndarray:
+    """Weights w_a = int_strip N_a ds / |strip| of the flank nodes (ordered along the flank,
+    quadratic edges (0,1,2), (2,3,4), ...) for a uniform load on [centre - c, centre + c]
+    clipped to the flank; they sum to 1."""
+    lo, hi = max(centre - half_width, arc_length[0]), min(centre + half_width, arc_length[-1])
+    weights = np.zeros(len(arc_length))
+    for e in range(0, len(arc_length) - 2, 2):
+        s0, s2 = arc_length[e], arc_length[e + 2]
+        a, b = max(lo, s0), min(hi, s2)
+        if b <= a:
+            continue
+        s = 0.5 * (a + b) + 0.5 * (b - a) * _GAUSS_T
+        t = -1.0 + 2.0 * (s - s0) / (s2 - s0)
+        shape = np.stack([0.5 * t * (t - 1.0), 1.0 - t * t, 0.5 * t * (t + 1.0)])
+        weights[e:e + 3] += shape @ (_GAUSS_W * 0.5 * (b - a))
+    return weights / weights.sum()
+
+
+@dataclass(frozen=True)
+class FlankCompliance:
+    """Compliance table of one body's drive or coast flanks (m/N, FE thickness ``thickness``).
+
+    ``table[k, i, j]``: mean normal displacement at station j of tooth ``offsets[k]`` under a
+    unit strip load at station i of tooth 0."""
+
+    body: str
+    flank: str
+    stations: np.ndarray
+    offsets: np.ndarray
+    table: np.ndarray
+    thickness: float
+    strip_half_width: float
+
+    def __post_init__(self):
+        splines = [RectBivariateSpline(self.stations, self.stations, t, kx=3, ky=3) for t in self.table]
+        object.__setattr__(self, "_splines", splines)
+
+    def __call__(self, offset: int, roll_load, roll_measure) -> np.ndarray:
+        """Interpolated compliance between teeth ``offset`` apart (0 beyond the table)."""
+        k = int(offset) - int(self.offsets[0])
+        if not 0 <= k < len(self.offsets):
+            return np.zeros(np.broadcast(roll_load, roll_measure).shape)
+        return self._splines[k].ev(roll_load, roll_measure)
+
+
+def flank_compliance(model: BodyModel, gear: GearGeometry, flank: str, roll_range: tuple[float, float],
+                     strip_half_width: float, stations: int = 48, max_offset: int = 3) -> FlankCompliance:
+    """Tabulate the compliance of ``flank`` flanks of a hub-fixed body (module docstring)."""
+    mesh, central = model.mesh, model.central
+    if mesh.dim != 2:
+        raise ValueError("the flank compliance is tabulated on 2D bodies")
+    nodes_of_tooth = mesh.node_groups[f"{flank}_flank"]
+    radius = np.hypot(*mesh.nodes[nodes_of_tooth[0]].T)
+    arc_length = (radius ** 2 - gear.base_radius ** 2) / (2.0 * gear.base_radius)
+    roll = np.linspace(roll_range[0], roll_range[1], stations)
+    weights = np.array([strip_weights(arc_length, r * r / (2 * gear.base_radius), strip_half_width) for r in roll])
+
+    def measure_vectors(tooth: int) -> np.ndarray:  # (2 n_nodes, stations), full mesh DoFs
+        direction = load_direction(gear, flank, roll, tooth)  # (stations, 2)
+        ids = nodes_of_tooth[tooth % mesh.teeth]
+        vectors = np.zeros((2 * len(mesh.nodes), stations))
+        for comp in range(2):
+            vectors[2 * ids + comp] = weights.T * direction[:, comp]
+        return vectors
+
+    loads = measure_vectors(0)
+    factor = spla.splu(central.stiffness.tocsc())
+    displacement = central.transformation @ factor.solve(central.transformation.T @ loads)
+    offsets = np.arange(-max_offset, max_offset + 1)
+    table = np.stack([measure_vectors(int(k)).T @ displacement for k in offsets])  # (offsets, meas, load)
+    table = np.transpose(table, (0, 2, 1))
+    return FlankCompliance(body=mesh.name, flank=flank, stations=roll, offsets=offsets, table=table,
+                           thickness=float(np.median(mesh.element_thickness[mesh.element_region == 2])),
+                           strip_half_width=strip_half_width)

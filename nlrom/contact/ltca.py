@@ -1,0 +1,293 @@
+"""Static loaded tooth contact analysis (LTCA) on the FE compliance of both bodies.
+
+At mesh position tau and pinion torque T, with the gear held and the pinion turned by the
+rigid approach s (along the transverse line of action, s = r_b1 theta_p: the static
+transmission error, STE), every tooth pair i in contact obeys the unilateral conditions
+
+    s - e_i = sum_j C_ij F_j + delta_c(F_i)   if F_i > 0,
+    s - e_i <= sum_j C_ij F_j                 if F_i = 0,        sum_i F_i = T / r_b1,
+
+C_ij = C^p_ij + C^g_ij, C^p and C^g the flank compliances of pinion and gear (:mod:`nlrom.contact.compliance`), delta_c
+the local Hertzian approach (:mod:`nlrom.contact.local`), e_i the initial separation from
+micro-geometry (tip relief, lead crowning; zero for perfect involutes). Forces are transverse
+(along the transverse line of action). Helical pairs are cut into thin slices across the face
+(independent slices, each the 2D body of thickness b / n with its contact point moved along
+the line of action by w tan(beta_b)); they share s. The active set is found by Newton
+iterations with pairs dropped when their load goes negative and added when they penetrate.
+
+Mesh stiffness: secant k = F / STE, tangent k_t = dF / dSTE = sum_slices 1^T (C + D)^-1 1 over
+the loaded pairs, D = diag(d delta_c / dF). Coast flanks: the same with the coast compliances,
+the gear driving the pinion backwards, STE measured from the coast-contact rigid position.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from nlrom.case import Case, NlromInputError
+from nlrom.contact.compliance import FlankCompliance, flank_compliance
+from nlrom.contact.local import local_approach, max_contact_pressure
+from nlrom.fe.body_model import body_model
+from nlrom.geometry.pair import FLANKS, PairGeometry, pair_geometry
+from nlrom.mesh import BodyMesh, body_meshes
+
+MAX_PAIRS = 4
+
+
+@dataclass(frozen=True)
+class ContactSetup:
+    """Everything the LTCA needs that does not depend on the load."""
+
+    pair: PairGeometry
+    compliance: dict  #: (body, flank) -> FlankCompliance
+    slices: np.ndarray  #: axial positions of the slice mid-planes
+    slice_width: float
+    strip_half_width: float
+    youngs_modulus: float
+    poisson_ratio: float
+    tip_relief: float
+    tip_relief_length: float
+    tip_relief_flanks: tuple[str, ...]
+    lead_crowning: float
+    build_s: float
+
+
+@dataclass(frozen=True)
+class FlankLTCA:
+    """LTCA of one flank over one mesh cycle, for several torques (SI)."""
+
+    flank: str
+    positions: np.ndarray  #: (N,) mesh positions tau in [0, 1)
+    torques: np.ndarray  #: (L,) pinion torque
+    ste: np.ndarray  #: (L, N) static transmission error along the transverse line of action
+    secant_stiffness: np.ndarray  #: (L, N) F / STE
+    tangent_stiffness: np.ndarray  #: (L, N) dF / dSTE
+    pair_loads: np.ndarray  #: (L, N, MAX_PAIRS) load of each pair in contact, by contact order
+    pair_roll: np.ndarray  #: (L, N, MAX_PAIRS) pinion roll distance xi of the pair (mid-plane)
+    max_pressure: np.ndarray  #: (L, N, MAX_PAIRS) Hertz peak pressure of each pair
+    loaded_pairs: np.ndarray  #: (L, N) number of pairs carrying load
+
+    @property
+    def total_force(self) -> np.ndarray:
+        return np.nansum(self.pair_loads, axis=2)
+
+
+def _setup(case: Case, meshes: dict[str, BodyMesh] | None = None, stations: int = 48) -> ContactSetup:
+    start = time.perf_counter()
+    pair = pair_geometry(case)
+    meshes = meshes or {k: r.body for k, r in body_meshes(case, 2).items()}
+    if any(m.dim != 2 for m in meshes.values()):
+        raise NlromInputError("[mesh] dim = 3: the LTCA runs on the 2D bodies; use dim = 2")
+    spec = case.contact
+    strip = spec.load_strip_half_width or 0.3 * pair.pinion.normal_module
+    length = pair.line_of_action_length
+    ranges = {"pinion": (pair.active_start, pair.active_end),
+              "gear": (length - pair.active_end, length - pair.active_start)}
+    compliance = {}
+    for name, gear in (("pinion", pair.pinion), ("gear", pair.gear)):
+        model = body_model(case, name, "fixed", mesh=meshes[name])
+        for flank in FLANKS:
+            compliance[name, flank] = flank_compliance(model, gear, flank, ranges[name], strip, stations)
+    slices = spec.slices or (1 if pair.pinion.helix_angle == 0 else 10)
+    face = pair.face_width
+    axial = (np.arange(slices) + 0.5) * face / slices - face / 2
+    relief_flanks = FLANKS if spec.tip_relief_flanks == "both" else (spec.tip_relief_flanks,)
+    return ContactSetup(
+        pair=pair, compliance=compliance, slices=axial, slice_width=face / slices, strip_half_width=strip,
+        youngs_modulus=case.material.youngs_modulus, poisson_ratio=case.material.poisson_ratio,
+        tip_relief=spec.tip_relief, tip_relief_length=spec.tip_relief_length or pair.pinion.normal_module,
+        tip_relief_flanks=relief_flanks, lead_crowning=spec.lead_crowning, build_s=time.perf_counter() - start)
+
+
+def contact_setup(case: Case, meshes: dict[str, BodyMesh] | None = None, stations: int = 48) -> ContactSetup:
+    """Meshes (cached), hub-fixed FE bodies and flank compliance tables of both bodies."""
+    return _setup(case, meshes, stations)
+
+
+def initial_separation(setup: ContactSetup, flank: str, roll, axial) -> np.ndarray:
+    """e_i: linear tip relief of both gears' tips over ``tip_relief_length`` along the line of
+    action (only on the flanks named in ``tip_relief_flanks``) plus parabolic lead crowning
+    C_b (2 w / b)^2."""
+    pair = setup.pair
+    roll = np.asarray(roll, dtype=float)
+    gap = setup.lead_crowning * (2 * np.asarray(axial) / pair.face_width) ** 2
+    if setup.tip_relief > 0 and flank in setup.tip_relief_flanks:
+        length = setup.tip_relief_length
+        pinion_tip = np.clip((roll - (pair.active_end - length)) / length, 0, None)
+        gear_tip = np.clip(((pair.active_start + length) - roll) / length, 0, None)
+        gap = gap + setup.tip_relief * (pinion_tip + gear_tip)
+    return gap + 0 * roll
+
+
+def _tooth_offset(a: int, b: int, teeth: int) -> int:
+    d = (b - a) % teeth
+    return d - teeth if d > teeth // 2 else d
+
+
+def _solve_unilateral(compliance, gaps, curvature, width, total, setup):
+    """Loads F >= 0 and approach s of one slice set (module docstring). ``compliance`` is the
+    block-diagonal (over slices) pair compliance; returns (F, s, tangent stiffness)."""
+    n = len(gaps)
+    active = np.ones(n, dtype=bool)
+    force = np.full(n, total / n)
+    for _ in range(4 * n + 10):
+        idx = np.flatnonzero(active)
+        f = np.maximum(force[idx], total * 1e-6)
+        s = 0.0
+        for _ in range(60):
+            approach, slope = local_approach(f / width[idx], curvature[idx], setup.strip_half_width,
+                                             setup.youngs_modulus, setup.poisson_ratio)
+            c = compliance[np.ix_(idx, idx)]
+            residual = np.append(c @ f + approach + gaps[idx] - s, f.sum() - total)
+            jac = np.zeros((len(idx) + 1, len(idx) + 1))
+            jac[:-1, :-1] = c + np.diag(slope / width[idx])
+            jac[:-1, -1] = -1.0
+            jac[-1, :-1] = 1.0
+            step = np.linalg.solve(jac, -residual)
+            df, ds = step[:-1], step[-1]
+            shrink = 1.0
+            negative = f + df <= 0
+            if np.any(negative):  # keep loads positive; a pair heading to zero is dropped below
+                shrink = min(1.0, 0.9 * np.min(f[negative] / -df[negative]))
+            f, s = f + shrink * df, s + shrink * ds
+            if np.max(np.abs(step[:-1])) < 1e-10 * total and abs(ds) < 1e-14 + 1e-10 * abs(s):
+                break
+        force = np.zeros(n)
+        force[idx] = f
+        # drop pairs whose load collapsed, add pairs that penetrate
+        weak = idx[f < 1e-6 * total]
+        free = np.flatnonzero(~active)
+        penetration = s - gaps[free] - compliance[np.ix_(free, idx)] @ f if len(free) else np.array([])
+        if len(weak) and len(idx) > 1:
+            active[weak[np.argmin(force[weak])]] = False
+            force[weak] = 0.0
+            continue
+        if len(free) and penetration.max() > 1e-12 * max(abs(s), 1e-12):
+            active[free[np.argmax(penetration)]] = True
+            force[free[np.argmax(penetration)]] = total * 1e-3
+            continue
+        tangent = np.linalg.solve(jac[:-1, :-1], np.ones(len(idx))).sum()
+        return force, s, tangent
+    raise RuntimeError("LTCA active set did not settle")
+
+
+def ltca(setup: ContactSetup, torques, positions=32, flank: str = "drive") -> FlankLTCA:
+    """LTCA of one flank at ``positions`` mesh positions (count or array of tau) and torques."""
+    if flank not in FLANKS:
+        raise NlromInputError(f"flank = {flank!r}: allowed: {', '.join(FLANKS)}")
+    tau = np.arange(positions) / positions if np.isscalar(positions) else np.asarray(positions, dtype=float)
+    torques = np.atleast_1d(np.asarray(torques, dtype=float))
+    if np.any(torques <= 0):
+        raise NlromInputError(f"--torque = {torques.tolist()}: allowed: positive values (N m)")
+    pair = setup.pair
+    cp, cg = setup.compliance["pinion", flank], setup.compliance["gear", flank]
+    length, r_b1 = pair.line_of_action_length, pair.pinion.base_radius
+    scale_p, scale_g = cp.thickness / setup.slice_width, cg.thickness / setup.slice_width
+    shape = (len(torques), len(tau))
+    out = {k: np.full(shape + (MAX_PAIRS,), np.nan) for k in ("loads", "roll", "pressure")}
+    ste, secant, tangent = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    loaded = np.zeros(shape, dtype=int)
+    for z, position in enumerate(tau):
+        points = pair.contact_points(position, flank, setup.slices)
+        xi = np.array([p.line_of_action_distance for p in points])
+        tooth = np.array([p.pinion_tooth for p in points])
+        gear_tooth = np.array([p.gear_tooth for p in points])
+        axial = np.array([p.axial_position for p in points])
+        n = len(points)
+        compliance = np.zeros((n, n))
+        for i in range(n):
+            same_slice = axial == axial[i]
+            for j in np.flatnonzero(same_slice):
+                compliance[i, j] = (scale_p * cp(_tooth_offset(tooth[j], tooth[i], pair.pinion.teeth), xi[j], xi[i])
+                                    + scale_g * cg(_tooth_offset(gear_tooth[j], gear_tooth[i], pair.gear.teeth),
+                                                   length - xi[j], length - xi[i]))
+        compliance = 0.5 * (compliance + compliance.T)
+        curvature = xi * (length - xi) / length  # R* = rho1 rho2 / (rho1 + rho2)
+        gaps = initial_separation(setup, flank, xi, axial)
+        width = np.full(n, setup.slice_width)
+        mid_xi = {t: x for t, x in zip(tooth, xi - axial * math.tan(pair.pinion.base_helix_angle) *
+                                      np.sign(pair.pinion.helix_angle or 1.0))}
+        order = sorted(set(tooth.tolist()), key=lambda t: mid_xi[t])
+        for l, torque in enumerate(torques):
+            force, approach, k_t = _solve_unilateral(compliance, gaps, curvature, width, torque / r_b1, setup)
+            ste[l, z], tangent[l, z] = approach, k_t
+            secant[l, z] = (torque / r_b1) / approach
+            pressure = max_contact_pressure(force / width, curvature, setup.youngs_modulus, setup.poisson_ratio)
+            for k, t in enumerate(order[:MAX_PAIRS]):
+                on_tooth = tooth == t
+                out["loads"][l, z, k] = force[on_tooth].sum()
+                out["roll"][l, z, k] = mid_xi[t]
+                out["pressure"][l, z, k] = pressure[on_tooth].max()
+            loaded[l, z] = sum(force[tooth == t].sum() > 0 for t in order)
+    return FlankLTCA(flank=flank, positions=tau, torques=torques, ste=ste, secant_stiffness=secant,
+                     tangent_stiffness=tangent, pair_loads=out["loads"], pair_roll=out["roll"],
+                     max_pressure=out["pressure"], loaded_pairs=loaded)
+
+
+def harmonics(curve: np.ndarray, count: int = 20) -> tuple[np.ndarray, np.ndarray]:
+    """Amplitudes A_h and sine phases phi_h of a curve sampled at N equal steps of one mesh
+    cycle, curve(tau) = mean + sum_h A_h sin(2 pi h tau + phi_h) (the form of seed 000's k1, k2);
+    harmonics up to min(count, N // 2)."""
+    values = np.asarray(curve, dtype=float)
+    spectrum = np.fft.rfft(values) / len(values)
+    h = np.arange(1, min(count, len(values) // 2) + 1)
+    amplitude = 2 * np.abs(spectrum[h])
+    phase = np.angle(spectrum[h]) + math.pi / 2
+    return amplitude, (phase + math.pi) % (2 * math.pi) - math.pi
+
+
+@dataclass(frozen=True)
+class MeshStiffnessStudy:
+    """Drive and coast LTCA of one case (``nlrom stiffness`` prints :meth:`summary`)."""
+
+    drive: FlankLTCA
+    coast: FlankLTCA
+    iso6336_mesh_stiffness: float  #: ISO 6336-1 method B c_gamma_alpha b, transverse, N/m
+    setup_s: float
+    solve_s: float
+
+    def summary(self, harmonic_count: int = 20) -> list[dict]:
+        out = []
+        for l, torque in enumerate(self.drive.torques):
+            entry = {"torque_Nm": float(torque)}
+            for result in (self.drive, self.coast):
+                k, ste = result.secant_stiffness[l], result.ste[l]
+                amplitude, phase = harmonics(k, harmonic_count)
+                ste_amplitude, _ = harmonics(ste, harmonic_count)
+                entry[result.flank] = {
+                    "mean_N_per_m": float(k.mean()), "peak_to_peak_N_per_m": float(np.ptp(k)),
+                    "ste_mean_um": float(ste.mean() * 1e6), "ste_peak_to_peak_um": float(np.ptp(ste) * 1e6),
+                    "harmonics_N_per_m": amplitude.tolist(), "phases_deg": np.degrees(phase).tolist(),
+                    "ste_harmonics_um": (ste_amplitude * 1e6).tolist(),
+                    "tangent_mean_N_per_m": float(result.tangent_stiffness[l].mean()),
+                    "pairs_in_contact": [int(result.loaded_pairs[l].min()), int(result.loaded_pairs[l].max())],
+                    "max_pressure_MPa": float(np.nanmax(result.max_pressure[l]) / 1e6)}
+            entry["iso6336_mesh_stiffness_N_per_m"] = self.iso6336_mesh_stiffness
+            entry["positions"] = len(self.drive.positions)
+            entry["setup_s"], entry["solve_s"] = self.setup_s, self.solve_s
+            out.append(entry)
+        return out
+
+
+def mesh_stiffness_study(case: Case, torques=None, positions: int | None = None,
+                         setup: ContactSetup | None = None) -> MeshStiffnessStudy:
+    """LTCA of drive and coast flanks at the case's torques and positions (or those given)."""
+    from nlrom.lumped.stiffness import iso6336_mesh_stiffness
+
+    torques = list(torques or case.contact.torques or case.manoeuvre.torques)
+    if not torques:
+        raise NlromInputError(f"{case.path}: [contact] torques_Nm: missing; give torques in the case or --torque")
+    if any(t <= 0 for t in torques):
+        raise NlromInputError(f"--torque = {torques}: allowed: positive values (N m)")
+    positions = positions or case.rom.positions_per_mesh
+    if positions < 2:
+        raise NlromInputError(f"--positions = {positions}: allowed: at least 2")
+    setup = setup or contact_setup(case)
+    start = time.perf_counter()
+    drive, coast = (ltca(setup, torques, positions, flank) for flank in FLANKS)
+    iso = iso6336_mesh_stiffness(case, setup.pair)["transverse_N_per_m"]
+    return MeshStiffnessStudy(drive=drive, coast=coast, iso6336_mesh_stiffness=iso, setup_s=setup.build_s,
+                              solve_s=time.perf_counter() - start)

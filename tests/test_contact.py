@@ -1,0 +1,179 @@
+"""Loaded tooth contact analysis: compliance, local law, LTCA physics, stiffness, CLI."""
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from nlrom.case import load_case, parse_case
+from nlrom.cli import main
+from nlrom.contact.local import local_approach
+from nlrom.contact.ltca import contact_setup, harmonics, ltca, mesh_stiffness_study
+from nlrom.geometry import pair_geometry
+
+from conftest import CASES
+
+DEMO = (CASES / "demo.toml").read_text()
+
+
+def variant(**contact):
+    """The demo case with extra [contact] keys."""
+    lines = "".join(f"{k} = {v!r}\n".replace("'", '"') for k, v in contact.items())
+    return parse_case(DEMO.replace("[contact]\n", "[contact]\n" + lines), "demo_variant.toml")
+
+
+@pytest.fixture(scope="module")
+def demo_setup():
+    return contact_setup(load_case(CASES / "demo.toml"))
+
+
+@pytest.fixture(scope="module")
+def hcr_setup(hcr_case):
+    return contact_setup(hcr_case)
+
+
+def test_compliance_tables_obey_maxwell_betti(demo_setup):
+    for table in demo_setup.compliance.values():
+        t = table.table
+        scale = np.abs(t).max()
+        centre = len(table.offsets) // 2
+        assert np.abs(t[centre] - t[centre].T).max() < 1e-12 * scale  # same tooth: symmetric
+        for k in range(1, centre + 1):  # tooth +k under a load on tooth 0 == tooth 0 under tooth -k
+            assert np.abs(t[centre + k] - t[centre - k].T).max() < 1e-12 * scale
+        assert np.all(t[centre].diagonal() > 0)
+
+
+def test_local_approach_slope_matches_finite_difference():
+    q = np.array([1e3, 5e4, 3e5])  # N/m
+    args = (6e-3, 0.9e-3, 207e9, 0.3)
+    approach, slope = local_approach(q, *args)
+    h = 1e-6 * q
+    fd = (local_approach(q + h, *args)[0] - local_approach(q - h, *args)[0]) / (2 * h)
+    assert np.allclose(slope, fd, rtol=1e-6)
+    assert local_approach(np.array([0.0]), *args)[0][0] == 0.0
+    assert np.all(np.diff(approach / q) < 0)  # compliance falls with load: Hertzian stiffening
+
+
+def test_result_is_independent_of_the_load_strip_width():
+    """The FE strip load plus the half-space correction must not depend on the strip width c."""
+    means = []
+    for strip in (0.6, 1.5):
+        setup = contact_setup(variant(load_strip_half_width_mm=strip))
+        means.append(ltca(setup, [60.0], 16).secant_stiffness.mean())
+    assert means[0] == pytest.approx(means[1], rel=5e-3)
+
+
+def test_standard_spur_mean_stiffness_near_iso_6336():
+    """x = 0, alpha = 20 deg, solid blanks on stiff shafts (bore 0.6 root diameter, where ISO's
+    solid-disc assumption holds): FE mean mesh stiffness within 20 % of c_gamma_alpha b."""
+    text = DEMO.replace("web_thickness_mm = 6.0", "web_thickness_mm = 10.0").replace(
+        "web_thickness_mm = 4.0", "web_thickness_mm = 10.0")
+    text = text.replace("bore_diameter_mm = 16.0\nhub_diameter_mm = 26.0", "bore_diameter_mm = 30.0\nhub_diameter_mm = 32.0")
+    text = text.replace("bore_diameter_mm = 20.0\nhub_diameter_mm = 32.0", "bore_diameter_mm = 50.0\nhub_diameter_mm = 54.0")
+    text = text.replace('name = "demo"', 'name = "demo_solid"')
+    study = mesh_stiffness_study(parse_case(text), [60.0], 32)
+    mean = study.drive.secant_stiffness.mean()
+    assert mean == pytest.approx(study.iso6336_mesh_stiffness, rel=0.2)
+
+
+def test_hcr_load_balance_no_tension_and_pairs_follow_contact_ratio(hcr_setup):
+    result = ltca(hcr_setup, [15.0, 50.0, 100.0], 64, "drive")
+    transmitted = result.torques[:, None] / hcr_setup.pair.pinion.base_radius
+    assert np.allclose(result.total_force, transmitted, rtol=1e-10)
+    loads = result.pair_loads[np.isfinite(result.pair_loads)]
+    assert loads.min() >= 0
+    assert result.loaded_pairs.min() == 2 and result.loaded_pairs.max() == 3
+    # share of the positions with three pairs = eps_alpha - 2 (to one position of 64)
+    three = (result.loaded_pairs[0] == 3).mean()
+    assert three == pytest.approx(hcr_setup.pair.transverse_contact_ratio - 2, abs=1 / 64 + 1e-9)
+    assert np.all(result.ste > 0)
+
+
+def test_tangent_stiffness_is_the_derivative_of_force_by_ste(demo_setup):
+    torque, h = 60.0, 1e-4
+    lo, mid, hi = (ltca(demo_setup, [torque * f], 8) for f in (1 - h, 1.0, 1 + h))
+    r_b = demo_setup.pair.pinion.base_radius
+    fd = (2 * h * torque / r_b) / (hi.ste - lo.ste)
+    assert np.allclose(mid.tangent_stiffness, fd, rtol=1e-5)
+    assert np.all(mid.tangent_stiffness > mid.secant_stiffness)  # Hertzian stiffening with load
+
+
+def test_coast_equals_drive_at_the_phase_the_geometry_predicts(demo_setup):
+    """Symmetric teeth: coast pairs at tau sit where drive pairs sit at tau0 - tau, with
+    tau0 = 2 (r_b1 (eta_b1 + alpha_w) - xi_A) / p_bt (mirror image of the drive kinematics)."""
+    p = demo_setup.pair
+    tau = np.arange(16) / 16
+    tau0 = 2 * (p.pinion.base_radius * (p.pinion.base_half_angle + p.working_pressure_angle) - p.active_start) / p.base_pitch
+    coast = ltca(demo_setup, [60.0], tau, "coast")
+    drive = ltca(demo_setup, [60.0], (tau0 - tau) % 1.0, "drive")
+    assert np.array_equal(coast.loaded_pairs, drive.loaded_pairs)
+    assert np.abs(coast.secant_stiffness / drive.secant_stiffness - 1).max() < 1e-3  # unstructured meshes
+    unshifted = ltca(demo_setup, [60.0], tau, "drive")
+    assert np.abs(coast.secant_stiffness / unshifted.secant_stiffness - 1).max() > 1e-2
+
+
+def test_tip_relief_on_the_drive_flanks_only_makes_the_flanks_differ():
+    setup = contact_setup(variant(tip_relief_um=15.0, tip_relief_flanks="drive"))
+    drive, coast = (ltca(setup, [60.0], 32, f) for f in ("drive", "coast"))
+    plain = ltca(contact_setup(load_case(CASES / "demo.toml")), [60.0], 32, "coast")
+    assert np.allclose(coast.ste, plain.ste, rtol=1e-9)  # coast flanks untouched
+    assert drive.ste.mean() > 1.05 * coast.ste.mean()  # relief opens the tip contacts
+    assert drive.loaded_pairs.min() == 1
+
+
+def test_ste_converges_under_mesh_refinement():
+    text = DEMO.replace("flank_element_size_mm = 1.0", "flank_element_size_mm = 0.5").replace(
+        "body_element_size_mm = 4.0", "body_element_size_mm = 2.0").replace('name = "demo"', 'name = "demo_fine"')
+    coarse = ltca(contact_setup(load_case(CASES / "demo.toml")), [60.0], 16)
+    fine = ltca(contact_setup(parse_case(text)), [60.0], 16)
+    assert fine.ste.mean() == pytest.approx(coarse.ste.mean(), rel=0.02)
+    assert abs(fine.ste.mean() / coarse.ste.mean() - 1) < 5e-3  # what it achieves
+
+
+@pytest.mark.slow
+def test_hcr_ste_converges_under_mesh_refinement(hcr_case, hcr_setup):
+    fine_mesh = dataclasses.replace(hcr_case.mesh, flank_element_size=hcr_case.mesh.flank_element_size / 2,
+                                    body_element_size=hcr_case.mesh.body_element_size / 2)
+    fine = dataclasses.replace(hcr_case, name="hcr_spur_fine", mesh=fine_mesh)
+    coarse_ste = ltca(hcr_setup, [50.0], 32).ste.mean()
+    fine_ste = ltca(contact_setup(fine), [50.0], 32).ste.mean()
+    assert fine_ste == pytest.approx(coarse_ste, rel=0.02)
+
+
+def test_helical_slices_carry_the_load_and_smooth_the_stiffness():
+    case = load_case(CASES / "brake_helical.toml")
+    study = mesh_stiffness_study(case, [110.0], 16)
+    drive = study.drive
+    assert np.allclose(drive.total_force, 110.0 / pair_geometry(case).pinion.base_radius, rtol=1e-9)
+    spur = dataclasses.replace(case, contact=dataclasses.replace(case.contact, slices=1))
+    spur_drive = mesh_stiffness_study(spur, [110.0], 16).drive
+    relative = lambda r: np.ptp(r.secant_stiffness) / r.secant_stiffness.mean()
+    assert relative(drive) < 0.5 * relative(spur_drive)  # the overlap ratio smooths the mesh
+
+
+def test_harmonics_recover_a_known_curve():
+    tau = np.arange(64) / 64
+    curve = 5.0 + 2.0 * np.sin(2 * math.pi * tau + 0.3) + 0.5 * np.sin(2 * math.pi * 3 * tau - 1.1)
+    amplitude, phase = harmonics(curve, 5)
+    assert amplitude == pytest.approx([2.0, 0.0, 0.5, 0.0, 0.0], abs=1e-12)
+    assert phase[0] == pytest.approx(0.3, abs=1e-12) and phase[2] == pytest.approx(-1.1, abs=1e-12)
+
+
+def test_stiffness_cli_json_and_png(tmp_path, capsys):
+    argv = ["stiffness", str(CASES / "demo.toml"), "--torque", "20", "60", "--positions", "16", "--json",
+            "--png", str(tmp_path)]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [e["torque_Nm"] for e in out] == [20.0, 60.0]
+    for entry in out:
+        for flank in ("drive", "coast"):
+            assert {"mean_N_per_m", "peak_to_peak_N_per_m", "ste_mean_um", "ste_peak_to_peak_um",
+                    "harmonics_N_per_m"} <= set(entry[flank])
+        assert entry["iso6336_mesh_stiffness_N_per_m"] > 0
+    assert len(list(tmp_path.glob("*.png"))) == 3
+
+
+def test_stiffness_cli_bad_input(capsys, tmp_path):
+    assert main(["stiffness", str(CASES / "demo.toml"), "--torque", "-5"]) == 2
+    assert "--torque" in capsys.readouterr().err
