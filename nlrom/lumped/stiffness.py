@@ -228,3 +228,37 @@ def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, Mesh
         return pem_stiffness(case, pair)
     raise NlromInputError(f"{where} stiffness_source = {source!r}: not available in the lumped models yet; "
                           f"allowed: one of {', '.join(repr(s) for s in IMPLEMENTED_SOURCES)}")
+
+
+def coast_phase_offset(pair) -> float:
+    """delta such that the back-side (coast) contact pattern at mesh phase phi is the drive
+    pattern at delta - phi (rad).
+
+    The drive pairs sit at xi_A + (tau + n) p_bt on the drive line of action; the coast pairs,
+    on the mirror line, move the other way (xi decreases as the pinion turns on), starting from
+    xi_c0 at tau = 0 (:meth:`PairGeometry.contact_points` with ``flank='coast'``). With
+    symmetric teeth a pair's compliance depends on xi only, so the coast pattern at tau is the
+    drive pattern at u = (xi_c0 - xi_A) / p_bt - tau, i.e. delta = 2 pi frac((xi_c0 - xi_A) / p_bt)."""
+    points = pair.contact_points(0.0, "coast")
+    if not points:
+        raise NlromInputError("no coast-flank contact at mesh position 0: cannot place the back-side stiffness")
+    u = (points[0].line_of_action_distance - pair.active_start) / pair.base_pitch
+    return 2 * math.pi * (u % 1.0)
+
+
+def reversed_and_shifted(drive: MeshStiffness, delta: float, source: str) -> MeshStiffness:
+    """k2(phi) = k1(delta - phi): A'_n = A_n cos(n delta) + B_n sin(n delta),
+    B'_n = A_n sin(n delta) - B_n cos(n delta)."""
+    n = np.arange(1, drive.harmonics + 1)
+    a, b = np.asarray(drive.cos_coefficients), np.asarray(drive.sin_coefficients)
+    c, s = np.cos(n * delta), np.sin(n * delta)
+    return MeshStiffness(drive.mean, tuple(a * c + b * s), tuple(a * s - b * c), source)
+
+
+def coast_geometry_back_side(drive: MeshStiffness, pair) -> MeshStiffness:
+    """Model A back side of symmetric teeth: the drive-side shape run backwards and placed by
+    the coast-flank geometry (:func:`coast_phase_offset`). Same mean and harmonic magnitudes
+    as k1, different phases: the distinct k2(t) of seed 000 for gears without flank-specific
+    micro-geometry."""
+    delta = coast_phase_offset(pair)
+    return reversed_and_shifted(drive, delta, drive.source + f" back side reversed, offset {math.degrees(delta):.1f} deg")

@@ -28,3 +28,46 @@ def stiffness_summary(case: Case, samples: int = 2048) -> dict:
 
         out["iso6336_normal_N_per_m"] = iso6336_mesh_stiffness(case)["normal_N_per_m"]
     return out
+
+
+def backlash_study(case: Case, half_backlash_um=(4.0, 8.0, 10.0, 12.0), mesh_mode_rpm: float | None = 7500.0,
+                   torque: float | None = None) -> dict:
+    """Seed 000 backlash study: run-ups for each half backlash b, Model A (k2 = the drive shape
+    run backwards and placed by the coast geometry, :func:`coast_geometry_back_side`) and
+    Model B (k2 = k1).
+
+    Seed 000 places its dominant torsional mode at 7500 rpm but gives no masses; with
+    ``mesh_mode_rpm`` all masses and inertias are scaled by one factor s so that the highest
+    (mesh) mode falls there (all frequencies scale by 1/sqrt(s); the mesh damping ratio is
+    kept). ``None`` keeps the case's masses."""
+    from nlrom.geometry import pair_geometry
+    from nlrom.lumped.model import helical_pair_model
+    from nlrom.lumped.runup import run_up
+    from nlrom.lumped.stiffness import coast_geometry_back_side
+
+    pair = pair_geometry(case)
+    drive, _ = mesh_stiffness_from_case(case, pair)
+    back = coast_geometry_back_side(drive, pair)
+    base = helical_pair_model(case, torque=torque, drive=drive, back=drive, pair=pair)
+    scale = 1.0
+    if mesh_mode_rpm is not None:
+        target = case.pinion.teeth * mesh_mode_rpm / 60.0
+        scale = (float(base.natural_frequencies().max()) / target) ** 2
+    out = {"half_backlash_um": list(half_backlash_um), "mass_scale": scale, "models": {}}
+    for label, k2 in (("A", back), ("B", drive)):
+        rows = []
+        for b in half_backlash_um:
+            m = base.with_changes(half_backlash=b * 1e-6, back_stiffness=k2,
+                                  pinion_mass=base.pinion_mass * scale, gear_mass=base.gear_mass * scale,
+                                  pinion_inertia=base.pinion_inertia * scale, gear_inertia=base.gear_inertia * scale)
+            s = run_up(case, model=m).summary()
+            rows.append({k: s[k] for k in ("peak_speed_rpm", "band_rpm", "peak_amplitude",
+                                            "peak_acceleration_rms_m_s2", "contact_loss_events",
+                                            "back_contact_records")})
+        out["models"][label] = rows
+    out["mesh_mode_rpm"] = float(base.with_changes(
+        pinion_mass=base.pinion_mass * scale, gear_mass=base.gear_mass * scale,
+        pinion_inertia=base.pinion_inertia * scale, gear_inertia=base.gear_inertia * scale).natural_frequencies().max()
+        * 60.0 / case.pinion.teeth)
+    out["back_side_source"] = back.source
+    return out
