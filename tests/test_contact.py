@@ -99,9 +99,12 @@ def test_tangent_stiffness_is_the_derivative_of_force_by_ste(demo_setup):
     assert np.all(mid.tangent_stiffness > mid.secant_stiffness)  # Hertzian stiffening with load
 
 
-def test_coast_equals_drive_at_the_phase_the_geometry_predicts(demo_setup):
+@pytest.mark.parametrize("case_file", ["demo.toml", "brake_helical.toml"])
+def test_coast_equals_drive_at_the_phase_the_geometry_predicts(case_file):
     """Symmetric teeth: coast pairs at tau sit where drive pairs sit at tau0 - tau, with
-    tau0 = 2 (r_b1 (eta_b1 + alpha_w) - xi_A) / p_bt (mirror image of the drive kinematics)."""
+    tau0 = 2 (r_b1 (eta_b1 + alpha_w) - xi_A) / p_bt (mirror image of the drive kinematics;
+    helical slices map w -> -w)."""
+    demo_setup = contact_setup(load_case(CASES / case_file))
     p = demo_setup.pair
     tau = np.arange(16) / 16
     tau0 = 2 * (p.pinion.base_radius * (p.pinion.base_half_angle + p.working_pressure_angle) - p.active_start) / p.base_pitch

@@ -165,3 +165,20 @@ def test_profile_area_matches_polar_integration(hcr_pair):
     rf = np.hypot(*prof.fillet.T)
     fillet_part = np.trapezoid(2 * np.arctan2(prof.fillet[:, 1], prof.fillet[:, 0]) * rf, rf)
     assert area == pytest.approx(flank_part + fillet_part, rel=1e-6)
+
+
+@pytest.mark.parametrize("flank", ["drive", "coast"])
+def test_helical_contact_points_lie_on_both_flanks_across_the_face(flank):
+    """Slices across the face put pairs at negative indices n; each point must still lie on the
+    pinion and gear teeth reported (the gear tooth follows the unwrapped pair index)."""
+    pair = pair_geometry(load_case(CASES / "brake_helical.toml"))
+    w = np.linspace(-pair.face_width / 2, pair.face_width / 2, 9)
+    for position in (0.1, 0.6):
+        phi_p = pair.pinion_angle(position)
+        for cp in pair.contact_points(position, flank, w):
+            twist_p = float(pair.pinion.twist_angle(cp.axial_position))
+            twist_g = float(pair.gear.twist_angle(cp.axial_position))
+            assert _pinion_flank_distance(pair, cp.point, cp.pinion_tooth, phi_p + twist_p, flank) < 1e-12
+            # the gear section at w is turned by its own twist (opposite hand): phi_g - twist_g
+            phi_g = pair.gear_angle(phi_p, flank) - twist_g
+            assert _gear_flank_distance(pair, cp.point, cp.gear_tooth, phi_g, flank) < 1e-12

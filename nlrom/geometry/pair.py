@@ -120,8 +120,10 @@ class PairGeometry:
             j_hi = math.floor((self.active_end - base) / self.base_pitch + 1e-12)
             for n in range(j_lo, j_hi + 1):
                 xi = base + n * self.base_pitch
-                pinion_tooth = (sign * n) % p.teeth if flank == "drive" else (-n) % p.teeth
-                gear_tooth = (-pinion_tooth if flank == "drive" else 1 - pinion_tooth) % g.teeth
+                # pair n: pinion tooth sign n; its mate is gear tooth -n (drive) or 1 + n (coast),
+                # both taken modulo their own tooth counts from the unwrapped n
+                pinion_tooth = int(sign * n) % p.teeth
+                gear_tooth = (-n if flank == "drive" else 1 + n) % g.teeth
                 points.append(self._contact_point(flank, int(pinion_tooth), int(gear_tooth), w, xi))
         return points
 
