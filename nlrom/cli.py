@@ -116,6 +116,27 @@ def cmd_stiffness(args) -> int:
     return 0
 
 
+def cmd_reduce(args) -> int:
+    from nlrom.reduction.rom import reduced_model, rom_path
+
+    case = load_case(args.case)
+    progress = None if args.json else (lambda message: print(f"  {message}", file=sys.stderr))
+    rom, cached = reduced_model(case, args.positions, args.mesh_dir, progress)
+    summary = rom.summary() | {"cached": cached, "file": str(rom_path(case, len(rom.positions), args.mesh_dir))}
+    if args.json:
+        _print_json(summary)
+        return 0
+    acc = summary["accuracy"]
+    print(f"{case.name}: ROM at {summary['positions']} positions, DoFs pinion {rom.pinion.size}, gear "
+          f"{rom.gear.size}, coupled {rom.coupled_dofs}; built in {rom.build_s:.1f} s{' (cached)' if cached else ''}")
+    for body in ("pinion", "gear"):
+        print(f"  {body:6s}: first {10} flexible modes vs full FE at every position: max frequency error "
+              f"{acc[body]['max_freq_error_pct']:.2e} %, min MAC {acc[body]['min_mac']:.6f}")
+    print("  coupled modes [Hz]: " + ", ".join(f"{f:.1f}" for f in summary["coupled_modes_Hz"]))
+    print(f"  {summary['file']}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     """Until the dynamics exist: geometry, meshes and the modes of both demo bodies (PNGs)."""
     demo = Path(__file__).resolve().parents[1] / "cases" / "demo.toml"
@@ -172,6 +193,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--png", metavar="DIR", help="write the figures into DIR")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_stiffness)
+
+    p = verbs.add_parser("reduce", help="Craig-Bampton NL-ROM of the pair at N mesh positions")
+    p.add_argument("case")
+    p.add_argument("--positions", type=int, default=None, help="mesh positions per cycle (default [rom])")
+    p.add_argument("--mesh-dir", default="meshes")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_reduce)
 
     p = verbs.add_parser("demo", help="run the main job on the embedded demo case")
     p.add_argument("--mesh-dir", default="meshes")

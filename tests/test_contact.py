@@ -79,8 +79,10 @@ def test_standard_spur_mean_stiffness_near_iso_6336():
 
 def test_hcr_load_balance_no_tension_and_pairs_follow_contact_ratio(hcr_setup):
     result = ltca(hcr_setup, [15.0, 50.0, 100.0], 64, "drive")
+    arm = hcr_setup.compliance["pinion", "drive"].arm(result.pair_roll)
+    assert np.allclose(np.nansum(arm * result.pair_loads, axis=2), result.torques[:, None], rtol=1e-10)
     transmitted = result.torques[:, None] / hcr_setup.pair.pinion.base_radius
-    assert np.allclose(result.total_force, transmitted, rtol=1e-10)
+    assert np.allclose(result.total_force, transmitted, rtol=0.02)  # lever arms ~ r_b1
     loads = result.pair_loads[np.isfinite(result.pair_loads)]
     assert loads.min() >= 0
     assert result.loaded_pairs.min() == 2 and result.loaded_pairs.max() == 3
@@ -148,7 +150,7 @@ def test_helical_slices_carry_the_load_and_smooth_the_stiffness():
     case = load_case(CASES / "brake_helical.toml")
     study = mesh_stiffness_study(case, [110.0], 16)
     drive = study.drive
-    assert np.allclose(drive.total_force, 110.0 / pair_geometry(case).pinion.base_radius, rtol=1e-9)
+    assert np.allclose(drive.total_force, 110.0 / pair_geometry(case).pinion.base_radius, rtol=0.02)
     spur = dataclasses.replace(case, contact=dataclasses.replace(case.contact, slices=1))
     spur_drive = mesh_stiffness_study(spur, [110.0], 16).drive
     relative = lambda r: np.ptp(r.secant_stiffness) / r.secant_stiffness.mean()

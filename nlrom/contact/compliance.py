@@ -59,6 +59,22 @@ def strip_weights(arc_length: np.ndarray, centre: float, half_width: float) -> n
     return weights / weights.sum()
 
 
+def contact_weight_vectors(mesh, gear: GearGeometry, flank: str, roll, tooth: int,
+                           strip_half_width: float) -> np.ndarray:
+    """(2 n_nodes, len(roll)) full-mesh vectors w: the nodal forces of a unit contact load at
+    each roll distance on ``tooth``'s ``flank`` flank, and the weights of its displacement."""
+    roll = np.atleast_1d(np.asarray(roll, dtype=float))
+    ids = mesh.node_groups[f"{flank}_flank"][tooth % mesh.teeth]
+    radius = np.hypot(*mesh.nodes[mesh.node_groups[f"{flank}_flank"][0]].T)
+    arc_length = (radius ** 2 - gear.base_radius ** 2) / (2.0 * gear.base_radius)
+    weights = np.array([strip_weights(arc_length, r * r / (2 * gear.base_radius), strip_half_width) for r in roll])
+    direction = load_direction(gear, flank, roll, tooth)
+    vectors = np.zeros((2 * len(mesh.nodes), len(roll)))
+    for comp in range(2):
+        vectors[2 * ids + comp] = weights.T * direction[:, comp]
+    return vectors
+
+
 @dataclass(frozen=True)
 class FlankCompliance:
     """Compliance table of one body's drive or coast flanks (m/N, FE thickness ``thickness``).
@@ -71,12 +87,19 @@ class FlankCompliance:
     stations: np.ndarray
     offsets: np.ndarray
     table: np.ndarray
+    moment_arm: np.ndarray  #: (stations,) a = |w^T r|, the load's lever arm about the axis (~ r_b)
     thickness: float
     strip_half_width: float
 
     def __post_init__(self):
         splines = [RectBivariateSpline(self.stations, self.stations, t, kx=3, ky=3) for t in self.table]
         object.__setattr__(self, "_splines", splines)
+
+    def arm(self, roll) -> np.ndarray:
+        """Lever arm of a contact load at roll distance rho: the normal displacement of the
+        loaded strip under a unit rigid rotation (r_b exactly for a point load on the
+        involute; the strip clipped at a flank end moves its centroid)."""
+        return np.interp(roll, self.stations, self.moment_arm)
 
     def __call__(self, offset: int, roll_load, roll_measure) -> np.ndarray:
         """Interpolated compliance between teeth ``offset`` apart (0 beyond the table)."""
@@ -92,19 +115,10 @@ def flank_compliance(model: BodyModel, gear: GearGeometry, flank: str, roll_rang
     mesh, central = model.mesh, model.central
     if mesh.dim != 2:
         raise ValueError("the flank compliance is tabulated on 2D bodies")
-    nodes_of_tooth = mesh.node_groups[f"{flank}_flank"]
-    radius = np.hypot(*mesh.nodes[nodes_of_tooth[0]].T)
-    arc_length = (radius ** 2 - gear.base_radius ** 2) / (2.0 * gear.base_radius)
     roll = np.linspace(roll_range[0], roll_range[1], stations)
-    weights = np.array([strip_weights(arc_length, r * r / (2 * gear.base_radius), strip_half_width) for r in roll])
 
-    def measure_vectors(tooth: int) -> np.ndarray:  # (2 n_nodes, stations), full mesh DoFs
-        direction = load_direction(gear, flank, roll, tooth)  # (stations, 2)
-        ids = nodes_of_tooth[tooth % mesh.teeth]
-        vectors = np.zeros((2 * len(mesh.nodes), stations))
-        for comp in range(2):
-            vectors[2 * ids + comp] = weights.T * direction[:, comp]
-        return vectors
+    def measure_vectors(tooth: int) -> np.ndarray:
+        return contact_weight_vectors(mesh, gear, flank, roll, tooth, strip_half_width)
 
     loads = measure_vectors(0)
     factor = spla.splu(central.stiffness.tocsc())
@@ -112,6 +126,8 @@ def flank_compliance(model: BodyModel, gear: GearGeometry, flank: str, roll_rang
     offsets = np.arange(-max_offset, max_offset + 1)
     table = np.stack([measure_vectors(int(k)).T @ displacement for k in offsets])  # (offsets, meas, load)
     table = np.transpose(table, (0, 2, 1))
-    return FlankCompliance(body=mesh.name, flank=flank, stations=roll, offsets=offsets, table=table,
+    rotation = np.column_stack([-mesh.nodes[:, 1], mesh.nodes[:, 0]]).ravel()
+    arm = np.abs(loads.T @ rotation)
+    return FlankCompliance(body=mesh.name, flank=flank, stations=roll, offsets=offsets, table=table, moment_arm=arm,
                            thickness=float(np.median(mesh.element_thickness[mesh.element_region == 2])),
                            strip_half_width=strip_half_width)

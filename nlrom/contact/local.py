@@ -25,8 +25,23 @@ Derived here for nlrom; the same logarithmic form as the Weber-Banaschek and Lun
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
+
+
+@dataclass(frozen=True)
+class LocalLaw:
+    """The settings of the local law: strip half-width c and the (common) material."""
+
+    strip_half_width: float
+    youngs_modulus: float
+    poisson_ratio: float
+
+    def approach(self, load_per_width, reduced_radius):
+        """delta_c(q) and d delta_c / dq (:func:`local_approach`)."""
+        return local_approach(load_per_width, reduced_radius, self.strip_half_width, self.youngs_modulus,
+                              self.poisson_ratio)
 
 
 def hertz_half_width(load_per_width, reduced_radius, contact_modulus):

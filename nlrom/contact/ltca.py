@@ -4,19 +4,21 @@ At mesh position tau and pinion torque T, with the gear held and the pinion turn
 rigid approach s (along the transverse line of action, s = r_b1 theta_p: the static
 transmission error, STE), every tooth pair i in contact obeys the unilateral conditions
 
-    s - e_i = sum_j C_ij F_j + delta_c(F_i)   if F_i > 0,
-    s - e_i <= sum_j C_ij F_j                 if F_i = 0,        sum_i F_i = T / r_b1,
+    a_i theta - e_i = sum_j C_ij F_j + delta_c(F_i)   if F_i > 0,
+    a_i theta - e_i <= sum_j C_ij F_j                 if F_i = 0,     sum_i a_i F_i = T,
 
 C_ij = C^p_ij + C^g_ij, C^p and C^g the flank compliances of pinion and gear (:mod:`nlrom.contact.compliance`), delta_c
 the local Hertzian approach (:mod:`nlrom.contact.local`), e_i the initial separation from
-micro-geometry (tip relief, lead crowning; zero for perfect involutes). Forces are transverse
+micro-geometry (tip relief, lead crowning; zero for perfect involutes), a_i the load's lever
+arm about the pinion axis (r_b1 for a point load on the involute; the strip-weighted value, see
+``FlankCompliance.arm``), STE = r_b1 theta. Forces are transverse
 (along the transverse line of action). Helical pairs are cut into thin slices across the face
 (independent slices, each the 2D body of thickness b / n with its contact point moved along
 the line of action by w tan(beta_b)); they share s. The active set is found by Newton
 iterations with pairs dropped when their load goes negative and added when they penetrate.
 
-Mesh stiffness: secant k = F / STE, tangent k_t = dF / dSTE = sum_slices 1^T (C + D)^-1 1 over
-the loaded pairs, D = diag(d delta_c / dF). Coast flanks: the same with the coast compliances,
+Mesh stiffness: secant k = (T / r_b1) / STE, tangent k_t = d(T / r_b1) / dSTE
+= a^T (C + D)^-1 a / r_b1^2 over the loaded pairs, D = diag(d delta_c / dF). Coast flanks: the same with the coast compliances,
 the gear driving the pinion backwards, STE measured from the coast-contact rigid position.
 """
 from __future__ import annotations
@@ -29,7 +31,7 @@ import numpy as np
 
 from nlrom.case import Case, NlromInputError
 from nlrom.contact.compliance import FlankCompliance, flank_compliance
-from nlrom.contact.local import local_approach, max_contact_pressure
+from nlrom.contact.local import LocalLaw, max_contact_pressure
 from nlrom.fe.body_model import body_model
 from nlrom.geometry.pair import FLANKS, PairGeometry, pair_geometry
 from nlrom.mesh import BodyMesh, body_meshes
@@ -45,9 +47,7 @@ class ContactSetup:
     compliance: dict  #: (body, flank) -> FlankCompliance
     slices: np.ndarray  #: axial positions of the slice mid-planes
     slice_width: float
-    strip_half_width: float
-    youngs_modulus: float
-    poisson_ratio: float
+    law: LocalLaw
     tip_relief: float
     tip_relief_length: float
     tip_relief_flanks: tuple[str, ...]
@@ -96,8 +96,8 @@ def _setup(case: Case, meshes: dict[str, BodyMesh] | None = None, stations: int 
     axial = (np.arange(slices) + 0.5) * face / slices - face / 2
     relief_flanks = FLANKS if spec.tip_relief_flanks == "both" else (spec.tip_relief_flanks,)
     return ContactSetup(
-        pair=pair, compliance=compliance, slices=axial, slice_width=face / slices, strip_half_width=strip,
-        youngs_modulus=case.material.youngs_modulus, poisson_ratio=case.material.poisson_ratio,
+        pair=pair, compliance=compliance, slices=axial, slice_width=face / slices,
+        law=LocalLaw(strip, case.material.youngs_modulus, case.material.poisson_ratio),
         tip_relief=spec.tip_relief, tip_relief_length=spec.tip_relief_length or pair.pinion.normal_module,
         tip_relief_flanks=relief_flanks, lead_crowning=spec.lead_crowning, build_s=time.perf_counter() - start)
 
@@ -127,50 +127,52 @@ def _tooth_offset(a: int, b: int, teeth: int) -> int:
     return d - teeth if d > teeth // 2 else d
 
 
-def _solve_unilateral(compliance, gaps, curvature, width, total, setup):
-    """Loads F >= 0 and approach s of one slice set (module docstring). ``compliance`` is the
-    block-diagonal (over slices) pair compliance; returns (F, s, tangent stiffness)."""
+def _solve_unilateral(compliance, gaps, curvature, width, torque, law: LocalLaw, arm):
+    """Loads F >= 0 and pinion rotation theta of one set of contacts (module docstring, with
+    each load's lever arm a_i): a_i theta - e_i = sum_j C_ij F_j + delta_c(F_i) for loaded
+    pairs, sum a_i F_i = T. Returns (F, theta, tangent torsional stiffness a^T (C + D)^-1 a)."""
     n = len(gaps)
     active = np.ones(n, dtype=bool)
-    force = np.full(n, total / n)
+    scale = torque / arm.mean()
+    force = np.full(n, scale / n)
     for _ in range(4 * n + 10):
         idx = np.flatnonzero(active)
-        f = np.maximum(force[idx], total * 1e-6)
-        s = 0.0
+        f = np.maximum(force[idx], scale * 1e-6)
+        theta = 0.0
         for _ in range(60):
-            approach, slope = local_approach(f / width[idx], curvature[idx], setup.strip_half_width,
-                                             setup.youngs_modulus, setup.poisson_ratio)
+            approach, slope = law.approach(f / width[idx], curvature[idx])
             c = compliance[np.ix_(idx, idx)]
-            residual = np.append(c @ f + approach + gaps[idx] - s, f.sum() - total)
+            residual = np.append(c @ f + approach + gaps[idx] - arm[idx] * theta, arm[idx] @ f - torque)
             jac = np.zeros((len(idx) + 1, len(idx) + 1))
             jac[:-1, :-1] = c + np.diag(slope / width[idx])
-            jac[:-1, -1] = -1.0
-            jac[-1, :-1] = 1.0
+            jac[:-1, -1] = -arm[idx]
+            jac[-1, :-1] = arm[idx]
             step = np.linalg.solve(jac, -residual)
-            df, ds = step[:-1], step[-1]
+            df, dtheta = step[:-1], step[-1]
             shrink = 1.0
             negative = f + df <= 0
             if np.any(negative):  # keep loads positive; a pair heading to zero is dropped below
                 shrink = min(1.0, 0.9 * np.min(f[negative] / -df[negative]))
-            f, s = f + shrink * df, s + shrink * ds
-            if np.max(np.abs(step[:-1])) < 1e-10 * total and abs(ds) < 1e-14 + 1e-10 * abs(s):
+            f, theta = f + shrink * df, theta + shrink * dtheta
+            if np.max(np.abs(df)) < 1e-10 * scale and abs(dtheta) < 1e-16 + 1e-10 * abs(theta):
                 break
         force = np.zeros(n)
         force[idx] = f
         # drop pairs whose load collapsed, add pairs that penetrate
-        weak = idx[f < 1e-6 * total]
+        weak = idx[f < 1e-6 * scale]
         free = np.flatnonzero(~active)
-        penetration = s - gaps[free] - compliance[np.ix_(free, idx)] @ f if len(free) else np.array([])
+        penetration = (arm[free] * theta - gaps[free] - compliance[np.ix_(free, idx)] @ f) if len(free) else np.array([])
         if len(weak) and len(idx) > 1:
             active[weak[np.argmin(force[weak])]] = False
             force[weak] = 0.0
             continue
-        if len(free) and penetration.max() > 1e-12 * max(abs(s), 1e-12):
+        if len(free) and penetration.max() > 1e-12 * max(abs(arm.mean() * theta), 1e-12):
             active[free[np.argmax(penetration)]] = True
-            force[free[np.argmax(penetration)]] = total * 1e-3
+            force[free[np.argmax(penetration)]] = scale * 1e-3
             continue
-        tangent = np.linalg.solve(jac[:-1, :-1], np.ones(len(idx))).sum()
-        return force, s, tangent
+        a = arm[idx]
+        tangent = a @ np.linalg.solve(jac[:-1, :-1], a)
+        return force, theta, tangent
     raise RuntimeError("LTCA active set did not settle")
 
 
@@ -211,11 +213,13 @@ def ltca(setup: ContactSetup, torques, positions=32, flank: str = "drive") -> Fl
         mid_xi = {t: x for t, x in zip(tooth, xi - axial * math.tan(pair.pinion.base_helix_angle) *
                                       np.sign(pair.pinion.helix_angle or 1.0))}
         order = sorted(set(tooth.tolist()), key=lambda t: mid_xi[t])
+        arm = cp.arm(xi)
         for l, torque in enumerate(torques):
-            force, approach, k_t = _solve_unilateral(compliance, gaps, curvature, width, torque / r_b1, setup)
-            ste[l, z], tangent[l, z] = approach, k_t
-            secant[l, z] = (torque / r_b1) / approach
-            pressure = max_contact_pressure(force / width, curvature, setup.youngs_modulus, setup.poisson_ratio)
+            force, theta, torsional = _solve_unilateral(compliance, gaps, curvature, width, torque, setup.law, arm)
+            ste[l, z], tangent[l, z] = r_b1 * theta, torsional / r_b1 ** 2
+            secant[l, z] = torque / (r_b1 ** 2 * theta)
+            pressure = max_contact_pressure(force / width, curvature, setup.law.youngs_modulus,
+                                            setup.law.poisson_ratio)
             for k, t in enumerate(order[:MAX_PAIRS]):
                 on_tooth = tooth == t
                 out["loads"][l, z, k] = force[on_tooth].sum()

@@ -86,8 +86,10 @@ def modal_analysis(stiffness, mass, mode_count: int, shift=None, progress=None) 
         return factor.solve(np.asarray(vector, dtype=float).ravel())
 
     inverse = spla.LinearOperator((dof_count, dof_count), matvec=solve, dtype=float)
+    # a fixed start vector: ARPACK's random one makes runs differ, and rotates degenerate pairs
+    start = np.random.default_rng(0).standard_normal(dof_count)
     eigenvalues, shapes = spla.eigsh(stiffness, k=mode_count, M=mass, sigma=sigma,
-                                     OPinv=inverse, which="LM")
+                                     OPinv=inverse, which="LM", v0=start)
     order = np.argsort(eigenvalues)
     eigenvalues, shapes = eigenvalues[order], shapes[:, order]
     # M-orthonormalise (ARPACK's B-orthogonality is only to its tolerance; within degenerate

@@ -1,0 +1,443 @@
+"""Coupled NL-ROM of a spur pair: Craig-Bampton bases of both bodies at N mesh positions,
+state transfers between positions and across the mesh cycle, contact connectivity with the
+stiffness table k(z, L) from the LTCA, accuracy against the full FE model, and the ROM file.
+
+Per position z and body the reduced coordinates are q = [theta, q_c (contact slots, drive
+then coast), auxiliary DoFs, eta (interior modes)] (:mod:`nlrom.reduction.basis`), padded to
+the largest size over the cycle with decoupled dummy DoFs (unit mass and stiffness, never
+loaded, mapped to zero by the transfers) so that every position's arrays have one shape.
+
+State transfer (DESIGN.md): the elastic field lives in the body frame, so moving from z to
+z + 1 keeps the field u = T_z q_z and re-expresses it in the next basis by the mass-weighted
+projection q_{z+1} = P_z q_z, P_z = (T_{z+1}^T M T_{z+1})^-1 T_{z+1}^T M T_z. After position N
+the pair has advanced by one base pitch: the contact sits on the next teeth, i.e. in the basis
+of position 1 shifted by one tooth, Pi T_1 (Pi: the mesh's one-tooth permutation with the nodal
+vectors turned by 2 pi / z); since Pi^T M Pi = M, P_N = M_r1^-1 (Pi T_1)^T M T_N.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+import scipy.linalg
+
+from nlrom.case import Case, NlromInputError, content_hash
+from nlrom.contact.compliance import contact_weight_vectors
+from nlrom.contact.local import LocalLaw, local_approach
+from nlrom.contact.ltca import contact_setup, ltca
+from nlrom.fe.body_model import body_model
+from nlrom.fe.modal import modal_analysis
+from nlrom.geometry.pair import FLANKS, pair_geometry
+from nlrom.mesh import body_meshes, mesh_inputs_hash
+from nlrom.reduction.basis import BodyOperators, body_operators, position_basis
+from nlrom.reduction.mogesec import select_auxiliary_nodes
+
+ROM_FORMAT_VERSION = 1
+ACCURACY_MODES = 10
+
+
+@dataclass
+class BodyROM:
+    """Reduced matrices of one body at every position (padded to ``size``)."""
+
+    name: str
+    stiffness: np.ndarray  #: (N, r, r)
+    mass: np.ndarray  #: (N, r, r)
+    transfer: np.ndarray  #: (N, r, r): z -> z + 1; the last one -> position 0 of the next cycle
+    dofs: np.ndarray  #: (N,) true size at each position
+    interface: np.ndarray  #: (N, 2, S) reduced index of each contact slot, -1 if empty
+    rigid_interface: np.ndarray  #: (N, 2, S) slot displacement of a unit rotation (-r_b)
+    rigid_coordinates: np.ndarray  #: (N, r) reduced coordinates of a unit rigid rotation
+    auxiliary_nodes: np.ndarray
+    mode_frequencies_Hz: np.ndarray  #: interior (hub-fixed) modes kept
+    full_frequencies_Hz: np.ndarray  #: free-rotation full FE, rigid + ACCURACY_MODES
+    frequency_error_pct: np.ndarray  #: (N, ACCURACY_MODES)
+    mac: np.ndarray  #: (N, ACCURACY_MODES)
+    tooth_shift: int
+
+    @property
+    def size(self) -> int:
+        return self.stiffness.shape[1]
+
+
+@dataclass
+class CoupledROM:
+    case_name: str
+    inputs_hash: str
+    positions: np.ndarray  #: (N,)
+    torques: np.ndarray  #: (L,) of the stiffness table
+    pinion: BodyROM
+    gear: BodyROM
+    slot_roll: np.ndarray  #: (N, 2, S) pinion roll distance xi of each slot (nan: empty)
+    slot_reduced_radius: np.ndarray  #: (N, 2, S) R* = rho1 rho2 / (rho1 + rho2)
+    slot_load: np.ndarray  #: (L, N, 2, S) static LTCA load of each slot (drive and coast LTCA)
+    contact_stiffness: np.ndarray  #: (L, N, 2, S) tangent of the local law at that load
+    ste: np.ndarray  #: (L, N, 2) LTCA STE, drive and coast
+    strip_half_width: float
+    face_width: float
+    youngs_modulus: float
+    poisson_ratio: float
+    backlash_line_of_action: float
+    base_radius_pinion: float
+    base_radius_gear: float
+    coupled_modes_Hz: np.ndarray
+    build_s: float
+
+    @property
+    def coupled_dofs(self) -> int:
+        return self.pinion.size + self.gear.size
+
+    def accuracy(self) -> dict:
+        return {b.name: {"max_freq_error_pct": float(np.abs(b.frequency_error_pct).max()),
+                         "min_mac": float(b.mac.min())} for b in (self.pinion, self.gear)}
+
+    def summary(self) -> dict:
+        return {"positions": int(len(self.positions)),
+                "dofs": {"pinion": self.pinion.size, "gear": self.gear.size, "coupled": self.coupled_dofs},
+                "build_s": self.build_s, "accuracy": self.accuracy(),
+                "coupled_modes_Hz": [float(f) for f in self.coupled_modes_Hz],
+                "interior_modes": {b.name: int(len(b.mode_frequencies_Hz)) for b in (self.pinion, self.gear)},
+                "auxiliary_nodes": {b.name: int(len(b.auxiliary_nodes)) for b in (self.pinion, self.gear)},
+                "full_fe_frequencies_Hz": {b.name: [float(f) for f in b.full_frequencies_Hz[1:]]
+                                           for b in (self.pinion, self.gear)},
+                "torques_Nm": [float(t) for t in self.torques]}
+
+
+# ----------------------------------------------------------------------------- building
+
+def rom_inputs_hash(case: Case, positions: int) -> str:
+    pair = pair_geometry(case)
+    return content_hash({"meshes": [mesh_inputs_hash(case, pair, b, 2) for b in ("pinion", "gear")],
+                         "material": dataclasses.asdict(case.material), "rom": dataclasses.asdict(case.rom),
+                         "contact": dataclasses.asdict(case.contact), "positions": positions,
+                         "lumped_bearings": None, "version": ROM_FORMAT_VERSION})
+
+
+def _check_case(case: Case) -> None:
+    if case.pinion.helix_angle != 0.0:
+        raise NlromInputError(f"{case.path}: [pinion] helix_angle_deg = {math.degrees(case.pinion.helix_angle):g}: "
+                              "the NL-ROM reduces 2D spur pairs; allowed: 0 (helical pairs need 3D bodies)")
+
+
+def _slots(pair, positions) -> tuple[list, int]:
+    """Active contact pairs per position and flank, sorted along the line of action."""
+    slots = [[sorted(pair.contact_points(t, f), key=lambda p: p.line_of_action_distance) for f in FLANKS]
+             for t in positions]
+    return slots, max(len(s) for per in slots for s in per)
+
+
+def _tooth_shift(pair) -> tuple[int, int]:
+    """Teeth (pinion, gear) by which the contact pattern moves over one mesh cycle."""
+    start, end = pair.contact_points(0.0, "drive"), pair.contact_points(1.0, "drive")
+    match = min(start, key=lambda p: abs(p.line_of_action_distance - end[0].line_of_action_distance))
+    wrap = lambda d, z: (d + z // 2) % z - z // 2
+    return (wrap(end[0].pinion_tooth - match.pinion_tooth, pair.pinion.teeth),
+            wrap(end[0].gear_tooth - match.gear_tooth, pair.gear.teeth))
+
+
+def _shift_basis(t: np.ndarray, ops: BodyOperators, shift: int) -> np.ndarray:
+    """Pi T: the basis moved by ``shift`` teeth (nodes re-indexed, vectors turned)."""
+    mesh, free = ops.free_model.mesh, ops.free_model.central.free_nodes
+    perm = mesh.tooth_permutation
+    target = np.arange(len(perm))
+    for _ in range(abs(shift)):
+        target = perm[target] if shift > 0 else np.argsort(perm)[target]
+    q_index = np.full(len(mesh.nodes), -1)
+    q_index[free] = np.arange(len(free))
+    moved = q_index[target[free]]
+    angle = shift * 2 * math.pi / mesh.teeth
+    c, s = math.cos(angle), math.sin(angle)
+    out = np.zeros_like(t)
+    x, y = t[0:-1:2], t[1:-1:2]
+    out[2 * moved] = c * x - s * y
+    out[2 * moved + 1] = s * x + c * y
+    out[-1] = t[-1]
+    return out
+
+
+def _mode_clusters(freqs: np.ndarray) -> list[np.ndarray]:
+    clusters, start = [], 0
+    for k in range(1, len(freqs) + 1):
+        if k == len(freqs) or freqs[k] - freqs[k - 1] > 1e-4 * freqs[k]:
+            clusters.append(np.arange(start, k))
+            start = k
+    return clusters
+
+
+def _accuracy(basis, ops, full_freqs, full_modes):
+    """Frequency error and MAC of the first ACCURACY_MODES flexible modes at one position;
+    within a degenerate pair (cyclic symmetry) the MAC is taken with the pair's subspace."""
+    values, vectors = scipy.linalg.eigh(basis.stiffness, basis.mass)
+    count = ACCURACY_MODES + 1
+    rom_freqs = np.sqrt(np.clip(values[:count], 0, None)) / (2 * math.pi)
+    rom_modes = basis.transformation @ vectors[:, :count]
+    error = (rom_freqs[1:] / full_freqs[1:count] - 1) * 100
+    m_rom = ops.mass @ rom_modes
+    cross = (full_modes.T @ m_rom) ** 2  # modes are mass-normalised
+    norms = np.einsum("ij,ij->j", rom_modes, m_rom)
+    mac = np.zeros(ACCURACY_MODES)
+    for cluster in _mode_clusters(full_freqs):
+        for k in cluster[(cluster > 0) & (cluster < count)]:
+            mac[k - 1] = cross[cluster, k].sum() / norms[k]
+    return error, mac
+
+
+def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, progress):
+    """Bases, reduced matrices, transfers and accuracy of one body over the cycle."""
+    n_pos = len(interfaces)
+    size = 1 + max(w.shape[1] for w in interfaces) + aux_columns.shape[1] + ops.modes.shape[1]
+    stiffness = np.tile(np.eye(size), (n_pos, 1, 1))
+    mass = stiffness.copy()
+    transfer = np.zeros((n_pos, size, size))
+    dofs = np.zeros(n_pos, dtype=int)
+    errors, macs = np.zeros((n_pos, ACCURACY_MODES)), np.zeros((n_pos, ACCURACY_MODES))
+    rigid_interface, rigid_coordinates = [], np.zeros((n_pos, size))
+
+    def basis_at(z):
+        return position_basis(ops, np.hstack([interfaces[z], aux_columns]))
+
+    first = current = basis_at(0)
+    for z in range(n_pos):
+        r = current.stiffness.shape[0]
+        dofs[z] = r
+        stiffness[z, :r, :r], mass[z, :r, :r] = current.stiffness, current.mass
+        errors[z], macs[z] = _accuracy(current, ops, full.frequencies_hz, full.mode_shapes)
+        rigid_interface.append(current.rigid_interface[: slot_counts[z]])
+        rigid_coordinates[z, 0] = 1.0  # [theta, W^T r (slots and auxiliary DoFs), 0 (modes)]
+        rigid_coordinates[z, 1: 1 + len(current.rigid_interface)] = current.rigid_interface
+        nxt = basis_at(z + 1) if z + 1 < n_pos else None
+        target_t = nxt.transformation if nxt is not None else _shift_basis(first.transformation, ops, shift)
+        target_m = nxt.mass if nxt is not None else first.mass
+        projection = np.linalg.solve(target_m, target_t.T @ (ops.mass @ current.transformation))
+        transfer[z, : projection.shape[0], :r] = projection
+        current = nxt
+        if progress:
+            progress(f"{name}: position {z + 1}/{n_pos}")
+    return dict(stiffness=stiffness, mass=mass, transfer=transfer, dofs=dofs, frequency_error_pct=errors,
+                mac=macs, full_frequencies_Hz=full.frequencies_hz[: ACCURACY_MODES + 1], rigid_interface=rigid_interface,
+                rigid_coordinates=rigid_coordinates)
+
+
+def prepare_body(case: Case, pair, mesh, slots, strip_half_width: float):
+    """One body's operators, its full FE free-rotation modes, the interface columns W_z of every
+    position (contact slots, drive then coast) and the MoGeSeC auxiliary columns:
+    (ops, full modes, [W_z], W_aux, aux nodes in q order)."""
+    name = mesh.name
+    gear = getattr(pair, name)
+    free, fixed = (body_model(case, name, hub, mesh=mesh) for hub in ("free-rotation", "fixed"))
+    full = modal_analysis(free.central.stiffness, free.central.mass, ACCURACY_MODES + 4)  # +3: complete pairs
+    ops = body_operators(free, fixed, max(case.rom.cutoff_frequency, 1.5 * full.frequencies_hz[ACCURACY_MODES]))
+    n_i = ops.interior_dofs
+    interfaces = []
+    for per_position in slots:
+        columns = []
+        for flank, points in zip(FLANKS, per_position):
+            for p in points:
+                tooth = p.pinion_tooth if name == "pinion" else p.gear_tooth
+                roll = p.line_of_action_distance if name == "pinion" else pair.line_of_action_length - p.line_of_action_distance
+                columns.append(contact_weight_vectors(mesh, gear, flank, roll, tooth, strip_half_width))
+        interfaces.append((free.central.transformation.T @ np.hstack(columns))[:n_i])  # theta row dropped
+    flank_nodes = np.unique(np.concatenate([mesh.node_groups[g].ravel() for g in ("drive_flank", "coast_flank")]))
+    candidates = np.searchsorted(free.central.free_nodes, np.setdiff1d(free.central.free_nodes, flank_nodes))
+    nodal = ops.modes.T.reshape(ops.modes.shape[1], -1, 2)  # interior DoFs: free nodes x (u, v)
+    aux_local = select_auxiliary_nodes(mesh.nodes[free.central.free_nodes], nodal, case.rom.auxiliary_nodes,
+                                       candidates)
+    aux_columns = np.zeros((n_i, 2 * len(aux_local)))
+    for k, node in enumerate(aux_local):
+        aux_columns[2 * node, 2 * k] = aux_columns[2 * node + 1, 2 * k + 1] = 1.0
+    return ops, full, interfaces, aux_columns, aux_local
+
+
+def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "meshes", progress=None) -> CoupledROM:
+    """Reduce both bodies at ``positions`` mesh positions (default ``[rom] positions_per_mesh``)."""
+    _check_case(case)
+    start = time.perf_counter()
+    positions = positions or case.rom.positions_per_mesh
+    if positions < 2:
+        raise NlromInputError(f"--positions = {positions}: allowed: at least 2")
+    pair = pair_geometry(case)
+    meshes = {k: r.body for k, r in body_meshes(case, 2, mesh_dir).items()}
+    tau = np.arange(positions) / positions
+    slots, per_flank = _slots(pair, tau)
+    setup = contact_setup(case, meshes)
+    strip = setup.law.strip_half_width
+    torques = np.array(case.contact.torques or case.manoeuvre.torques or (1.0,))
+    shifts = dict(zip(("pinion", "gear"), _tooth_shift(pair)))
+    bodies = {}
+    for name in ("pinion", "gear"):
+        ops, full, interfaces, aux_columns, aux_local = prepare_body(case, pair, meshes[name], slots, strip)
+        counts = [sum(len(p) for p in per_position) for per_position in slots]
+        free = ops.free_model
+        built = _body_rom(name, ops, full, interfaces, aux_columns, counts, shifts[name], progress)
+        interface_index = np.full((positions, 2, per_flank), -1)
+        rigid = np.full((positions, 2, per_flank), np.nan)
+        for z, per_position in enumerate(slots):
+            col = 0
+            for f, points in enumerate(per_position):
+                for s in range(len(points)):
+                    interface_index[z, f, s] = 1 + col
+                    rigid[z, f, s] = built["rigid_interface"][z][col]
+                    col += 1
+        bodies[name] = BodyROM(
+            name=name, stiffness=built["stiffness"], mass=built["mass"], transfer=built["transfer"],
+            dofs=built["dofs"], interface=interface_index, rigid_interface=rigid,
+            rigid_coordinates=built["rigid_coordinates"],
+            auxiliary_nodes=free.central.free_nodes[aux_local], mode_frequencies_Hz=ops.mode_frequencies_Hz,
+            full_frequencies_Hz=built["full_frequencies_Hz"], frequency_error_pct=built["frequency_error_pct"],
+            mac=built["mac"], tooth_shift=shifts[name])
+
+    roll = np.full((positions, 2, per_flank), np.nan)
+    for z, per_position in enumerate(slots):
+        for f, points in enumerate(per_position):
+            roll[z, f, : len(points)] = [p.line_of_action_distance for p in points]
+    length = pair.line_of_action_length
+    reduced_radius = roll * (length - roll) / length
+    load = np.zeros((len(torques), positions, 2, per_flank))
+    ste = np.zeros((len(torques), positions, 2))
+    for f, flank in enumerate(FLANKS):
+        static = ltca(setup, torques, tau, flank)
+        ste[:, :, f] = static.ste
+        count = np.isfinite(roll[:, f]).sum(axis=1)
+        for z in range(positions):
+            load[:, z, f, : count[z]] = static.pair_loads[:, z, : count[z]]
+    width = setup.slice_width
+    with np.errstate(invalid="ignore"):
+        _, slope = local_approach(load / width, np.nan_to_num(reduced_radius, nan=1.0), strip,
+                                  case.material.youngs_modulus, case.material.poisson_ratio)
+    stiffness_table = np.where(load > 0, 1.0 / (slope / width), 0.0)
+    rom = CoupledROM(
+        case_name=case.name, inputs_hash=rom_inputs_hash(case, positions), positions=tau, torques=torques,
+        pinion=bodies["pinion"], gear=bodies["gear"], slot_roll=roll, slot_reduced_radius=reduced_radius,
+        slot_load=load, contact_stiffness=stiffness_table, ste=ste, strip_half_width=strip, face_width=width,
+        youngs_modulus=case.material.youngs_modulus, poisson_ratio=case.material.poisson_ratio,
+        backlash_line_of_action=pair.backlash_line_of_action, base_radius_pinion=pair.pinion.base_radius,
+        base_radius_gear=pair.gear.base_radius, coupled_modes_Hz=np.zeros(0), build_s=0.0)
+    rom.coupled_modes_Hz = coupled_modes(rom, 0, 0)
+    rom.build_s = time.perf_counter() - start
+    return rom
+
+
+# ----------------------------------------------------------------------------- coupled pair
+
+def coupled_matrices(rom: CoupledROM, position: int, torque_index: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Block-diagonal K, M of both bodies at one position plus the drive-flank contact springs
+    (tangent of the local law at the LTCA load): V = 1/2 k (q_p + q_g)^2 per pair."""
+    p, g = rom.pinion, rom.gear
+    n_p = p.size
+    k = scipy.linalg.block_diag(p.stiffness[position], g.stiffness[position])
+    m = scipy.linalg.block_diag(p.mass[position], g.mass[position])
+    for s in range(rom.slot_roll.shape[2]):
+        i, j = p.interface[position, 0, s], g.interface[position, 0, s]
+        spring = rom.contact_stiffness[torque_index, position, 0, s]
+        if i >= 0 and spring > 0:
+            idx = [i, n_p + j]
+            k[np.ix_(idx, idx)] += spring
+    return k, m
+
+
+def coupled_modes(rom: CoupledROM, position: int = 0, torque_index: int = 0, count: int = 10) -> np.ndarray:
+    """Lowest flexible modes (Hz) of the coupled pair, both rotations free (the rigid mode of
+    the pair turning together is dropped), dummy DoFs excluded."""
+    k, m = coupled_matrices(rom, position, torque_index)
+    keep = np.concatenate([np.arange(rom.pinion.dofs[position]), rom.pinion.size + np.arange(rom.gear.dofs[position])])
+    values = scipy.linalg.eigh(k[np.ix_(keep, keep)], m[np.ix_(keep, keep)], eigvals_only=True)
+    freqs = np.sqrt(np.clip(values, 0, None)) / (2 * math.pi)
+    return freqs[1: count + 1]
+
+
+def rom_static_ste(rom: CoupledROM, position: int, torque: float, flank: int = 0) -> tuple[float, np.ndarray]:
+    """STE and slot loads of the ROM's static solution with the gear held (the LTCA problem on
+    the ROM's exact interface flexibilities): for the check against the LTCA."""
+    from nlrom.contact.ltca import _solve_unilateral
+
+    pinion, gear = rom.pinion, rom.gear
+    slots = np.flatnonzero(pinion.interface[position, flank] >= 0)
+    def flexibility(body):
+        r = body.dofs[position]
+        stiffness = body.stiffness[position, 1:r, 1:r]  # theta held
+        idx = body.interface[position, flank, slots] - 1
+        return np.linalg.inv(stiffness)[np.ix_(idx, idx)]
+    compliance = flexibility(pinion) + flexibility(gear)
+    law = LocalLaw(rom.strip_half_width, rom.youngs_modulus, rom.poisson_ratio)
+    radius = rom.slot_reduced_radius[position, flank, slots]
+    arm = np.abs(pinion.rigid_interface[position, flank, slots])
+    force, theta, _ = _solve_unilateral(compliance, np.zeros(len(slots)), radius, np.full(len(slots), rom.face_width),
+                                        torque, law, arm)
+    return rom.base_radius_pinion * theta, force
+
+
+# ----------------------------------------------------------------------------- file
+
+_BODY_ARRAYS = ("stiffness", "mass", "transfer", "dofs", "interface", "rigid_interface", "rigid_coordinates",
+                "auxiliary_nodes",
+                "mode_frequencies_Hz", "full_frequencies_Hz", "frequency_error_pct", "mac")
+_ROM_ARRAYS = ("positions", "torques", "slot_roll", "slot_reduced_radius", "slot_load", "contact_stiffness",
+               "ste", "coupled_modes_Hz")
+_ROM_SCALARS = ("strip_half_width", "face_width", "youngs_modulus", "poisson_ratio", "backlash_line_of_action",
+                "base_radius_pinion", "base_radius_gear", "build_s")
+
+
+def save_rom(rom: CoupledROM, path: Path | str) -> Path:
+    """Write the ROM to HDF5 (``path.partial`` renamed on success)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".partial")
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs.update(format_version=ROM_FORMAT_VERSION, inputs_hash=rom.inputs_hash, case_name=rom.case_name)
+            for key in _ROM_ARRAYS:
+                f.create_dataset(key, data=getattr(rom, key))
+            for key in _ROM_SCALARS:
+                f.attrs[key] = getattr(rom, key)
+            for body in (rom.pinion, rom.gear):
+                group = f.create_group(body.name)
+                group.attrs["tooth_shift"] = body.tooth_shift
+                for key in _BODY_ARRAYS:
+                    group.create_dataset(key, data=getattr(body, key))
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def load_rom(path: Path | str, inputs_hash: str | None = None) -> CoupledROM | None:
+    """The ROM in ``path``, or None when it is missing, unreadable, of another format version
+    or built from other inputs (never silently used)."""
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs["format_version"] != ROM_FORMAT_VERSION:
+                return None
+            if inputs_hash is not None and f.attrs["inputs_hash"] != inputs_hash:
+                return None
+            bodies = {name: BodyROM(name=name, tooth_shift=int(f[name].attrs["tooth_shift"]),
+                                    **{k: f[name][k][()] for k in _BODY_ARRAYS}) for name in ("pinion", "gear")}
+            return CoupledROM(case_name=str(f.attrs["case_name"]), inputs_hash=str(f.attrs["inputs_hash"]),
+                              pinion=bodies["pinion"], gear=bodies["gear"],
+                              **{k: f[k][()] for k in _ROM_ARRAYS}, **{k: float(f.attrs[k]) for k in _ROM_SCALARS})
+    except (OSError, KeyError, ValueError, TypeError):
+        return None
+
+
+def rom_path(case: Case, positions: int, mesh_dir: Path | str = "meshes") -> Path:
+    return Path(mesh_dir) / case.name / f"rom_{positions}.h5"
+
+
+def reduced_model(case: Case, positions: int | None = None, mesh_dir: Path | str = "meshes",
+                  progress=None) -> tuple[CoupledROM, bool]:
+    """The cached ROM when it matches the inputs, else built and saved; returns (rom, cached)."""
+    _check_case(case)
+    positions = positions or case.rom.positions_per_mesh
+    path = rom_path(case, positions, mesh_dir)
+    rom = load_rom(path, rom_inputs_hash(case, positions))
+    if rom is not None:
+        return rom, True
+    rom = build_rom(case, positions, mesh_dir, progress)
+    save_rom(rom, path)
+    return rom, False
