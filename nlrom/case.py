@@ -186,6 +186,12 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
             doc="gear polar inertia (default: solid cylinder of the pitch circle)"),
         Key("half_backlash_um", float, 0, 5000, default=None,
             doc="half backlash b along the tooth normal (default: j_bt cos(beta_b) / 2)"),
+        Key("mean_load_ratio", float, 0, 100, lo_open=True, default=None,
+            doc="seed 003 f_m = F / (k_m b): gives the pinion torque when [manoeuvre] torques_Nm is empty"),
+        Key("static_error_amplitude_ratio", float, 0, 100, default=0.0,
+            doc="seed 003 f_aT: amplitude of the static transmission error excitation over b"),
+        Key("excitation", str, choices=("stiffness", "impact", "combined"), default="stiffness",
+            doc="seed 001 excitation: time-varying stiffness only, mesh-in impact only (mean stiffness), or both"),
     ),
 }
 
@@ -282,6 +288,9 @@ class LumpedSpec:
     pinion_inertia: float | None = None
     gear_inertia: float | None = None
     half_backlash: float | None = None
+    mean_load_ratio: float | None = None
+    static_error_amplitude_ratio: float = 0.0
+    excitation: str = "stiffness"
 
 
 @dataclass(frozen=True)

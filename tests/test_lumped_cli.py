@@ -34,7 +34,6 @@ def test_stiffness_json(capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["cases/ev_helical.toml", "--study", "stiffness"], "stiffness_source"),
     (["cases/helical_backside.toml", "--torque", "-5"], "--torque"),
 ])
 def test_bad_input_exits_2(capsys, argv, message):
@@ -42,3 +41,11 @@ def test_bad_input_exits_2(capsys, argv, message):
     assert main(["lumped", *argv]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
+
+
+def test_unavailable_stiffness_source_exits_2(capsys, tmp_path):
+    text = (CASES / "ev_helical.toml").read_text().replace('stiffness_source = "fourier"', 'stiffness_source = "ltca_fit"')
+    (tmp_path / "ltca.toml").write_text(text)
+    assert main(["lumped", str(tmp_path / "ltca.toml"), "--study", "stiffness"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "stiffness_source" in err[0]

@@ -1,4 +1,8 @@
-"""``nlrom lumped CASE --study runup|stiffness [--png DIR] [--json]``.
+"""``nlrom lumped CASE --study runup|stiffness|rms-map|bifurcation|lyapunov|cloud [--png DIR] [--json]``.
+
+Sweeps (``rms-map``, ``bifurcation``, ``lyapunov``, ``cloud``) run their independent points on
+``--workers`` processes (default 2). Grids are ``LO:HI:N`` (N points, ends included); the
+defaults are coarse so that a run stays near a minute on a 2-core laptop.
 
 Only argparse and the case loader are imported here; numba, scipy and matplotlib are imported
 inside the handler so that ``nlrom --help`` stays fast.
@@ -11,12 +15,15 @@ import tempfile
 import time
 from pathlib import Path
 
-STUDIES = ("runup", "stiffness")
+STUDIES = ("runup", "stiffness", "rms-map", "bifurcation", "lyapunov", "cloud")
+SWEEP_STUDIES = ("bifurcation", "lyapunov", "cloud")
+DEFAULT_OMEGA = {"bifurcation": "1.0:2.25:126", "lyapunov": "1.0:2.25:51", "cloud": "1.0:2.25:26"}
+DEFAULT_FLUCTUATION = "0.0:0.5:11"
 
 
 def add_parser(verbs) -> None:
     """Register the ``lumped`` verb on the ``nlrom`` sub-parsers."""
-    p = verbs.add_parser("lumped", help="lumped 6-DOF helical pair studies (run-up, mesh stiffness)")
+    p = verbs.add_parser("lumped", help="lumped helical pair studies (run-up, stiffness, RMS maps, bifurcation, Lyapunov, clouds)")
     p.add_argument("case")
     p.add_argument("--study", choices=STUDIES, default="runup")
     p.add_argument("--png", metavar="DIR", default=None, help="write the study's figures into DIR")
@@ -27,7 +34,42 @@ def add_parser(verbs) -> None:
                    help="half backlash b along the tooth normal (default: from the case)")
     p.add_argument("--steps-per-period", type=int, default=50,
                    help="time steps per period of the highest natural or mesh frequency (default 50)")
+    p.add_argument("--workers", type=int, default=2, help="processes for the sweeps (default 2)")
+    p.add_argument("--speeds-rpm", default=None, metavar="LO:HI:N",
+                   help="rms-map speeds (default: 40 over the case's manoeuvre range)")
+    p.add_argument("--torques-nm", default=None, metavar="T1,T2,..",
+                   help="rms-map torques (default: the case's [manoeuvre] torques_Nm)")
+    p.add_argument("--excitation", choices=("stiffness", "impact", "combined"), default=None,
+                   help="rms-map excitation (default: the case's [lumped] excitation)")
+    p.add_argument("--omega", default=None, metavar="LO:HI:N",
+                   help="bifurcation/lyapunov/cloud Omega_h grid (default: "
+                        + ", ".join(f"{k} {v}" for k, v in DEFAULT_OMEGA.items()) + ")")
+    p.add_argument("--fluctuation", default=DEFAULT_FLUCTUATION, metavar="LO:HI:N",
+                   help=f"cloud stiffness fluctuation grid (default {DEFAULT_FLUCTUATION})")
+    p.add_argument("--model", choices=("torsional", "6dof"), default="torsional",
+                   help="bifurcation/lyapunov/cloud model: seed 003's non-dimensional torsional equation "
+                        "(default) or the 6-DOF pair at constant speed")
+    p.add_argument("--transient-periods", type=int, default=None, help="periods discarded per sweep point")
+    p.add_argument("--sample-periods", type=int, default=None, help="Poincare samples per sweep point")
+    p.add_argument("--intervals", type=int, default=300, help="Lyapunov renormalisation intervals (periods)")
     p.set_defaults(run=run_lumped)
+
+
+def parse_grid(text: str, option: str, lo_bound: float = 0.0):
+    """``LO:HI:N`` -> N values from LO to HI (N >= 1; LO = HI allowed only for N = 1)."""
+    import numpy as np
+
+    from nlrom.case import NlromInputError
+
+    try:
+        lo, hi, n = text.split(":")
+        lo, hi, n = float(lo), float(hi), int(n)
+    except ValueError:
+        raise NlromInputError(f"{option} {text!r}: allowed: LO:HI:N with numbers LO <= HI and an integer N >= 1") \
+            from None
+    if not (lo > lo_bound and hi >= lo and 1 <= n <= 10000):
+        raise NlromInputError(f"{option} {text!r}: allowed: {lo_bound:g} < LO <= HI, 1 <= N <= 10000")
+    return np.linspace(lo, hi, n)
 
 
 def _check_options(args) -> None:
@@ -39,6 +81,14 @@ def _check_options(args) -> None:
         raise NlromInputError(f"--half-backlash-um {args.half_backlash_um:g}: must be >= 0")
     if not 8 <= args.steps_per_period <= 10000:
         raise NlromInputError(f"--steps-per-period {args.steps_per_period}: allowed 8 to 10000")
+    if not 1 <= args.workers <= 64:
+        raise NlromInputError(f"--workers {args.workers}: allowed 1 to 64")
+    for name in ("transient_periods", "sample_periods"):
+        value = getattr(args, name)
+        if value is not None and not 1 <= value <= 100000:
+            raise NlromInputError(f"--{name.replace('_', '-')} {value}: allowed 1 to 100000")
+    if not 10 <= args.intervals <= 100000:
+        raise NlromInputError(f"--intervals {args.intervals}: allowed 10 to 100000")
 
 
 def run_lumped(args) -> int:
@@ -51,6 +101,12 @@ def run_lumped(args) -> int:
         from nlrom.lumped.studies import stiffness_summary
 
         summary, figure_data = stiffness_summary(case), None
+    elif args.study == "rms-map":
+        summary = _rms_map(args, case)
+        figure_data = summary
+    elif args.study in SWEEP_STUDIES:
+        summary = _nonlinear_sweep(args, case)
+        figure_data = summary
     else:
         from nlrom.lumped.runup import run_up
 
@@ -64,7 +120,9 @@ def run_lumped(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
-    if args.study == "stiffness":
+    if args.study in ("rms-map",) + SWEEP_STUDIES:
+        print(_sweep_line(args.study, case, summary))
+    elif args.study == "stiffness":
         print(f"mesh stiffness ({summary['source']}, {summary['direction']}): mean {summary['mean_N_per_m']:.4g} N/m,"
               f" peak-to-peak {summary['peak_to_peak_N_per_m']:.4g} N/m")
     else:
@@ -77,7 +135,105 @@ def run_lumped(args) -> int:
     return 0
 
 
+def _rms_map(args, case) -> dict:
+    import dataclasses
+
+    from nlrom.case import NlromInputError
+    from nlrom.post.rms_map import rms_map
+
+    speeds = None if args.speeds_rpm is None else parse_grid(args.speeds_rpm, "--speeds-rpm")
+    torques = None
+    if args.torques_nm is not None:
+        try:
+            torques = tuple(float(t) for t in args.torques_nm.split(","))
+        except ValueError:
+            raise NlromInputError(f"--torques-nm {args.torques_nm!r}: allowed: comma-separated numbers > 0") from None
+        if not all(t > 0 for t in torques):
+            raise NlromInputError(f"--torques-nm {args.torques_nm!r}: allowed: comma-separated numbers > 0")
+    elif args.torque is not None:
+        torques = (args.torque,)
+    if args.excitation is not None:
+        case = dataclasses.replace(case, lumped=dataclasses.replace(case.lumped, excitation=args.excitation))
+    result = rms_map(case, speeds, torques, workers=args.workers)
+    return result.summary()
+
+
+def _nonlinear_sweep(args, case) -> dict:
+    from nlrom.post import nonlinear
+
+    omegas = parse_grid(args.omega or DEFAULT_OMEGA[args.study], "--omega")
+    if args.model == "torsional":
+        system = nonlinear.torsional_system_from_case(case, torque=args.torque)
+    else:
+        from nlrom.lumped.model import helical_pair_model
+
+        half_backlash = None if args.half_backlash_um is None else args.half_backlash_um * 1e-6
+        system = nonlinear.PairSystem.of(helical_pair_model(case, torque=args.torque, half_backlash=half_backlash),
+                                         omega_max=float(omegas.max()))
+    kw = {}
+    if args.transient_periods is not None:
+        kw["transient_periods"] = args.transient_periods
+    if args.sample_periods is not None:
+        kw["sample_periods"] = args.sample_periods
+    if args.study == "bifurcation":
+        out = nonlinear.bifurcation(system, omegas, workers=args.workers, **kw)
+    elif args.study == "lyapunov":
+        out = nonlinear.lyapunov_sweep(system, omegas, intervals=args.intervals, workers=args.workers, **kw)
+    else:
+        fluctuations = parse_grid(args.fluctuation, "--fluctuation", lo_bound=-1e-300)
+        if not fluctuations.max() < 1:
+            from nlrom.case import NlromInputError
+
+            raise NlromInputError(f"--fluctuation {args.fluctuation!r}: allowed: 0 <= k_k < 1")
+        out = nonlinear.amplitude_cloud(system, omegas, fluctuations, workers=args.workers, **kw)
+    out["model"] = args.model
+    out["parameters"] = _system_parameters(system)
+    return _plain(out)
+
+
+def _system_parameters(system) -> dict:
+    from nlrom.post.nonlinear import ClearanceSystem
+
+    if isinstance(system, ClearanceSystem):
+        return {"zeta": system.zeta, "mean_load_ratio": system.mean_force,
+                "stiffness_fluctuation": system.stiffness_modulation,
+                "static_error_amplitude_ratio": system.error_amplitude, "steps_per_period": system.steps_per_period}
+    return {"reference_frequency_Hz": system.reference_frequency, "steps_per_period": system.steps_per_period,
+            "torque_Nm": system.model.pinion_torque, "half_backlash_um": system.model.half_backlash * 1e6}
+
+
+def _plain(value):
+    """numpy scalars and arrays -> JSON-able Python values."""
+    import numpy as np
+
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _sweep_line(study, case, summary) -> str:
+    if study == "rms-map":
+        peaks = ", ".join(f"{t} N m: {s:.0f} rpm" for t, s in summary["peak_speed_rpm"].items())
+        return f"rms-map {case.name} ({summary['excitation']}): {len(summary['speeds_rpm'])} speeds, peak {peaks}; " \
+               f"{summary['wall_s']:.1f} s"
+    omegas = summary["omega"]
+    text = f"{study} {case.name} ({summary['model']}): Omega_h {omegas[0]:g} to {omegas[-1]:g}, {len(omegas)} points"
+    if study == "lyapunov":
+        positive = sum(1 for v in summary["largest_exponent"] if v > 0)
+        text += f", {positive} with a positive exponent"
+    elif study == "bifurcation":
+        text += f", {sum(1 for d in summary['distinct_points'] if d == 1)} period-1"
+    return text + f"; {summary['wall_s']:.1f} s"
+
+
 def _write_figures(study, case, runup, folder: Path) -> list[str]:
+    from nlrom.post import lumped_figures
     from nlrom.post.lumped_figures import runup_figure, stiffness_figure
 
     folder.mkdir(parents=True, exist_ok=True)
@@ -87,6 +243,8 @@ def _write_figures(study, case, runup, folder: Path) -> list[str]:
     try:
         if study == "stiffness":
             stiffness_figure(case, temporary)
+        elif study in ("rms-map",) + SWEEP_STUDIES:
+            getattr(lumped_figures, study.replace("-", "_") + "_figure")(runup, temporary)
         else:
             runup_figure(runup, temporary)
         os.replace(temporary, target)

@@ -19,6 +19,9 @@ Equations (seed 000/001, re-derived in :mod:`nlrom.lumped.model`)::
     m_e x'' = F_load - cos(beta_b) F
     phi(t) = phi_0 + z_p (Omega_0 t + alpha t^2 / 2)
 
+plus, with the mesh-in impact on, the transverse pulse F_s(t) added to cos(beta_b) F in the
+y and x equations (:mod:`nlrom.lumped.impact`).
+
 Nonsmoothness: each RK4 step integrates with the contact mode frozen (a smooth field, so the
 step keeps its order). When the end of a step lies across a gap edge lambda = +-b, the crossing
 time is found by Illinois regula falsi on the step length (each trial is a full RK4 step from
@@ -45,7 +48,8 @@ KY_PINION, KZ_PINION, KY_GEAR, KZ_GEAR = 3, 4, 5, 6
 CY_PINION, CZ_PINION, CY_GEAR, CZ_GEAR = 7, 8, 9, 10
 COS_BETA, SIN_BETA, MESH_DAMPING, HALF_BACKLASH, LOAD_FORCE = 11, 12, 13, 14, 15
 PINION_TEETH, SPEED_START, ACCELERATION, PHASE_START = 16, 17, 18, 19
-PARAMETER_COUNT = 20
+IMPACT_FORCE_PER_SPEED, IMPACT_FRACTION = 20, 21
+PARAMETER_COUNT = 22
 STATE_SIZE = 10
 
 DRIVE, GAP, BACK = 1, 0, -1
@@ -101,10 +105,35 @@ def mesh_force(t, state, mode, params, stiffness):
 
 
 @_jit
+def impact_force(t, params):
+    """Mesh-in impact pulse F_s(t) = c_s Omega_p(t) (1 - tau / Delta tau) for the mesh-cycle
+    fraction tau = frac(phi / 2 pi) < Delta tau, else 0 (:mod:`nlrom.lumped.impact`)."""
+    coefficient = params[IMPACT_FORCE_PER_SPEED]
+    if coefficient == 0.0:
+        return 0.0
+    cycles = mesh_phase(t, params) / (2.0 * math.pi)
+    tau = cycles - math.floor(cycles)
+    fraction = params[IMPACT_FRACTION]
+    if tau >= fraction:
+        return 0.0
+    return coefficient * (params[SPEED_START] + params[ACCELERATION] * t) * (1.0 - tau / fraction)
+
+
+@_jit
 def rhs(t, state, mode, params, stiffness, out):
     """d state / dt with the contact mode frozen; writes into ``out``."""
+    rhs_at(t, t, state, mode, params, stiffness, out)
+
+
+@_jit
+def rhs_at(t, t_pulse, state, mode, params, stiffness, out):
+    """d state / dt with the impact pulse taken at ``t_pulse``. The impact force F_s is a
+    transverse tooth force along the line of action, added to F cos(beta_b). The pulse jumps
+    at each mesh-in: :func:`rk4_step` evaluates it just inside its step (right limit at the
+    step start, left limit at the step end), so a jump on a step boundary is integrated
+    exactly instead of leaking h/6 of the peak into the step before."""
     force = mesh_force(t, state, mode, params, stiffness)
-    fy, fz = params[COS_BETA] * force, params[SIN_BETA] * force
+    fy, fz = params[COS_BETA] * force + impact_force(t_pulse, params), params[SIN_BETA] * force
     for i in range(5):
         out[i] = state[5 + i]
     out[5] = (-fy - params[CY_PINION] * state[5] - params[KY_PINION] * state[0]) / params[MASS_PINION]
@@ -119,7 +148,8 @@ def rk4_step(t, state, h, mode, params, stiffness, work, out):
     """One classical RK4 step of length h in a frozen mode; ``work`` is (5, n) scratch."""
     n = state.shape[0]
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
-    rhs(t, state, mode, params, stiffness, k1)
+    inside = 1e-7 * h
+    rhs_at(t, t + inside, state, mode, params, stiffness, k1)
     for i in range(n):
         tmp[i] = state[i] + 0.5 * h * k1[i]
     rhs(t + 0.5 * h, tmp, mode, params, stiffness, k2)
@@ -128,7 +158,7 @@ def rk4_step(t, state, h, mode, params, stiffness, work, out):
     rhs(t + 0.5 * h, tmp, mode, params, stiffness, k3)
     for i in range(n):
         tmp[i] = state[i] + h * k3[i]
-    rhs(t + h, tmp, mode, params, stiffness, k4)
+    rhs_at(t + h, t + h - inside, tmp, mode, params, stiffness, k4)
     for i in range(n):
         out[i] = state[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 

@@ -79,6 +79,8 @@ class HelicalPairModel:
     back_stiffness: MeshStiffness
     pinion_torque: float
     name: str = field(default="", compare=False)
+    impact_force_per_speed: float = 0.0  #: F_s / Omega_p of the mesh-in impact (N s/rad), 0: off
+    impact_fraction: float = 0.0  #: impact duration over the mesh period, Delta tau
 
     @property
     def equivalent_mass(self) -> float:
@@ -115,6 +117,7 @@ class HelicalPairModel:
         p[K.LOAD_FORCE] = self.load_force(acceleration)
         p[K.PINION_TEETH], p[K.SPEED_START], p[K.ACCELERATION] = self.pinion_teeth, speed_start, acceleration
         p[K.PHASE_START] = phase_start
+        p[K.IMPACT_FORCE_PER_SPEED], p[K.IMPACT_FRACTION] = self.impact_force_per_speed, self.impact_fraction
         return p
 
     def stiffness_rows(self) -> np.ndarray:
@@ -202,12 +205,18 @@ def helical_pair_model(case: Case, torque: float | None = None, half_backlash: f
     if half_backlash is None:
         half_backlash = (lumped.half_backlash if lumped.half_backlash is not None
                          else pair.backlash_line_of_action * math.cos(beta_b) / 2)
+    if torque is None and not case.manoeuvre.torques and lumped.mean_load_ratio is not None:
+        # seed 003: f_m = F / (k_m b) with F the normal mesh force; T_p = F cos(beta_b) R_bp
+        torque = lumped.mean_load_ratio * drive.mean * half_backlash * math.cos(beta_b) * pair.pinion.base_radius
+        if not torque > 0:
+            raise NlromInputError(f"{case.path}: [lumped] mean_load_ratio with a zero half backlash gives no "
+                                  "torque; allowed: half_backlash_um > 0 or [manoeuvre] torques_Nm")
     if torque is None:
         if not case.manoeuvre.torques:
             raise NlromInputError(f"{case.path}: [manoeuvre] torques_Nm: missing; the lumped models need "
                                   "the pinion torque; allowed: a list of numbers > 0")
         torque = case.manoeuvre.torques[0]
-    return HelicalPairModel(
+    model = HelicalPairModel(
         pinion_mass=m_p, gear_mass=m_g, pinion_inertia=i_p, gear_inertia=i_g,
         pinion_base_radius=pair.pinion.base_radius, gear_base_radius=pair.gear.base_radius,
         base_helix_angle=beta_b, half_backlash=half_backlash, pinion_teeth=case.pinion.teeth,
@@ -217,6 +226,11 @@ def helical_pair_model(case: Case, torque: float | None = None, half_backlash: f
         gear_axial_stiffness=lumped.gear_axial_bearing_stiffness,
         bearing_damping_ratio=lumped.bearing_damping_ratio, mesh_damping_ratio=lumped.mesh_damping_ratio,
         drive_stiffness=drive, back_stiffness=back, pinion_torque=torque, name=case.name)
+    if lumped.excitation != "stiffness":
+        from nlrom.lumped.impact import with_excitation
+
+        model = with_excitation(model, case, lumped.excitation, pair)
+    return model
 
 
 @dataclass

@@ -53,3 +53,67 @@ def stiffness_figure(case, path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110, format="png")
     plt.close(fig)
+
+
+def _save(plt, fig, path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
+
+
+def rms_map_figure(summary: dict, path) -> None:
+    """RMS of d2 lambda/dt2 vs speed per torque, with the primary and super-harmonic speeds
+    of the mode with the largest mesh-energy share."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for torque, values in summary["rms"].items():
+        ax.plot(summary["speeds_rpm"], values, marker=".", label=f"{torque} N m")
+    shares = np.asarray(summary["mesh_energy_shares"])
+    mode = int(np.argmax(shares))
+    lo, hi = min(summary["speeds_rpm"]), max(summary["speeds_rpm"])
+    for order, speeds in summary["resonance_speeds_rpm"].items():
+        for i, s in enumerate(speeds):
+            if lo <= s <= hi and (i == mode or shares[i] > 0.05):
+                ax.axvline(s, color="0.7", ls=":", lw=0.8)
+                ax.text(s, ax.get_ylim()[1] * 0.95, f"f{i + 1}/{order}" if order != "1" else f"f{i + 1}",
+                        fontsize=7, ha="center", color="0.4")
+    ax.set_xlabel("pinion speed (rpm)")
+    ax.set_ylabel("RMS a (m/s2)")
+    ax.set_title(f"RMS line-of-action acceleration, excitation: {summary.get('excitation', 'stiffness')}")
+    ax.legend(fontsize=8)
+    _save(plt, fig, path)
+
+
+def bifurcation_figure(summary: dict, path) -> None:
+    """Poincare samples (once per mesh period) vs Omega_h."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for omega, samples in zip(summary["omega"], summary["samples"]):
+        ax.plot(np.full(len(samples), omega), samples, ",k", ms=1)
+    ax.set_xlabel("Omega_h")
+    ax.set_ylabel(summary.get("observable", "DTE"))
+    ax.set_title("bifurcation diagram (Poincare section once per mesh period)")
+    _save(plt, fig, path)
+
+
+def lyapunov_figure(summary: dict, path) -> None:
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(summary["omega"], summary["largest_exponent"], ".-")
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_xlabel("Omega_h")
+    ax.set_ylabel(f"largest exponent ({summary.get('exponent_unit', '')})")
+    _save(plt, fig, path)
+
+
+def cloud_figure(summary: dict, path) -> None:
+    """Amplitude over (Omega_h, stiffness fluctuation)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    omega, k = np.asarray(summary["omega"]), np.asarray(summary["stiffness_fluctuation"])
+    mesh = ax.pcolormesh(omega, k, np.asarray(summary["amplitude"]), shading="nearest", cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label=f"amplitude ({summary.get('observable', '')})")
+    ax.set_xlabel("Omega_h")
+    ax.set_ylabel("stiffness fluctuation k_k")
+    ax.set_title("maximum-amplitude cloud")
+    _save(plt, fig, path)
