@@ -190,6 +190,8 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
             doc="seed 003 f_m = F / (k_m b): gives the pinion torque when [manoeuvre] torques_Nm is empty"),
         Key("static_error_amplitude_ratio", float, 0, 100, default=0.0,
             doc="seed 003 f_aT: amplitude of the static transmission error excitation over b"),
+        Key("tooth_friction", str, choices=("none", "buckingham"), default="none",
+            doc="seed 003 tooth friction: none, or Buckingham's mu(V) with pitch-point reversal"),
         Key("excitation", str, choices=("stiffness", "impact", "combined"), default="stiffness",
             doc="seed 001 excitation: time-varying stiffness only, mesh-in impact only (mean stiffness), or both"),
     ),
@@ -290,6 +292,7 @@ class LumpedSpec:
     half_backlash: float | None = None
     mean_load_ratio: float | None = None
     static_error_amplitude_ratio: float = 0.0
+    tooth_friction: str = "none"
     excitation: str = "stiffness"
 
 

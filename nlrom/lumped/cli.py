@@ -1,5 +1,7 @@
 """``nlrom lumped CASE --study runup|stiffness|rms-map|bifurcation|lyapunov|cloud [--png DIR] [--json]``.
 
+The same call registers ``nlrom encoder FILE.csv`` (:mod:`nlrom.post.encoder_cli`).
+
 Sweeps (``rms-map``, ``bifurcation``, ``lyapunov``, ``cloud``) run their independent points on
 ``--workers`` processes (default 2). Grids are ``LO:HI:N`` (N points, ends included); the
 defaults are coarse so that a run stays near a minute on a 2-core laptop.
@@ -48,11 +50,15 @@ def add_parser(verbs) -> None:
                    help=f"cloud stiffness fluctuation grid (default {DEFAULT_FLUCTUATION})")
     p.add_argument("--model", choices=("torsional", "6dof"), default="torsional",
                    help="bifurcation/lyapunov/cloud model: seed 003's non-dimensional torsional equation "
-                        "(default) or the 6-DOF pair at constant speed")
+                        "(default) or the lumped pair at constant speed (with the case's tooth friction and "
+                        "STE: seed 003's 5-DOF model)")
     p.add_argument("--transient-periods", type=int, default=None, help="periods discarded per sweep point")
     p.add_argument("--sample-periods", type=int, default=None, help="Poincare samples per sweep point")
     p.add_argument("--intervals", type=int, default=300, help="Lyapunov renormalisation intervals (periods)")
     p.set_defaults(run=run_lumped)
+    from nlrom.post.encoder_cli import add_parser as add_encoder_parser
+
+    add_encoder_parser(verbs)  # ``nlrom encoder``: the measured counterpart of the lumped run-ups
 
 
 def parse_grid(text: str, option: str, lo_bound: float = 0.0):

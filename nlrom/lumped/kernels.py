@@ -20,7 +20,10 @@ Equations (seed 000/001, re-derived in :mod:`nlrom.lumped.model`)::
     phi(t) = phi_0 + z_p (Omega_0 t + alpha t^2 / 2)
 
 plus, with the mesh-in impact on, the transverse pulse F_s(t) added to cos(beta_b) F in the
-y and x equations (:mod:`nlrom.lumped.impact`).
+y and x equations (:mod:`nlrom.lumped.impact`); with a static transmission error e(phi) the
+spring feels lambda - e (gap edges on lambda - e = +-b); with tooth friction the x equation
+gets - F sum_j share_j mu_j eta_j (g_p s_p,j + g_g s_g,j) in drive contact
+(:mod:`nlrom.lumped.friction`).
 
 Nonsmoothness: each RK4 step integrates with the contact mode frozen (a smooth field, so the
 step keeps its order). When the end of a step lies across a gap edge lambda = +-b, the crossing
@@ -49,7 +52,10 @@ CY_PINION, CZ_PINION, CY_GEAR, CZ_GEAR = 7, 8, 9, 10
 COS_BETA, SIN_BETA, MESH_DAMPING, HALF_BACKLASH, LOAD_FORCE = 11, 12, 13, 14, 15
 PINION_TEETH, SPEED_START, ACCELERATION, PHASE_START = 16, 17, 18, 19
 IMPACT_FORCE_PER_SPEED, IMPACT_FRACTION = 20, 21
-PARAMETER_COUNT = 22
+STE_AMPLITUDE = 22
+FRICTION_SCALE, CONTACT_RATIO, PATH_START, BASE_PITCH, LOA_LENGTH = 23, 24, 25, 26, 27
+PINION_ARM_FACTOR, GEAR_ARM_FACTOR, SPEED_RATIO = 28, 29, 30
+PARAMETER_COUNT = 31
 STATE_SIZE = 10
 
 DRIVE, GAP, BACK = 1, 0, -1
@@ -81,6 +87,67 @@ def transmission_error(state, params):
 
 
 @_jit
+def mesh_cycle_fraction(t, params):
+    """tau = frac(phi / 2 pi): where in the mesh cycle the pair that entered last is."""
+    cycles = mesh_phase(t, params) / (2.0 * math.pi)
+    return cycles - math.floor(cycles)
+
+
+@_jit
+def static_error(t, params):
+    """STE excitation e(phi) = e_a cos(phi) along the tooth normal (seed 003's f_aT b)."""
+    if params[STE_AMPLITUDE] == 0.0:
+        return 0.0
+    return params[STE_AMPLITUDE] * math.cos(mesh_phase(t, params))
+
+
+@_jit
+def static_error_rate(t, params):
+    """de/dt = -e_a sin(phi) z_p Omega_p(t)."""
+    if params[STE_AMPLITUDE] == 0.0:
+        return 0.0
+    speed = params[SPEED_START] + params[ACCELERATION] * t
+    return -params[STE_AMPLITUDE] * math.sin(mesh_phase(t, params)) * params[PINION_TEETH] * speed
+
+
+@_jit
+def mesh_deflection(t, state, params):
+    """lambda - e(t): the deflection the mesh spring feels (gap edges at +-b)."""
+    return transmission_error(state, params) - static_error(t, params)
+
+
+@_jit
+def buckingham_friction(speed):
+    """mu(V) = 0.05 exp(-3.175 |V|) + 0.01 sqrt(|V|), V the sliding speed in m/s (seed 003)."""
+    v = abs(speed)
+    return 0.05 * math.exp(-3.175 * v) + 0.01 * math.sqrt(v)
+
+
+@_jit
+def friction_factor(t, params):
+    """sum over the pairs in contact of share_j mu_j eta_j (g_p s_p,j + g_g s_g,j): the
+    friction generalised force on x per unit normal force (:mod:`nlrom.lumped.friction`)."""
+    scale = params[FRICTION_SCALE]
+    if scale == 0.0:
+        return 0.0
+    tau = mesh_cycle_fraction(t, params)
+    ratio = params[CONTACT_RATIO]
+    pairs = 0
+    for j in range(4):
+        if tau + j < ratio:
+            pairs += 1
+    speed = params[SPEED_START] + params[ACCELERATION] * t
+    total = 0.0
+    for j in range(pairs):
+        s_p = params[PATH_START] + params[BASE_PITCH] * (tau + j)
+        s_g = params[LOA_LENGTH] - s_p
+        sliding = speed * (s_p - params[SPEED_RATIO] * s_g)
+        eta = 1.0 if sliding > 0.0 else (-1.0 if sliding < 0.0 else 0.0)
+        total += buckingham_friction(sliding) * eta * (params[PINION_ARM_FACTOR] * s_p + params[GEAR_ARM_FACTOR] * s_g)
+    return scale * total / pairs
+
+
+@_jit
 def contact_mode(lam, half_backlash):
     if lam > half_backlash:
         return DRIVE
@@ -96,8 +163,8 @@ def mesh_force(t, state, mode, params, stiffness):
         return 0.0
     b = params[HALF_BACKLASH]
     cb, sb = params[COS_BETA], params[SIN_BETA]
-    lam = cb * (state[0] - state[2] + state[4]) + sb * (state[1] - state[3])
-    dlam = cb * (state[5] - state[7] + state[9]) + sb * (state[6] - state[8])
+    lam = cb * (state[0] - state[2] + state[4]) + sb * (state[1] - state[3]) - static_error(t, params)
+    dlam = cb * (state[5] - state[7] + state[9]) + sb * (state[6] - state[8]) - static_error_rate(t, params)
     phase = mesh_phase(t, params)
     if mode == DRIVE:
         return fourier_stiffness(stiffness[0], phase) * (lam - b) + params[MESH_DAMPING] * dlam
@@ -111,8 +178,7 @@ def impact_force(t, params):
     coefficient = params[IMPACT_FORCE_PER_SPEED]
     if coefficient == 0.0:
         return 0.0
-    cycles = mesh_phase(t, params) / (2.0 * math.pi)
-    tau = cycles - math.floor(cycles)
+    tau = mesh_cycle_fraction(t, params)
     fraction = params[IMPACT_FRACTION]
     if tau >= fraction:
         return 0.0
@@ -140,7 +206,8 @@ def rhs_at(t, t_pulse, state, mode, params, stiffness, out):
     out[6] = (-fz - params[CZ_PINION] * state[6] - params[KZ_PINION] * state[1]) / params[MASS_PINION]
     out[7] = (fy - params[CY_GEAR] * state[7] - params[KY_GEAR] * state[2]) / params[MASS_GEAR]
     out[8] = (fz - params[CZ_GEAR] * state[8] - params[KZ_GEAR] * state[3]) / params[MASS_GEAR]
-    out[9] = (params[LOAD_FORCE] - fy) / params[EQUIVALENT_MASS]
+    friction = force * friction_factor(t, params) if mode == DRIVE else 0.0
+    out[9] = (params[LOAD_FORCE] - fy - friction) / params[EQUIVALENT_MASS]
 
 
 @_jit
@@ -200,7 +267,7 @@ def integrate(state0, t0, dt, n_steps, record_every, params, stiffness, out_time
     trial = np.empty(n)
     work = np.empty((5, n))
     t = t0
-    mode = contact_mode(transmission_error(state, params), b)
+    mode = contact_mode(mesh_deflection(t, state, params), b)
     out_time[0] = t
     out_state[0, :] = state
     out_mode[0] = mode
@@ -210,12 +277,12 @@ def integrate(state0, t0, dt, n_steps, record_every, params, stiffness, out_time
         for _ in range(64):  # at most this many crossings inside one step
             h = t_end - t
             rk4_step(t, state, h, mode, params, stiffness, work, trial)
-            edge = crossed_edge(mode, transmission_error(trial, params), b)
+            edge = crossed_edge(mode, mesh_deflection(t_end, trial, params), b)
             if edge == 0:
                 break
             edge_value = b * edge
-            g_lo = transmission_error(state, params) - edge_value
-            g_hi = transmission_error(trial, params) - edge_value
+            g_lo = mesh_deflection(t, state, params) - edge_value
+            g_hi = mesh_deflection(t_end, trial, params) - edge_value
             h_lo, h_hi = 0.0, h
             side = 0
             g_tol = 1e-15 * (abs(edge_value) + abs(g_lo) + 1e-12)
@@ -227,7 +294,7 @@ def integrate(state0, t0, dt, n_steps, record_every, params, stiffness, out_time
                 if not (h_lo < h_mid < h_hi):
                     h_mid = 0.5 * (h_lo + h_hi)
                 rk4_step(t, state, h_mid, mode, params, stiffness, work, trial)
-                g_mid = transmission_error(trial, params) - edge_value
+                g_mid = mesh_deflection(t + h_mid, trial, params) - edge_value
                 if (g_mid > 0.0) == (g_hi > 0.0) and g_mid != 0.0:
                     h_hi, g_hi = h_mid, g_mid
                     if side == 1:

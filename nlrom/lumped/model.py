@@ -81,6 +81,12 @@ class HelicalPairModel:
     name: str = field(default="", compare=False)
     impact_force_per_speed: float = 0.0  #: F_s / Omega_p of the mesh-in impact (N s/rad), 0: off
     impact_fraction: float = 0.0  #: impact duration over the mesh period, Delta tau
+    static_error_amplitude: float = 0.0  #: e_a of the STE excitation e = e_a cos(phi), normal (m)
+    friction_scale: float = 0.0  #: multiplies Buckingham's mu(V); 0: no tooth friction
+    contact_ratio: float = 0.0  #: transverse contact ratio (friction pairs)
+    path_start: float = 0.0  #: start of active contact from T1 along the line of action (m)
+    base_pitch: float = 0.0  #: transverse base pitch (m)
+    line_of_action_length: float = 0.0  #: T1 T2 (m)
 
     @property
     def equivalent_mass(self) -> float:
@@ -118,6 +124,15 @@ class HelicalPairModel:
         p[K.PINION_TEETH], p[K.SPEED_START], p[K.ACCELERATION] = self.pinion_teeth, speed_start, acceleration
         p[K.PHASE_START] = phase_start
         p[K.IMPACT_FORCE_PER_SPEED], p[K.IMPACT_FRACTION] = self.impact_force_per_speed, self.impact_fraction
+        p[K.STE_AMPLITUDE] = self.static_error_amplitude
+        if self.friction_scale:
+            me = self.equivalent_mass
+            p[K.FRICTION_SCALE], p[K.CONTACT_RATIO] = self.friction_scale, self.contact_ratio
+            p[K.PATH_START], p[K.BASE_PITCH], p[K.LOA_LENGTH] = self.path_start, self.base_pitch, \
+                self.line_of_action_length
+            p[K.PINION_ARM_FACTOR] = me * self.pinion_base_radius / self.pinion_inertia
+            p[K.GEAR_ARM_FACTOR] = me * self.gear_base_radius / self.gear_inertia
+            p[K.SPEED_RATIO] = self.pinion_base_radius / self.gear_base_radius
         return p
 
     def stiffness_rows(self) -> np.ndarray:
@@ -161,7 +176,7 @@ class HelicalPairModel:
         cb, sb = math.cos(self.base_helix_angle), math.sin(self.base_helix_angle)
         force = self.load_force(acceleration) / cb
         k = self.drive_stiffness.mean if phase is None else float(self.drive_stiffness.evaluate(phase))
-        lam = self.half_backlash + force / k
+        lam = self.half_backlash + force / k + self.static_error_amplitude * math.cos(phase or 0.0)
         y_p, y_g = -cb * force / self.pinion_radial_stiffness, cb * force / self.gear_radial_stiffness
         z_p, z_g = -sb * force / self.pinion_axial_stiffness, sb * force / self.gear_axial_stiffness
         x = (lam - sb * (z_p - z_g)) / cb - y_p + y_g
@@ -226,6 +241,11 @@ def helical_pair_model(case: Case, torque: float | None = None, half_backlash: f
         gear_axial_stiffness=lumped.gear_axial_bearing_stiffness,
         bearing_damping_ratio=lumped.bearing_damping_ratio, mesh_damping_ratio=lumped.mesh_damping_ratio,
         drive_stiffness=drive, back_stiffness=back, pinion_torque=torque, name=case.name)
+    if lumped.static_error_amplitude_ratio or lumped.tooth_friction != "none":
+        from nlrom.lumped.friction import with_friction
+
+        model = with_friction(model, pair, friction_scale=1.0 if lumped.tooth_friction == "buckingham" else 0.0,
+                              static_error_amplitude=lumped.static_error_amplitude_ratio * half_backlash)
     if lumped.excitation != "stiffness":
         from nlrom.lumped.impact import with_excitation
 

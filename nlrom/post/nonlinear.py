@@ -67,6 +67,9 @@ class ClearanceSystem:
     def initial_state(self) -> np.ndarray:
         return np.array([1.0 + self.mean_force, 0.0])
 
+    def settle_periods(self, omega: float) -> int:
+        return 0
+
     def weights(self, omega: float) -> np.ndarray:
         return np.ones(2)
 
@@ -89,7 +92,8 @@ class ClearanceSystem:
 
 @dataclass(frozen=True)
 class PairSystem:
-    """The 6-DOF pair of :mod:`nlrom.lumped.model` at constant speed. Omega_h = f_mesh / f_ref,
+    """The lumped pair of :mod:`nlrom.lumped.model` at constant speed, with whatever the case
+    switches on (seed 003's friction and STE make it the 5-DOF model). Omega_h = f_mesh / f_ref,
     f_ref the natural frequency of the mode with the largest mesh strain-energy share
     (:func:`nlrom.post.rms_map.mesh_mode_shares`); the pinion speed is 2 pi f_ref Omega_h / z_p.
     Observable: lambda (m). Exponents in 1/s."""
@@ -97,6 +101,8 @@ class PairSystem:
     model: object
     reference_frequency: float
     steps_per_period: int
+    decay_rate: float = 0.0  #: slowest decay rate sigma of the linearised system (1/s); 0: not used
+    settle_decay: float = 8.0
     time_unit: str = "1/s"
     observable: str = "DTE lambda (m)"
 
@@ -104,12 +110,19 @@ class PairSystem:
     def of(cls, model, steps_per_period: int = 64, omega_max: float = 2.5) -> "PairSystem":
         """Reference frequency from the model; steps per mesh period such that the highest
         natural frequency gets at least 16 steps at ``omega_max`` (and ``steps_per_period``)."""
-        from nlrom.post.rms_map import mesh_mode_shares
+        from nlrom.post.rms_map import mesh_mode_shares, slowest_decay_rate
 
         frequencies, shares = mesh_mode_shares(model)
         f_ref = float(frequencies[int(np.argmax(shares))])
         steps = max(steps_per_period, int(math.ceil(16 * frequencies.max() / (f_ref * min(omega_max, 1.0)))))
-        return cls(model, f_ref, steps)
+        return cls(model, f_ref, steps, decay_rate=slowest_decay_rate(model))
+
+    def settle_periods(self, omega: float) -> int:
+        """Periods for the slowest free transient to fall by exp(-settle_decay) (the bearing
+        modes are lightly damped and far below the mesh frequency)."""
+        if not self.decay_rate > 0:
+            return 0
+        return int(math.ceil(self.settle_decay / self.decay_rate / self.period(omega)))
 
     def with_fluctuation(self, fluctuation: float) -> "PairSystem":
         """k(phi) = k_m (1 + k_k cos phi) on both flanks (seed 003's stiffness law)."""
@@ -173,8 +186,9 @@ def sweep_point(point: SweepPoint) -> dict:
 
     system, omega = point.system, point.omega
     period = system.period(omega)
-    state = system.advance(system.initial_state(), 0.0, point.transient_periods * period, omega)
-    t0 = point.transient_periods * period
+    transient = max(point.transient_periods, system.settle_periods(omega))
+    state = system.advance(system.initial_state(), 0.0, transient * period, omega)
+    t0 = transient * period
     observable, states = system.trace(state, t0, point.sample_periods, omega)
     section = observable[::system.steps_per_period][:point.sample_periods]
     spread = float(observable.max() - observable.min())
