@@ -69,6 +69,10 @@ def cmd_modes(args) -> int:
     from nlrom.fe.body_model import body_modes, render_body_modes
     from nlrom.mesh import body_meshes
 
+    if getattr(args, "coupled", False):  # cmd_demo calls this with a plain Namespace
+        return cmd_coupled_modes(args)
+    if args.body is None:
+        raise NlromInputError("--body is required (pinion or gear) unless --coupled is given")
     case = load_case(args.case)
     mesh = body_meshes(case, args.dim, args.mesh_dir)[args.body].body
     progress = None if args.json else (lambda message: print(f"  {message}", file=sys.stderr))
@@ -85,6 +89,49 @@ def cmd_modes(args) -> int:
         print(f"  mode {k:3d}: {f:12.2f} Hz")
     for path in summary.get("png", []):
         print(f"  {path}")
+    return 0
+
+
+def _case_and_rom(args):
+    """The case and its (cached) ROM at ``--positions`` for the ROM picture verbs."""
+    from nlrom.reduction.rom import reduced_model
+
+    case = load_case(args.case)
+    progress = None if args.json else (lambda message: print(f"  {message}", file=sys.stderr))
+    return case, reduced_model(case, args.positions, args.mesh_dir, progress)[0]
+
+
+def cmd_coupled_modes(args) -> int:
+    from nlrom.reduction.views import coupled_mode_shapes, render_coupled_modes
+
+    if args.dim == 3:
+        raise NlromInputError("--dim = 3 with --coupled: allowed: 2 (the NL-ROM reduces 2D spur pairs)")
+    case, rom = _case_and_rom(args)
+    shapes = coupled_mode_shapes(case, rom, args.position, args.count, args.mesh_dir)
+    summary = shapes.summary() | {"png": [str(p) for p in render_coupled_modes(shapes, args.png)] if args.png else []}
+    if args.json:
+        _print_json(summary)
+        return 0
+    lines = [f"{case.name}: coupled pair at position {shapes.position} of {shapes.positions} "
+             f"(tau = {summary['mesh_position']:.4f}), {rom.coupled_dofs} ROM DoFs"]
+    lines += [f"  mode {k:3d}: {f:12.2f} Hz" for k, f in enumerate(summary["coupled_modes_Hz"], start=1)]
+    print("\n".join(lines + [f"  {path}" for path in summary["png"]]))
+    return 0
+
+
+def cmd_contact_view(args) -> int:
+    from nlrom.reduction.views import contact_view, render_contact_view
+
+    case, rom = _case_and_rom(args)
+    view = contact_view(case, rom, args.position, args.mesh_dir)
+    summary = view.summary() | {"png": [str(p) for p in render_contact_view(view, args.png)]}
+    if args.json:
+        _print_json(summary)
+        return 0
+    lines = [f"{case.name}: position {view.position} of {view.positions}, {len(view.springs)} contact springs "
+             f"(k at {view.torque_Nm:g} N m)"]
+    lines += [f"  {s['flank']:5s} slot {s['slot']}: k = {s['stiffness_N_per_m']:.4e} N/m" for s in summary["springs"]]
+    print("\n".join(lines + [f"  {path}" for path in summary["png"]]))
     return 0
 
 
@@ -170,9 +217,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--verbose", action="store_true", help="show gmsh's messages")
     p.set_defaults(run=cmd_mesh)
 
-    p = verbs.add_parser("modes", help="natural modes of one body, with off-screen PNGs")
+    p = verbs.add_parser("modes", help="natural modes of one body (or of the coupled pair), with off-screen PNGs")
     p.add_argument("case")
-    p.add_argument("--body", choices=("pinion", "gear"), required=True)
+    p.add_argument("--body", choices=("pinion", "gear"), help="required unless --coupled")
+    p.add_argument("--coupled", action="store_true",
+                   help="modes of the coupled pair's NL-ROM at one mesh position, expanded to both meshes")
+    p.add_argument("--position", type=int, default=0, metavar="Z",
+                   help="with --coupled: mesh position index 0..N-1 (tau = Z / N)")
+    p.add_argument("--positions", type=int, default=None, help="with --coupled: ROM positions per cycle "
+                   "(default [rom])")
     p.add_argument("--hub", choices=("fixed", "free-rotation", "bearing"), default="free-rotation",
                    help="central node: all held, only the rotation free (default), or bearing springs")
     p.add_argument("--count", type=int, default=10)
@@ -200,6 +253,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mesh-dir", default="meshes")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_reduce)
+
+    p = verbs.add_parser("contact-view", help="contact nodes, springs and auxiliary nodes of one ROM position (PNG)")
+    p.add_argument("case")
+    p.add_argument("--position", type=int, default=0, metavar="Z", help="mesh position index 0..N-1 (tau = Z / N)")
+    p.add_argument("--positions", type=int, default=None, help="ROM positions per cycle (default [rom])")
+    p.add_argument("--mesh-dir", default="meshes")
+    p.add_argument("--png", metavar="DIR", required=True, help="write the pictures into DIR")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_contact_view)
 
     p = verbs.add_parser("demo", help="run the main job on the embedded demo case")
     p.add_argument("--mesh-dir", default="meshes")

@@ -1,0 +1,431 @@
+"""Pictures of the coupled ROM: the coupled-pair modes expanded to both meshes, and the contact
+connectivity of one mesh position (seed 004 Figs. 1, 4 and 5), rendered off-screen.
+
+Pair frame (:mod:`nlrom.geometry.pair`): pinion centre (0, 0), gear centre (a, 0). At mesh
+position tau the pinion is turned counter-clockwise by phi_p = pinion_angle(tau), so a pinion
+point x_l sits at R(phi_p) x_l; the gear sits at O2 + R(pi - phi_g) x_l with phi_g the rigid
+drive-flank angle gear_angle(phi_p). Displacement vectors turn with their bodies (R(phi_p) u_l,
+R(pi - phi_g) u_l). Both FE central rotations theta are counter-clockwise in their own body
+frame and R is a proper rotation, so theta is counter-clockwise in the pair frame too; the
+rigid pair rotation (DTE = theta_p r_bp - (-theta_g) r_bg = 0) is theta_p r_bp + theta_g r_bg = 0
+in these coordinates.
+
+Expansion of a coupled mode q = [q_p, q_g] (dummy DoFs excluded): the position's bases are
+rebuilt from the case exactly as :func:`nlrom.reduction.rom.build_rom` builds them
+(``prepare_body`` and ``position_basis``; deterministic eigen solves), checked against the
+stored reduced matrices, and u = T_c (T_z q) with T_c the free-rotation body's rigid-link
+transformation (``central.full_displacements``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg
+
+from nlrom.case import Case, NlromInputError
+from nlrom.contact.compliance import contact_weight_vectors
+from nlrom.geometry.pair import FLANKS, pair_geometry
+from nlrom.mesh import body_meshes
+from nlrom.reduction.basis import position_basis
+from nlrom.reduction.rom import CoupledROM, _slots, coupled_matrices, prepare_body
+
+BODIES = ("pinion", "gear")
+#: drawn length of a contact spring, in normal modules (the springs have no physical length)
+SPRING_LENGTH_MODULES = 0.6
+#: largest drawn displacement as a fraction of the pair's bounding-box diagonal
+AMPLITUDE_FRACTION = 0.04
+
+
+def check_position(rom: CoupledROM, position: int) -> int:
+    count = len(rom.positions)
+    if not isinstance(position, (int, np.integer)) or not 0 <= position < count:
+        raise NlromInputError(f"--position = {position}: allowed: an integer position index 0..{count - 1} "
+                              f"(the ROM has {count} positions per mesh cycle, tau = z / {count})")
+    return int(position)
+
+
+# ----------------------------------------------------------------------------- pair frame
+
+def _rotation(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+@dataclass(frozen=True)
+class PairPlacement:
+    """Rigid placement of both bodies at one mesh position (module docstring)."""
+
+    pair: object
+    mesh_position: float
+    pinion_angle: float
+    gear_angle: float
+
+    def points(self, name: str, local: np.ndarray) -> np.ndarray:
+        """Body-local points (..., 2) -> pair frame."""
+        local = np.asarray(local, dtype=float)
+        if name == "pinion":
+            return local @ _rotation(self.pinion_angle).T
+        return self.pair.gear_to_pair_frame(local, self.gear_angle)
+
+    def vectors(self, name: str, local: np.ndarray) -> np.ndarray:
+        """Body-local vectors (..., 2) -> pair frame (turned with the body)."""
+        angle = self.pinion_angle if name == "pinion" else math.pi - self.gear_angle
+        return np.asarray(local, dtype=float) @ _rotation(angle).T
+
+    def centre(self, name: str) -> np.ndarray:
+        return np.zeros(2) if name == "pinion" else np.array([self.pair.centre_distance, 0.0])
+
+
+def pair_placement(pair, mesh_position: float) -> PairPlacement:
+    phi_p = pair.pinion_angle(mesh_position)
+    return PairPlacement(pair=pair, mesh_position=float(mesh_position), pinion_angle=phi_p,
+                         gear_angle=pair.gear_angle(phi_p))
+
+
+# ----------------------------------------------------------------------------- coupled modes
+
+@dataclass(frozen=True)
+class CoupledModeVectors:
+    """Eigenpairs of the coupled ROM at one position, both rotations free, dummy DoFs excluded.
+
+    ``vectors[k]`` is mass-normalised: [q_p (pinion.dofs[z] entries), q_g (gear.dofs[z])]."""
+
+    position: int
+    frequencies_Hz: np.ndarray  #: (count,) flexible modes, as coupled_modes() reports them
+    vectors: np.ndarray  #: (count, n_p + n_g)
+    rigid_frequency_Hz: float  #: the dropped lowest mode (the pair turning together)
+    rigid_vector: np.ndarray  #: (n_p + n_g,) its eigenvector
+    pinion_dofs: int
+
+    def split(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        return self.vectors[k, : self.pinion_dofs], self.vectors[k, self.pinion_dofs:]
+
+
+def coupled_mode_vectors(rom: CoupledROM, position: int = 0, torque_index: int = 0,
+                         count: int = 10) -> CoupledModeVectors:
+    """The same eigenproblem as :func:`nlrom.reduction.rom.coupled_modes`, with the vectors."""
+    position = check_position(rom, position)
+    if count < 1:
+        raise NlromInputError(f"--count = {count}: allowed: at least 1")
+    k, m = coupled_matrices(rom, position, torque_index)
+    n_p = int(rom.pinion.dofs[position])
+    keep = np.concatenate([np.arange(n_p), rom.pinion.size + np.arange(rom.gear.dofs[position])])
+    values, vectors = scipy.linalg.eigh(k[np.ix_(keep, keep)], m[np.ix_(keep, keep)])
+    freqs = np.sqrt(np.clip(values, 0, None)) / (2 * math.pi)
+    return CoupledModeVectors(position=position, frequencies_Hz=freqs[1: count + 1],
+                              vectors=vectors[:, 1: count + 1].T.copy(), rigid_frequency_Hz=float(freqs[0]),
+                              rigid_vector=vectors[:, 0].copy(), pinion_dofs=n_p)
+
+
+@dataclass(frozen=True)
+class PositionBodies:
+    """Both bodies' meshes, free-rotation models and Craig-Bampton bases at one position."""
+
+    placement: PairPlacement
+    meshes: dict
+    operators: dict  #: name -> BodyOperators (its free_model maps q-space to the mesh)
+    bases: dict  #: name -> PositionBasis
+    slots: list  #: [drive points, coast points] at the position, sorted along the line of action
+
+
+_BODIES_CACHE: dict = {}  #: (rom inputs hash, position, mesh dir) -> PositionBodies, the last few
+
+
+def position_bodies(case: Case, rom: CoupledROM, position: int, mesh_dir: Path | str = "meshes") -> PositionBodies:
+    """Rebuild the Craig-Bampton bases of both bodies at one position of ``rom``; raise when
+    they do not reproduce the ROM's reduced matrices (ROM of another case or mesh). The last
+    two results are kept in memory (the ROM's inputs hash covers everything they depend on)."""
+    position = check_position(rom, position)
+    key = (rom.inputs_hash, position, str(Path(mesh_dir).resolve()))
+    if key not in _BODIES_CACHE:
+        if len(_BODIES_CACHE) >= 2:
+            _BODIES_CACHE.pop(next(iter(_BODIES_CACHE)))
+        _BODIES_CACHE[key] = _position_bodies(case, rom, position, mesh_dir)
+    return _BODIES_CACHE[key]
+
+
+def _position_bodies(case, rom, position, mesh_dir) -> PositionBodies:
+    pair = pair_geometry(case)
+    meshes = {k: r.body for k, r in body_meshes(case, 2, mesh_dir).items()}
+    tau = float(rom.positions[position])
+    slots, _ = _slots(pair, [tau])
+    operators, bases = {}, {}
+    for name in BODIES:
+        ops, _, interfaces, aux_columns, _ = prepare_body(case, pair, meshes[name], slots, rom.strip_half_width)
+        basis = position_basis(ops, np.hstack([interfaces[0], aux_columns]))
+        body = getattr(rom, name)
+        r = int(body.dofs[position])
+        stored = body.stiffness[position, :r, :r]
+        if basis.stiffness.shape != stored.shape or not np.allclose(basis.stiffness, stored, rtol=1e-6,
+                                                                     atol=1e-9 * np.abs(stored).max()):
+            raise NlromInputError(f"{case.path}: the ROM of {rom.case_name} does not match the {name} body built "
+                                  "from the case (rebuild it with nlrom reduce)")
+        operators[name], bases[name] = ops, basis
+    return PositionBodies(placement=pair_placement(pair, tau), meshes=meshes, operators=operators, bases=bases,
+                          slots=slots[0])
+
+
+def expand(bodies: PositionBodies, name: str, reduced: np.ndarray) -> np.ndarray:
+    """Body-local nodal displacements (n_nodes, 2) of one body's reduced vector at the position."""
+    q_space = bodies.bases[name].transformation @ np.asarray(reduced)
+    return bodies.operators[name].free_model.central.full_displacements(q_space)
+
+
+@dataclass(frozen=True)
+class CoupledModeShapes:
+    """Coupled modes at one position expanded to both meshes, in the pair frame."""
+
+    case_name: str
+    position: int
+    positions: int
+    modes: CoupledModeVectors
+    bodies: PositionBodies
+    points: dict  #: name -> (n_nodes, 2) undeformed nodes in the pair frame
+    displacements: dict  #: name -> (count, n_nodes, 2) mode shapes in the pair frame
+
+    @property
+    def frequencies_Hz(self) -> np.ndarray:
+        return self.modes.frequencies_Hz
+
+    def summary(self) -> dict:
+        return {"position": self.position, "mesh_position": float(self.bodies.placement.mesh_position),
+                "coupled_modes_Hz": [float(f) for f in self.frequencies_Hz],
+                "rigid_mode_Hz": self.modes.rigid_frequency_Hz}
+
+
+def coupled_mode_shapes(case: Case, rom: CoupledROM, position: int = 0, count: int = 10,
+                        mesh_dir: Path | str = "meshes", torque_index: int = 0) -> CoupledModeShapes:
+    """The ``count`` lowest flexible coupled modes at ``position``, expanded to both meshes."""
+    modes = coupled_mode_vectors(rom, position, torque_index, count)
+    bodies = position_bodies(case, rom, position, mesh_dir)
+    placement = bodies.placement
+    points, displacements = {}, {}
+    for name in BODIES:
+        points[name] = placement.points(name, bodies.meshes[name].nodes)
+        shapes = []
+        for k in range(len(modes.frequencies_Hz)):
+            q = modes.split(k)[0 if name == "pinion" else 1]
+            shapes.append(placement.vectors(name, expand(bodies, name, q)))
+        displacements[name] = np.array(shapes)
+    return CoupledModeShapes(case_name=rom.case_name, position=modes.position, positions=len(rom.positions),
+                             modes=modes, bodies=bodies, points=points, displacements=displacements)
+
+
+# ----------------------------------------------------------------------------- contact view
+
+@dataclass(frozen=True)
+class ContactSpring:
+    flank: str
+    slot: int
+    point: np.ndarray  #: (2,) pair frame contact point (rigid, unloaded)
+    direction: np.ndarray  #: (2,) unit line-of-action direction (T1 towards T2)
+    stiffness: float  #: N/m, rom.contact_stiffness[torque_index, z, flank, slot]
+    strip_nodes: dict  #: name -> mesh node ids carrying the contact load (strip weights > 0)
+    strip_points: dict  #: name -> (2,) strip-weighted centroid of those nodes, pair frame
+
+
+@dataclass(frozen=True)
+class ContactView:
+    case_name: str
+    position: int
+    positions: int
+    torque_Nm: float
+    placement: PairPlacement
+    meshes: dict
+    springs: list
+    auxiliary_nodes: dict  #: name -> mesh node ids (MoGeSeC)
+
+    def summary(self) -> dict:
+        return {"position": self.position, "mesh_position": self.placement.mesh_position,
+                "torque_Nm": self.torque_Nm,
+                "springs": [{"flank": s.flank, "slot": s.slot, "stiffness_N_per_m": s.stiffness,
+                             "point_mm": [float(c) * 1e3 for c in s.point],
+                             "strip_nodes": {n: int(len(s.strip_nodes[n])) for n in BODIES}} for s in self.springs],
+                "auxiliary_nodes": {n: [int(i) for i in self.auxiliary_nodes[n]] for n in BODIES}}
+
+
+def contact_view(case: Case, rom: CoupledROM, position: int = 0, mesh_dir: Path | str = "meshes",
+                 torque_index: int = 0) -> ContactView:
+    """Contact slots (drive and coast), their strip nodes on both bodies, the contact stiffness of
+    each slot from the ROM's table and the auxiliary nodes, at one position of ``rom``."""
+    position = check_position(rom, position)
+    pair = pair_geometry(case)
+    meshes = {k: r.body for k, r in body_meshes(case, 2, mesh_dir).items()}
+    tau = float(rom.positions[position])
+    placement = pair_placement(pair, tau)
+    slots, _ = _slots(pair, [tau])
+    a_w = pair.working_pressure_angle
+    springs = []
+    for f, (flank, points) in enumerate(zip(FLANKS, slots[0])):
+        direction = np.array([math.sin(a_w), (1.0 if flank == "drive" else -1.0) * math.cos(a_w)])
+        for s, p in enumerate(points):
+            if not math.isclose(rom.slot_roll[position, f, s], p.line_of_action_distance, rel_tol=1e-9):
+                raise NlromInputError(f"{case.path}: the ROM of {rom.case_name} has other contact slots than the "
+                                      "case (rebuild it with nlrom reduce)")
+            nodes, centroids = {}, {}
+            for name in BODIES:
+                tooth = p.pinion_tooth if name == "pinion" else p.gear_tooth
+                roll = (p.line_of_action_distance if name == "pinion"
+                        else pair.line_of_action_length - p.line_of_action_distance)
+                w = contact_weight_vectors(meshes[name], getattr(pair, name), flank, roll, tooth,
+                                           rom.strip_half_width)[:, 0]
+                weight = np.abs(w.reshape(-1, 2)).sum(axis=1)
+                ids = np.flatnonzero(weight > 0)
+                nodes[name] = ids
+                centroids[name] = placement.points(name, weight[ids] @ meshes[name].nodes[ids] / weight[ids].sum())
+            springs.append(ContactSpring(flank=flank, slot=s, point=np.array(p.point), direction=direction,
+                                         stiffness=float(rom.contact_stiffness[torque_index, position, f, s]),
+                                         strip_nodes=nodes, strip_points=centroids))
+    return ContactView(case_name=rom.case_name, position=position, positions=len(rom.positions),
+                       torque_Nm=float(rom.torques[torque_index]), placement=placement, meshes=meshes,
+                       springs=springs,
+                       auxiliary_nodes={n: np.asarray(getattr(rom, n).auxiliary_nodes) for n in BODIES})
+
+
+# ----------------------------------------------------------------------------- rendering
+
+def _grid(mesh, points):
+    from nlrom.fe.render import quadratic_grid
+
+    grid = quadratic_grid(mesh.nodes, mesh.elements, mesh.element_type)
+    placed = np.array(grid.points)
+    placed[:, :2] = points
+    grid.points = placed
+    return grid
+
+
+def _outline(grid):
+    return grid.extract_surface(algorithm="dataset_surface").extract_feature_edges(
+        boundary_edges=True, feature_edges=False, manifold_edges=False, non_manifold_edges=False)
+
+
+def _plotter(window_size):
+    import pyvista as pv
+
+    from nlrom.fe.render import _quiet_vtk
+
+    pv.OFF_SCREEN = True
+    _quiet_vtk()
+    plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
+    plotter.set_background("white")
+    return plotter
+
+
+def _frame(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """Camera centre and half height that leave room for the title and the colour bar."""
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    half_height = 0.5 * float(np.ptp(points[:, 1]))
+    return centre - [0.0, 0.12 * half_height], 1.25 * half_height
+
+
+def _view(plotter, centre, half_height):
+    plotter.view_xy()
+    plotter.enable_parallel_projection()
+    camera = plotter.camera
+    camera.focal_point = (centre[0], centre[1], 0.0)
+    camera.position = (centre[0], centre[1], 1.0)
+    camera.up = (0.0, 1.0, 0.0)
+    camera.parallel_scale = half_height
+
+
+def _finish(plotter, title, centre, half_height, path: Path) -> Path:
+    plotter.add_title(title, color="black", font_size=11)
+    _view(plotter, centre, half_height)
+    plotter.screenshot(str(path))
+    plotter.close()
+    return path
+
+
+def render_coupled_modes(shapes: CoupledModeShapes, folder: Path | str, window_size=(1600, 900)) -> list[Path]:
+    """One PNG per coupled mode: both bodies deformed in the pair frame, coloured by |u| (common
+    scale; mass-normalised modes), undeformed outlines, frequency in the title:
+    ``coupled_z<z>_mode<k>.png``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    every = np.vstack([shapes.points[n] for n in BODIES])
+    diagonal = float(np.linalg.norm(np.ptp(every, axis=0)))
+    centre, half_height = _frame(every)
+    paths = []
+    for k, freq in enumerate(shapes.frequencies_Hz):
+        fields = {n: shapes.displacements[n][k] for n in BODIES}
+        magnitude = {n: np.linalg.norm(fields[n], axis=1) for n in BODIES}
+        largest = max(float(m.max()) for m in magnitude.values())
+        scale = AMPLITUDE_FRACTION * diagonal / largest if largest > 0 else 0.0
+        plotter = _plotter(window_size)
+        for n in BODIES:
+            mesh = shapes.bodies.meshes[n]
+            undeformed = _grid(mesh, shapes.points[n])
+            deformed = _grid(mesh, shapes.points[n] + scale * fields[n])
+            deformed["|u| (mass-normalised)"] = magnitude[n]
+            plotter.add_mesh(deformed, scalars="|u| (mass-normalised)", cmap="viridis", clim=(0.0, largest),
+                             show_scalar_bar=n == "pinion", scalar_bar_args={"color": "black"})
+            plotter.add_mesh(_outline(undeformed), color="black", line_width=1.0)
+        theta_p, theta_g = shapes.modes.split(k)[0][0], shapes.modes.split(k)[1][0]
+        ratio = f"; theta_g / theta_p = {theta_g / theta_p:+.3f}" if theta_p != 0 else ""
+        title = (f"{shapes.case_name}: coupled mode {k + 1}, {freq:.1f} Hz (position z = {shapes.position} of "
+                 f"{shapes.positions}{ratio})")
+        paths.append(_finish(plotter, title, centre, half_height,
+                             folder / f"coupled_z{shapes.position:02d}_mode{k + 1:02d}.png"))
+    return paths
+
+
+def render_contact_view(view: ContactView, folder: Path | str, window_size=(1600, 1000)) -> list[Path]:
+    """Both bodies with the contact strip nodes, the contact springs coloured by their stiffness
+    and the auxiliary nodes (seed 004 Figs. 1 and 5): the whole pair and a zoom on the mesh zone,
+    ``contact_z<z>.png`` and ``contact_z<z>_zoom.png``."""
+    import pyvista as pv
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    pair, placement = view.placement.pair, view.placement
+    module = pair.pinion.normal_module
+    points = {n: placement.points(n, view.meshes[n].nodes) for n in BODIES}
+    every = np.vstack(list(points.values()))
+    stiffness = np.array([s.stiffness for s in view.springs])
+    loaded = stiffness > 0
+    clim = (float(stiffness[loaded].min()), float(stiffness[loaded].max())) if loaded.any() else (0.0, 1.0)
+    if clim[0] == clim[1]:
+        clim = (0.95 * clim[0], 1.05 * clim[1])
+    half = 0.5 * SPRING_LENGTH_MODULES * module
+    contact_points = np.array([s.point for s in view.springs]) if view.springs else np.zeros((0, 2))
+    pitch_point = np.array([pair.working_pitch_radii[0], 0.0])
+    zoom_half = (float(np.abs(contact_points - pitch_point).max()) if len(contact_points) else 0.0) + 2.5 * module
+    views = [("", *_frame(every)), ("_zoom", pitch_point - [0.0, 0.15 * zoom_half], 1.15 * zoom_half)]
+
+    def pad(xy):
+        return np.column_stack([xy, np.zeros(len(xy))])
+
+    paths = []
+    for suffix, centre, half_height in views:
+        plotter = _plotter(window_size)
+        for n, colour in zip(BODIES, ("#d9d9e6", "#e6e0d0")):
+            grid = _grid(view.meshes[n], points[n])
+            plotter.add_mesh(grid, color=colour, show_edges=True, edge_color="#9a9a9a", line_width=0.5)
+            plotter.add_mesh(_outline(grid), color="black", line_width=1.2)
+        for flank, colour in (("drive", "#d62728"), ("coast", "#1f77b4")):
+            strip = [points[n][s.strip_nodes[n]] for s in view.springs if s.flank == flank for n in BODIES]
+            if strip:
+                plotter.add_points(pad(np.vstack(strip)), color=colour, point_size=9 if suffix else 5,
+                                   render_points_as_spheres=True, label=f"{flank} contact strip nodes")
+        aux = np.vstack([points[n][view.auxiliary_nodes[n]] for n in BODIES])
+        if len(aux):
+            plotter.add_points(pad(aux), color="#ff7f0e", point_size=16 if suffix else 12,
+                               render_points_as_spheres=True, label="MoGeSeC auxiliary nodes")
+        if view.springs:
+            ends = np.vstack([np.vstack([s.point - half * s.direction, s.point + half * s.direction])
+                              for s in view.springs])
+            lines = np.hstack([[2, 2 * i, 2 * i + 1] for i in range(len(view.springs))])
+            springs = pv.PolyData(pad(ends), lines=lines)
+            springs.cell_data["k [N/m]"] = stiffness
+            plotter.add_mesh(springs, scalars="k [N/m]", cmap="plasma", clim=clim, line_width=8 if suffix else 5,
+                             render_lines_as_tubes=True,
+                             scalar_bar_args={"title": f"contact stiffness k [N/m] at {view.torque_Nm:g} N m",
+                                              "color": "black", "fmt": "%.3e"})
+        plotter.add_legend(bcolor="white", face="circle", size=(0.22, 0.12), loc="upper left")
+        title = (f"{view.case_name}: contact nodes, springs and auxiliary nodes at position z = {view.position} of "
+                 f"{view.positions} (tau = {placement.mesh_position:.3f})")
+        paths.append(_finish(plotter, title, centre, half_height, folder / f"contact_z{view.position:02d}{suffix}.png"))
+    return paths
