@@ -1,4 +1,4 @@
-"""``nlrom lumped CASE --study runup|stiffness|rms-map|bifurcation|lyapunov|cloud [--png DIR] [--json]``.
+"""``nlrom lumped CASE --study runup|stiffness|rms-map|bifurcation|lyapunov|cloud|spectrum [--png DIR] [--json]``.
 
 The same call registers ``nlrom encoder FILE.csv`` (:mod:`nlrom.post.encoder_cli`).
 
@@ -17,7 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
-STUDIES = ("runup", "stiffness", "rms-map", "bifurcation", "lyapunov", "cloud")
+STUDIES = ("runup", "stiffness", "rms-map", "bifurcation", "lyapunov", "cloud", "spectrum")
 SWEEP_STUDIES = ("bifurcation", "lyapunov", "cloud")
 DEFAULT_OMEGA = {"bifurcation": "1.0:2.25:126", "lyapunov": "1.0:2.25:51", "cloud": "1.0:2.25:26"}
 DEFAULT_FLUCTUATION = "0.0:0.5:11"
@@ -37,12 +37,14 @@ def add_parser(verbs) -> None:
     p.add_argument("--steps-per-period", type=int, default=50,
                    help="time steps per period of the highest natural or mesh frequency (default 50)")
     p.add_argument("--workers", type=int, default=2, help="processes for the sweeps (default 2)")
+    p.add_argument("--speed-rpm", type=float, default=None,
+                   help="spectrum: constant pinion speed (default: the manoeuvre's end speed)")
     p.add_argument("--speeds-rpm", default=None, metavar="LO:HI:N",
                    help="rms-map speeds (default: 40 over the case's manoeuvre range)")
     p.add_argument("--torques-nm", default=None, metavar="T1,T2,..",
                    help="rms-map torques (default: the case's [manoeuvre] torques_Nm)")
     p.add_argument("--excitation", choices=("stiffness", "impact", "combined"), default=None,
-                   help="rms-map excitation (default: the case's [lumped] excitation)")
+                   help="excitation of the pair model (default: the case's [lumped] excitation)")
     p.add_argument("--omega", default=None, metavar="LO:HI:N",
                    help="bifurcation/lyapunov/cloud Omega_h grid (default: "
                         + ", ".join(f"{k} {v}" for k, v in DEFAULT_OMEGA.items()) + ")")
@@ -102,6 +104,10 @@ def run_lumped(args) -> int:
 
     _check_options(args)
     case = load_case(args.case)
+    if args.excitation is not None:
+        import dataclasses
+
+        case = dataclasses.replace(case, lumped=dataclasses.replace(case.lumped, excitation=args.excitation))
     start = time.perf_counter()
     if args.study == "stiffness":
         from nlrom.lumped.studies import stiffness_summary
@@ -112,6 +118,9 @@ def run_lumped(args) -> int:
         figure_data = summary
     elif args.study in SWEEP_STUDIES:
         summary = _nonlinear_sweep(args, case)
+        figure_data = summary
+    elif args.study == "spectrum":
+        summary = _spectrum(args, case)
         figure_data = summary
     else:
         from nlrom.lumped.runup import run_up
@@ -126,7 +135,12 @@ def run_lumped(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
-    if args.study in ("rms-map",) + SWEEP_STUDIES:
+    if args.study == "spectrum":
+        h = summary["mesh_harmonics_m_s2"]
+        print(f"spectrum {case.name} at {summary['speed_rpm']:.0f} rpm (f_m {summary['mesh_frequency_Hz']:.1f} Hz): "
+              f"a at f_m, 2 f_m, 3 f_m = {h[0]:.3g}, {h[1]:.3g}, {h[2]:.3g} m/s2; hysteresis loop "
+              f"{summary['hysteresis']['loop_area_J']:.3g} J; {summary['wall_s']:.1f} s")
+    elif args.study in ("rms-map",) + SWEEP_STUDIES:
         print(_sweep_line(args.study, case, summary))
     elif args.study == "stiffness":
         print(f"mesh stiffness ({summary['source']}, {summary['direction']}): mean {summary['mean_N_per_m']:.4g} N/m,"
@@ -142,8 +156,6 @@ def run_lumped(args) -> int:
 
 
 def _rms_map(args, case) -> dict:
-    import dataclasses
-
     from nlrom.case import NlromInputError
     from nlrom.post.rms_map import rms_map
 
@@ -158,10 +170,22 @@ def _rms_map(args, case) -> dict:
             raise NlromInputError(f"--torques-nm {args.torques_nm!r}: allowed: comma-separated numbers > 0")
     elif args.torque is not None:
         torques = (args.torque,)
-    if args.excitation is not None:
-        case = dataclasses.replace(case, lumped=dataclasses.replace(case.lumped, excitation=args.excitation))
     result = rms_map(case, speeds, torques, workers=args.workers)
     return result.summary()
+
+
+def _spectrum(args, case) -> dict:
+    from nlrom.case import NlromInputError
+    from nlrom.lumped.model import helical_pair_model
+    from nlrom.post.spectrum import steady_spectrum
+
+    speed = args.speed_rpm if args.speed_rpm is not None else case.manoeuvre.speed_end * 30 / 3.141592653589793
+    if not speed > 0:
+        raise NlromInputError(f"--speed-rpm {speed:g}: allowed: > 0")
+    half_backlash = None if args.half_backlash_um is None else args.half_backlash_um * 1e-6
+    model = helical_pair_model(case, torque=args.torque, half_backlash=half_backlash)
+    summary, _ = steady_spectrum(model, speed / (30 / 3.141592653589793))
+    return summary
 
 
 def _nonlinear_sweep(args, case) -> dict:
@@ -249,7 +273,7 @@ def _write_figures(study, case, runup, folder: Path) -> list[str]:
     try:
         if study == "stiffness":
             stiffness_figure(case, temporary)
-        elif study in ("rms-map",) + SWEEP_STUDIES:
+        elif study in ("rms-map", "spectrum") + SWEEP_STUDIES:
             getattr(lumped_figures, study.replace("-", "_") + "_figure")(runup, temporary)
         else:
             runup_figure(runup, temporary)

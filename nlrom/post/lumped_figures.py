@@ -117,3 +117,24 @@ def cloud_figure(summary: dict, path) -> None:
     ax.set_ylabel("stiffness fluctuation k_k")
     ax.set_title("maximum-amplitude cloud")
     _save(plt, fig, path)
+
+
+def spectrum_figure(summary: dict, path) -> None:
+    """PSD of d2 lambda/dt2 with the mesh harmonics marked, and the mesh force vs DTE loop
+    over one mesh cycle."""
+    plt = _pyplot()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [2, 1]})
+    f = np.asarray(summary["frequencies_Hz"])
+    psd = np.asarray(summary["psd_m2_s4_per_Hz"])
+    left.semilogy(f[1:] / 1e3, psd[1:] + 1e-300, lw=0.7)
+    for n in range(1, len(summary["mesh_harmonics_m_s2"]) + 1):
+        left.axvline(n * summary["mesh_frequency_Hz"] / 1e3, color="0.8", lw=0.5, ls=":")
+    left.set_xlabel("frequency (kHz); dotted: n f_m")
+    left.set_ylabel("PSD of a ((m/s2)^2/Hz)")
+    left.set_title(f"{summary['speed_rpm']:.0f} rpm, f_m = {summary['mesh_frequency_Hz']:.0f} Hz")
+    loop = summary["hysteresis"]
+    right.plot(loop["dte_um"], np.asarray(loop["force_N"]) / 1e3)
+    right.set_xlabel("DTE lambda (um)")
+    right.set_ylabel("mesh force (kN)")
+    right.set_title(f"one mesh cycle, loop {loop['loop_area_J']:.3g} J")
+    _save(plt, fig, path)

@@ -71,9 +71,9 @@ class SteadyRun:
     decay_rate: float = field(default=0.0)  # sigma, precomputed once per model (1/s)
 
 
-def steady_response(run: SteadyRun) -> dict:
-    """RMS of d2 lambda/dt2 (m/s^2), half peak-to-peak of lambda (m) and gap-edge crossings of
-    one constant-speed run (see the module docstring)."""
+def steady_run(run: SteadyRun):
+    """(settling run, measured run) of one constant-speed run; the measured run covers
+    ``measure_periods`` whole mesh periods with an integer number of steps per period."""
     from nlrom.lumped.model import simulate
 
     model, speed = run.model, run.speed
@@ -90,11 +90,18 @@ def steady_response(run: SteadyRun) -> dict:
     phase = model.pinion_teeth * speed * settle * period
     second = simulate(model, run.measure_periods * period, dt, speed_start=speed, state0=first.state[-1],
                       phase_start=phase)
+    return first, second
+
+
+def steady_response(run: SteadyRun) -> dict:
+    """RMS of d2 lambda/dt2 (m/s^2), half peak-to-peak of lambda (m) and gap-edge crossings of
+    one constant-speed run (see the module docstring)."""
+    first, second = steady_run(run)
     _, acceleration = second.force_and_acceleration()
     samples = acceleration[1:]  # an integer number of periods, the first record is the last one's twin
     dte = second.dte
     return {"rms": float(np.sqrt(np.mean(samples ** 2))), "dte_half_peak_to_peak": 0.5 * float(dte.max() - dte.min()),
-            "events": int(first.events + second.events), "time_step": dt,
+            "events": int(first.events + second.events), "time_step": second.time_step,
             "gap_fraction": float(np.mean(second.mode != 1))}
 
 
