@@ -155,6 +155,14 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("torques_Nm", float, 0, 1e6, lo_open=True, default=(), is_list=True,
             doc="pinion torques to run"),
     ),
+    "dynamics": (
+        Key("mesh_damping_ratio", float, 0, 1, default=0.03,
+            doc="damping ratio of each contact spring with the pair's reduced mass at that contact"),
+        Key("body_damping_ratio", float, 0, 1, default=0.01,
+            doc="stiffness-proportional body damping: this ratio at body_damping_frequency_Hz"),
+        Key("body_damping_frequency_Hz", float, 0, 1e6, lo_open=True, default=5000.0),
+        Key("rayleigh_mass_per_s", float, 0, 1e6, default=0.0, doc="mass-proportional body damping a (C = a M + b K)"),
+    ),
     "lumped": (
         Key("mesh_damping_ratio", float, 0, 1, default=0.05, doc="mesh damping ratio zeta_m"),
         Key("pinion_radial_bearing_stiffness_N_per_m", float, 0, 1e13, default=1e8),
@@ -270,6 +278,19 @@ class ManoeuvreSpec:
 
 
 @dataclass(frozen=True)
+class DynamicsSpec:
+    mesh_damping_ratio: float
+    body_damping_ratio: float
+    body_damping_frequency: float
+    rayleigh_mass: float
+
+    @property
+    def rayleigh_stiffness(self) -> float:
+        """b = 2 zeta / omega: the body damping ratio at the given frequency."""
+        return 2 * self.body_damping_ratio / (2 * math.pi * self.body_damping_frequency)
+
+
+@dataclass(frozen=True)
 class LumpedSpec:
     mesh_damping_ratio: float
     pinion_radial_bearing_stiffness: float
@@ -311,6 +332,7 @@ class Case:
     rom: RomSpec
     contact: ContactSpec
     manoeuvre: ManoeuvreSpec
+    dynamics: DynamicsSpec
     lumped: LumpedSpec
 
     @property
@@ -447,6 +469,7 @@ def parse_case(text: str, file: str = "<case>") -> Case:
         rom=RomSpec(**values["rom"]),
         contact=ContactSpec(**values["contact"]),
         manoeuvre=ManoeuvreSpec(**man),
+        dynamics=DynamicsSpec(**values["dynamics"]),
         lumped=LumpedSpec(**values["lumped"]),
     )
 

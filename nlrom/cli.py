@@ -184,6 +184,51 @@ def cmd_reduce(args) -> int:
     return 0
 
 
+def _default_result(case, torque: float) -> Path:
+    return Path("results") / case.name / f"run_{torque:g}Nm.h5"
+
+
+def cmd_run(args) -> int:
+    from nlrom.dynamics.run import simulate
+    from nlrom.reduction.rom import reduced_model
+
+    case = load_case(args.case)
+    torques = [args.torque] if args.torque is not None else list(case.manoeuvre.torques)
+    if not torques:
+        raise NlromInputError(f"{case.path}: [manoeuvre] torques_Nm: missing; give --torque")
+    if args.output and len(torques) > 1:
+        raise NlromInputError("-o: one output file needs one --torque")
+    rom, cached = reduced_model(case, None, args.mesh_dir, None if args.quiet else
+                                (lambda message: print(f"  {message}", file=sys.stderr)))
+    for torque in torques:
+        output = Path(args.output) if args.output else _default_result(case, torque)
+        path = simulate(case, rom, torque, output, resume=args.resume, force=args.force, progress=not args.quiet)
+        print(f"{case.name}: {torque:g} N m -> {path}")
+    return 0
+
+
+def cmd_report(args) -> int:
+    from nlrom.post.dte import plot_report, report
+
+    if not Path(args.file).exists():
+        raise NlromInputError(f"{args.file}: no such result file")
+    rep = report(args.file)
+    summary = rep.summary()
+    if args.png:
+        summary["png"] = [str(p) for p in plot_report(rep, args.png, Path(args.file).stem)]
+    if args.json:
+        _print_json(summary)
+        return 0
+    print(f"{args.file}: {summary['torque_Nm']:g} N m, {summary['speed_range_rpm'][0]:.0f}-"
+          f"{summary['speed_range_rpm'][1]:.0f} rpm, {summary['mesh_cycles']} mesh cycles ({summary['status']})")
+    print(f"  peak mean DTE {summary['peak_mean_dte_um']:.2f} um at {summary['speed_at_peak_rpm']:.0f} rpm; "
+          f"peak-to-peak {summary['peak_p2p_dte_um']:.2f} um; contact loss steps {summary['contact_loss_steps']}; "
+          f"impacts {summary['impacts']}; wall {summary['wall_s']:.1f} s")
+    for path in summary.get("png", []):
+        print(f"  {path}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     """Until the dynamics exist: geometry, meshes and the modes of both demo bodies (PNGs)."""
     demo = Path(__file__).resolve().parents[1] / "cases" / "demo.toml"
@@ -262,6 +307,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--png", metavar="DIR", required=True, help="write the pictures into DIR")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_contact_view)
+
+    p = verbs.add_parser("run", help="NL-ROM speed-up run: DTE with contact loss and vibro-impacts (HDF5)")
+    p.add_argument("case")
+    p.add_argument("--torque", type=float, default=None, help="pinion torque in N m (default: the case's)")
+    p.add_argument("-o", "--output", default=None, help="result file (default results/<case>/run_<T>Nm.h5)")
+    p.add_argument("--resume", action="store_true", help="continue a run that died from its last checkpoint")
+    p.add_argument("--force", action="store_true", help="overwrite a finished result")
+    p.add_argument("--mesh-dir", default="meshes")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(run=cmd_run)
+
+    p = verbs.add_parser("report", help="DTE metrics and figures of a run")
+    p.add_argument("file")
+    p.add_argument("--png", metavar="DIR")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_report)
 
     p = verbs.add_parser("demo", help="run the main job on the embedded demo case")
     p.add_argument("--mesh-dir", default="meshes")

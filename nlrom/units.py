@@ -24,6 +24,7 @@ SUFFIX_TO_SI: dict[str, float] = {
     "rad_s": 1.0,
     "rad_s2": 1.0,
     "s": 1.0,
+    "per_s": 1.0,
     "Hz": 1.0,
     "kg": 1.0,
     "kg_m2": 1.0,

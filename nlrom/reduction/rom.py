@@ -8,8 +8,12 @@ the largest size over the cycle with decoupled dummy DoFs (unit mass and stiffne
 loaded, mapped to zero by the transfers) so that every position's arrays have one shape.
 
 State transfer (DESIGN.md): the elastic field lives in the body frame, so moving from z to
-z + 1 keeps the field u = T_z q_z and re-expresses it in the next basis by the mass-weighted
-projection q_{z+1} = P_z q_z, P_z = (T_{z+1}^T M T_{z+1})^-1 T_{z+1}^T M T_z. After position N
+z + 1 keeps the field u = T_z q_z and re-expresses it in the next basis by a projection:
+velocities in the mass norm, P_z = (T_{z+1}^T M T_{z+1})^-1 T_{z+1}^T M T_z, displacements in
+the energy norm, with K + mu M in place of M (mu = (1 % of the first flexible frequency)^2, for
+the rigid rotation). Each projection is a contraction in its norm, so neither the kinetic nor
+the strain energy can grow in a transfer; a mass-norm projection of the displacements can add
+strain energy at every step and made the stepper's one-cycle map unstable. After position N
 the pair has advanced by one base pitch: the contact sits on the next teeth, i.e. in the basis
 of position 1 shifted by one tooth, Pi T_1 (Pi: the mesh's one-tooth permutation with the nodal
 vectors turned by 2 pi / z); since Pi^T M Pi = M, P_N = M_r1^-1 (Pi T_1)^T M T_N.
@@ -38,7 +42,7 @@ from nlrom.mesh import body_meshes, mesh_inputs_hash
 from nlrom.reduction.basis import BodyOperators, body_operators, position_basis
 from nlrom.reduction.mogesec import select_auxiliary_nodes
 
-ROM_FORMAT_VERSION = 1
+ROM_FORMAT_VERSION = 3
 ACCURACY_MODES = 10
 
 
@@ -49,7 +53,8 @@ class BodyROM:
     name: str
     stiffness: np.ndarray  #: (N, r, r)
     mass: np.ndarray  #: (N, r, r)
-    transfer: np.ndarray  #: (N, r, r): z -> z + 1; the last one -> position 0 of the next cycle
+    transfer: np.ndarray  #: (N, r, r) velocities z -> z + 1 (M-norm); the last one -> position 0, re-indexed
+    transfer_displacement: np.ndarray  #: (N, r, r) displacements z -> z + 1 (K + mu M norm)
     dofs: np.ndarray  #: (N,) true size at each position
     interface: np.ndarray  #: (N, 2, S) reduced index of each contact slot, -1 if empty
     rigid_interface: np.ndarray  #: (N, 2, S) slot displacement of a unit rotation (-r_b)
@@ -161,6 +166,23 @@ def _shift_basis(t: np.ndarray, ops: BodyOperators, shift: int) -> np.ndarray:
     return out
 
 
+def _interface_preserving_transfer(source_t, target_t, target_w, norm) -> np.ndarray:
+    """Matrix P with q' = P q: the field u = T q in the target basis T' = [Psi_theta', Psi_c',
+    Phi'] keeping its masters exactly (theta' = theta, q_c' = W'^T u: the contact and auxiliary
+    displacements at the new points are the field's own) and projecting the rest on the interior
+    modes in the given norm N: eta' = (Phi'^T N Phi')^-1 Phi'^T N (u - [Psi_theta', Psi_c'] q_b').
+    Contact springs therefore see continuous compressions across position changes; a plain
+    projection of the whole state changes them at every step and pumps energy into the mesh."""
+    n_i = target_w.shape[0]
+    m = target_w.shape[1]
+    masters = np.vstack([source_t[n_i:n_i + 1], target_w.T @ source_t[:n_i]])  # (1 + m, r)
+    remainder = source_t - target_t[:, : 1 + m] @ masters
+    interior = target_t[:, 1 + m:]
+    weighted = norm @ interior
+    modal = np.linalg.solve(interior.T @ weighted, weighted.T @ remainder)
+    return np.vstack([masters, modal])
+
+
 def _mode_clusters(freqs: np.ndarray) -> list[np.ndarray]:
     clusters, start = [], 0
     for k in range(1, len(freqs) + 1):
@@ -195,12 +217,20 @@ def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, prog
     stiffness = np.tile(np.eye(size), (n_pos, 1, 1))
     mass = stiffness.copy()
     transfer = np.zeros((n_pos, size, size))
+    transfer_displacement = np.zeros((n_pos, size, size))
+    shift_squared = (0.01 * 2 * math.pi * full.frequencies_hz[1]) ** 2  # mu of the K + mu M norm
     dofs = np.zeros(n_pos, dtype=int)
     errors, macs = np.zeros((n_pos, ACCURACY_MODES)), np.zeros((n_pos, ACCURACY_MODES))
     rigid_interface, rigid_coordinates = [], np.zeros((n_pos, size))
 
+    def interface_of(z):
+        return np.hstack([interfaces[z], aux_columns])
+
     def basis_at(z):
-        return position_basis(ops, np.hstack([interfaces[z], aux_columns]))
+        return position_basis(ops, interface_of(z))
+
+    shifted_interface = _shift_basis(np.vstack([interface_of(0), np.zeros((1, interface_of(0).shape[1]))]),
+                                     ops, shift)[:-1]
 
     first = current = basis_at(0)
     for z in range(n_pos):
@@ -213,13 +243,17 @@ def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, prog
         rigid_coordinates[z, 1: 1 + len(current.rigid_interface)] = current.rigid_interface
         nxt = basis_at(z + 1) if z + 1 < n_pos else None
         target_t = nxt.transformation if nxt is not None else _shift_basis(first.transformation, ops, shift)
-        target_m = nxt.mass if nxt is not None else first.mass
-        projection = np.linalg.solve(target_m, target_t.T @ (ops.mass @ current.transformation))
-        transfer[z, : projection.shape[0], :r] = projection
+        target_w = interface_of(z + 1) if nxt is not None else shifted_interface
+        velocity = _interface_preserving_transfer(current.transformation, target_t, target_w, ops.mass)
+        displacement = _interface_preserving_transfer(current.transformation, target_t, target_w,
+                                                      ops.stiffness + shift_squared * ops.mass)
+        transfer[z, : velocity.shape[0], :r] = velocity
+        transfer_displacement[z, : displacement.shape[0], :r] = displacement
         current = nxt
         if progress:
             progress(f"{name}: position {z + 1}/{n_pos}")
-    return dict(stiffness=stiffness, mass=mass, transfer=transfer, dofs=dofs, frequency_error_pct=errors,
+    return dict(stiffness=stiffness, mass=mass, transfer=transfer, transfer_displacement=transfer_displacement,
+                dofs=dofs, frequency_error_pct=errors,
                 mac=macs, full_frequencies_Hz=full.frequencies_hz[: ACCURACY_MODES + 1], rigid_interface=rigid_interface,
                 rigid_coordinates=rigid_coordinates)
 
@@ -286,6 +320,7 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
                     col += 1
         bodies[name] = BodyROM(
             name=name, stiffness=built["stiffness"], mass=built["mass"], transfer=built["transfer"],
+            transfer_displacement=built["transfer_displacement"],
             dofs=built["dofs"], interface=interface_index, rigid_interface=rigid,
             rigid_coordinates=built["rigid_coordinates"],
             auxiliary_nodes=free.central.free_nodes[aux_local], mode_frequencies_Hz=ops.mode_frequencies_Hz,
@@ -374,7 +409,7 @@ def rom_static_ste(rom: CoupledROM, position: int, torque: float, flank: int = 0
 
 # ----------------------------------------------------------------------------- file
 
-_BODY_ARRAYS = ("stiffness", "mass", "transfer", "dofs", "interface", "rigid_interface", "rigid_coordinates",
+_BODY_ARRAYS = ("stiffness", "mass", "transfer", "transfer_displacement", "dofs", "interface", "rigid_interface", "rigid_coordinates",
                 "auxiliary_nodes",
                 "mode_frequencies_Hz", "full_frequencies_Hz", "frequency_error_pct", "mac")
 _ROM_ARRAYS = ("positions", "torques", "slot_roll", "slot_reduced_radius", "slot_load", "contact_stiffness",

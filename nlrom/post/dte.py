@@ -1,0 +1,101 @@
+"""DTE post-processing of NL-ROM runs: per-revolution metrics, order spectrogram, figures.
+
+Samples are at fixed increments of the pinion angle, so one gear revolution is exactly
+z_g N samples (N positions per mesh cycle) and an FFT per gear revolution gives orders
+directly: mesh harmonic h is gear order h z_g.
+
+Mean DTE amplitude (seed 004: "the difference between the mean value of the STE and the mean
+value of the DTE, averaged across one full revolution of the gear"): read here as the mean over
+the revolution of |DTE(t) - mean(STE)|, the mean distance of the dynamic from the static
+transmission error (the literal difference of two means vanishes for any oscillation about the
+static curve); the literal mean(STE) - mean(DTE) is reported too (``mean_offset``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+
+@dataclass(frozen=True)
+class RunReport:
+    torque_Nm: float
+    speed_rpm: np.ndarray  #: (R,) mean pinion speed of each gear revolution
+    mean_dte_um: np.ndarray  #: (R,)
+    mean_offset_um: np.ndarray  #: (R,) mean(STE) - mean(DTE)
+    p2p_dte_um: np.ndarray  #: (R,)
+    harmonics_um: np.ndarray  #: (R, H) DTE amplitude of mesh harmonics 1..H
+    contact_loss_steps: int
+    impacts: int
+    mesh_cycles: int
+    wall_s: float
+    status: str
+
+    def summary(self) -> dict:
+        peak = int(np.argmax(self.mean_dte_um)) if len(self.mean_dte_um) else 0
+        return {
+            "torque_Nm": self.torque_Nm,
+            "speed_range_rpm": [float(self.speed_rpm.min()), float(self.speed_rpm.max())] if len(self.speed_rpm) else [],
+            "peak_mean_dte_um": float(self.mean_dte_um[peak]) if len(self.mean_dte_um) else 0.0,
+            "speed_at_peak_rpm": float(self.speed_rpm[peak]) if len(self.speed_rpm) else 0.0,
+            "peak_p2p_dte_um": float(self.p2p_dte_um.max()) if len(self.p2p_dte_um) else 0.0,
+            "contact_loss_steps": self.contact_loss_steps, "impacts": self.impacts,
+            "mesh_cycles": self.mesh_cycles, "wall_s": self.wall_s, "status": self.status,
+            "gear_revolutions": int(len(self.speed_rpm)),
+        }
+
+
+def report(path: Path | str, harmonic_count: int = 20) -> RunReport:
+    """Metrics of one result file (finished or partial)."""
+    with h5py.File(path, "r") as f:
+        attrs = dict(f.attrs)
+        dte, ste, speed = f["dte_m"][()], f["ste_m"][()], f["speed_rpm"][()]
+        impacts = int(f["impacts"][()].sum())
+    positions, z_g = int(attrs["positions"]), int(attrs["gear_teeth"])
+    per_rev = z_g * positions
+    revs = len(dte) // per_rev
+    shape = (revs, per_rev)
+    d = dte[: revs * per_rev].reshape(shape) * 1e6
+    s = ste[: revs * per_rev].reshape(shape) * 1e6
+    mean_ste = s.mean(axis=1, keepdims=True)
+    spectrum = np.abs(np.fft.rfft(d - d.mean(axis=1, keepdims=True), axis=1)) * 2 / per_rev
+    orders = np.arange(1, harmonic_count + 1) * z_g
+    harmonics = np.where(orders < spectrum.shape[1], spectrum[:, np.minimum(orders, spectrum.shape[1] - 1)], np.nan)
+    return RunReport(
+        torque_Nm=float(attrs["torque_Nm"]), speed_rpm=speed[: revs * per_rev].reshape(shape).mean(axis=1),
+        mean_dte_um=np.abs(d - mean_ste).mean(axis=1), mean_offset_um=(mean_ste[:, 0] - d.mean(axis=1)),
+        p2p_dte_um=np.ptp(d, axis=1), harmonics_um=harmonics, contact_loss_steps=int(attrs["contact_loss_steps"]),
+        impacts=impacts, mesh_cycles=len(dte) // positions, wall_s=float(attrs["wall_s"]), status=str(attrs["status"]))
+
+
+def plot_report(rep: RunReport, folder: Path | str, name: str) -> list[Path]:
+    """Spectrogram of mesh harmonics vs speed above the mean DTE vs speed (seed 004 Figs 6-8)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 8), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    h = np.arange(1, rep.harmonics_um.shape[1] + 1)
+    if len(rep.speed_rpm) > 1:
+        mesh = top.pcolormesh(rep.speed_rpm, h, rep.harmonics_um.T, shading="nearest", cmap="jet")
+        fig.colorbar(mesh, ax=top, label="DTE amplitude [um]")
+    top.set_ylabel("mesh harmonic")
+    top.set_title(f"{name}: DTE order spectrogram, {rep.torque_Nm:g} N m")
+    bottom.plot(rep.speed_rpm, rep.mean_dte_um, label="mean DTE amplitude")
+    bottom.plot(rep.speed_rpm, rep.p2p_dte_um, lw=0.8, alpha=0.7, label="peak-to-peak DTE")
+    bottom.set_xlabel("pinion speed [rpm]")
+    bottom.set_ylabel("DTE [um]")
+    bottom.legend()
+    fig.tight_layout()
+    path = folder / f"{name}_{rep.torque_Nm:g}Nm_dte.png"
+    tmp = path.with_name(path.stem + ".partial.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+    return [path]
+
