@@ -8,15 +8,15 @@ the largest size over the cycle with decoupled dummy DoFs (unit mass and stiffne
 loaded, mapped to zero by the transfers) so that every position's arrays have one shape.
 
 State transfer (DESIGN.md): the elastic field lives in the body frame, so moving from z to
-z + 1 keeps the field u = T_z q_z and re-expresses it in the next basis by a projection:
-velocities in the mass norm, P_z = (T_{z+1}^T M T_{z+1})^-1 T_{z+1}^T M T_z, displacements in
-the energy norm, with K + mu M in place of M (mu = (1 % of the first flexible frequency)^2, for
-the rigid rotation). Each projection is a contraction in its norm, so neither the kinetic nor
-the strain energy can grow in a transfer; a mass-norm projection of the displacements can add
-strain energy at every step and made the stepper's one-cycle map unstable. After position N
-the pair has advanced by one base pitch: the contact sits on the next teeth, i.e. in the basis
-of position 1 shifted by one tooth, Pi T_1 (Pi: the mesh's one-tooth permutation with the nodal
-vectors turned by 2 pi / z); since Pi^T M Pi = M, P_N = M_r1^-1 (Pi T_1)^T M T_N.
+z + 1 keeps the field u = T_z q_z and re-expresses it in the next basis
+(:func:`_interface_preserving_transfer`): the masters keep the field's own values (theta and
+the displacements at the new contact points and auxiliary nodes, W_{z+1}^T u), the remainder is
+projected on the interior modes, velocities in the mass norm and displacements in the energy
+norm K + mu M (mu = (1 % of the first flexible frequency)^2, for the rigid rotation). Contact
+springs thus see continuous compressions across position changes. After position N the pair
+has advanced by one base pitch: the contact sits on the next teeth, i.e. in the basis of
+position 1 shifted by one tooth, Pi T_1 (Pi: the mesh's one-tooth permutation with the nodal
+vectors turned by 2 pi / z); Pi^T M Pi = M and Pi^T K Pi = K keep its reduced matrices.
 """
 from __future__ import annotations
 
