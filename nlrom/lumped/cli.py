@@ -264,21 +264,25 @@ def _sweep_line(study, case, summary) -> str:
 
 def _write_figures(study, case, runup, folder: Path) -> list[str]:
     from nlrom.post import lumped_figures
-    from nlrom.post.lumped_figures import runup_figure, stiffness_figure
 
     folder.mkdir(parents=True, exist_ok=True)
-    target = folder / f"{case.name}_{study}.png"
-    fd, temporary = tempfile.mkstemp(suffix=".png", dir=folder, prefix=".partial_")
-    os.close(fd)
-    try:
-        if study == "stiffness":
-            stiffness_figure(case, temporary)
-        elif study in ("rms-map", "spectrum") + SWEEP_STUDIES:
-            getattr(lumped_figures, study.replace("-", "_") + "_figure")(runup, temporary)
-        else:
-            runup_figure(runup, temporary)
-        os.replace(temporary, target)
-    finally:
-        if os.path.exists(temporary):
-            os.remove(temporary)
-    return [str(target)]
+    if study == "stiffness":
+        jobs = [(f"{case.name}_{study}.png", lambda path: lumped_figures.stiffness_figure(case, path))]
+    elif study == "runup":
+        jobs = [(f"{case.name}_runup.png", lambda path: lumped_figures.runup_figure(runup, path)),
+                (f"{case.name}_runup_spectrogram.png", lambda path: lumped_figures.runup_spectrogram_figure(runup, path))]
+    else:
+        draw = getattr(lumped_figures, study.replace("-", "_") + "_figure")
+        jobs = [(f"{case.name}_{study}.png", lambda path: draw(runup, path))]
+    written = []
+    for name, job in jobs:
+        fd, temporary = tempfile.mkstemp(suffix=".png", dir=folder, prefix=".partial_")
+        os.close(fd)
+        try:
+            job(temporary)
+            os.replace(temporary, folder / name)
+        finally:
+            if os.path.exists(temporary):
+                os.remove(temporary)
+        written.append(str(folder / name))
+    return written

@@ -214,7 +214,8 @@ def encoder_figures(analysis: EncoderAnalysis, stem, overlay: dict | None = None
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from scipy.signal import spectrogram
+
+    from nlrom.post.lumped_figures import order_spectrogram
 
     written = []
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
@@ -237,27 +238,8 @@ def encoder_figures(analysis: EncoderAnalysis, stem, overlay: dict | None = None
     fig.tight_layout()
     written.append(_save(fig, plt, f"{stem}_envelope.png"))
 
-    nperseg = int(min(len(analysis.time) // 8, max(256, 2 ** int(math.log2(analysis.sample_rate / 50.0)))))
-    nperseg = max(nperseg, 16)
-    f, t, power = spectrogram(analysis.acceleration, fs=analysis.sample_rate, nperseg=nperseg,
-                              noverlap=nperseg // 2, scaling="spectrum", mode="magnitude")
-    fig, ax = plt.subplots(figsize=(9, 4.5))
-    shaft = np.interp(t + analysis.time[0], analysis.time, analysis.pinion_speed) / (2 * math.pi)
-    orders = f[None, :] / np.maximum(shaft[:, None], 1e-9)
-    by_speed = len(shaft) > 1 and bool(np.all(np.diff(shaft) > 0))
-    axis = shaft * 60 if by_speed else t + analysis.time[0]
-    x = np.repeat(axis[:, None], len(f), axis=1)
-    mesh = ax.pcolormesh(x, orders, 20 * np.log10(power.T + 1e-30), shading="gouraud", cmap="viridis")
-    top_order = 4 * analysis.pinion_teeth if analysis.pinion_teeth else float(np.nanmax(orders))
-    ax.set_ylim(0, top_order)
-    if analysis.pinion_teeth:
-        for k in (1, 2, 3):
-            ax.axhline(k * analysis.pinion_teeth, color="w", lw=0.6, ls=":")
-    fig.colorbar(mesh, ax=ax, label="acceleration (dB re 1 m/s2)")
-    ax.set_xlabel("pinion speed (rpm)" if by_speed else "time (s)")
-    ax.set_ylabel("order (per pinion revolution)")
-    ax.set_title("order spectrogram of the measured DTE acceleration")
-    fig.tight_layout()
+    fig = order_spectrogram(analysis.time, analysis.acceleration, analysis.pinion_speed, analysis.pinion_teeth,
+                            "order spectrogram of the measured DTE acceleration")
     written.append(_save(fig, plt, f"{stem}_spectrogram.png"))
     return written
 

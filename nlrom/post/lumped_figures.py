@@ -138,3 +138,47 @@ def spectrum_figure(summary: dict, path) -> None:
     right.set_ylabel("mesh force (kN)")
     right.set_title(f"one mesh cycle, loop {loop['loop_area_J']:.3g} J")
     _save(plt, fig, path)
+
+
+def order_spectrogram(time, signal, pinion_speed, pinion_teeth, title):
+    """Figure: STFT magnitude of ``signal`` (uniform ``time``) against pinion speed (or time
+    when the speed does not rise) and order = f / (Omega_p / 2 pi); mesh orders k z_p dotted.
+    Shared by simulated run-ups and encoder measurements, so the two read alike."""
+    import math
+
+    from scipy.signal import spectrogram
+
+    plt = _pyplot()
+    rate = 1.0 / float(np.mean(np.diff(time)))
+    nperseg = int(min(len(time) // 8, max(256, 2 ** int(math.log2(rate / 50.0)))))
+    nperseg = max(nperseg, 16)
+    f, t, power = spectrogram(signal, fs=rate, nperseg=nperseg, noverlap=nperseg // 2, scaling="spectrum",
+                              mode="magnitude")
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    shaft = np.interp(t + time[0], time, pinion_speed) / (2 * math.pi)
+    orders = f[None, :] / np.maximum(shaft[:, None], 1e-9)
+    by_speed = len(shaft) > 1 and bool(np.all(np.diff(shaft) > 0))
+    axis = shaft * 60 if by_speed else t + time[0]
+    x = np.repeat(axis[:, None], len(f), axis=1)
+    mesh = ax.pcolormesh(x, orders, 20 * np.log10(power.T + 1e-30), shading="gouraud", cmap="viridis")
+    ax.set_ylim(0, 4 * pinion_teeth if pinion_teeth else float(np.nanmax(orders)))
+    if pinion_teeth:
+        for k in (1, 2, 3):
+            ax.axhline(k * pinion_teeth, color="w", lw=0.6, ls=":")
+    fig.colorbar(mesh, ax=ax, label="acceleration (dB re 1 m/s2)")
+    ax.set_xlabel("pinion speed (rpm)" if by_speed else "time (s)")
+    ax.set_ylabel("order (per pinion revolution)")
+    ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def runup_spectrogram_figure(runup, path) -> None:
+    """Order spectrogram of the simulated d2 lambda/dt2 of a run-up (seed 000's STFT)."""
+    plt = _pyplot()
+    result = runup.result
+    _, acceleration = result.force_and_acceleration()
+    fig = order_spectrogram(result.time, acceleration, result.pinion_speed, result.model.pinion_teeth,
+                            f"{result.model.name}: order spectrogram of the simulated DTE acceleration")
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
