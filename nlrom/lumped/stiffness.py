@@ -191,7 +191,8 @@ def iso6336_gvsb_stiffness(case: Case, pair=None, harmonics: int = DEFAULT_HARMO
     return MeshStiffness(mean, tuple(mean * cos_c), tuple(mean * sin_c), "iso6336 mean + GVSB 2015 shape")
 
 
-IMPLEMENTED_SOURCES = ("fourier", "iso6336", "pem")
+IMPLEMENTED_SOURCES = ("fourier", "iso6336", "pem", "fe_ltca")
+FE_LTCA_POSITIONS = 64
 
 
 def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, MeshStiffness]:
@@ -203,7 +204,9 @@ def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, Mesh
     * ``iso6336``: ISO 6336-1 method B mean with the GVSB shape, k2 = k1.
     * ``pem``: potential energy method by slicing on the real teeth (:mod:`nlrom.lumped.pem`),
       k2 = k1 (symmetric teeth, back side in phase: Model B).
-    * ``ltca_fit``, ``fe_ltca``: not built yet; an input error names the key.
+    * ``fe_ltca``: the FE loaded tooth contact analysis of the same gears (:func:`fe_ltca_stiffness`),
+      drive k1 and coast k2 from their own LTCA: the back side with its real phase and shape.
+    * ``ltca_fit``: not built yet; an input error names the key.
     """
     lumped = case.lumped
     source = lumped.stiffness_source
@@ -226,8 +229,32 @@ def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, Mesh
         from nlrom.lumped.pem import pem_stiffness
 
         return pem_stiffness(case, pair)
+    if source == "fe_ltca":
+        return fe_ltca_stiffness(case)
     raise NlromInputError(f"{where} stiffness_source = {source!r}: not available in the lumped models yet; "
                           f"allowed: one of {', '.join(repr(s) for s in IMPLEMENTED_SOURCES)}")
+
+
+def fe_ltca_stiffness(case: Case, torque: float | None = None,
+                      harmonics: int = DEFAULT_HARMONICS) -> tuple[MeshStiffness, MeshStiffness]:
+    """(k1, k2) from the FE LTCA (:func:`nlrom.contact.ltca.mesh_stiffness_study`) at the run
+    torque (default: the first of ``[manoeuvre] torques_Nm``, else ``[contact]``), secant F / STE
+    of the drive and coast flanks over one mesh cycle (tau = phi / 2 pi, tau = 0 where drive pair
+    0 enters contact), turned from the transverse line of action to the tooth normal by
+    1 / cos^2(beta_b) as for ISO 6336 above."""
+    from nlrom.contact.ltca import mesh_stiffness_study
+    from nlrom.geometry import pair_geometry
+
+    torques = case.manoeuvre.torques or case.contact.torques
+    torque = torque or (torques[0] if torques else None)
+    if torque is None:
+        raise NlromInputError(f"{case.path}: [manoeuvre] torques_Nm: missing; stiffness_source = 'fe_ltca' "
+                              "needs the torque of the LTCA")
+    study = mesh_stiffness_study(case, [torque], FE_LTCA_POSITIONS)
+    to_normal = 1.0 / math.cos(pair_geometry(case).pinion.base_helix_angle) ** 2
+    drive = from_samples(study.drive.secant_stiffness[0] * to_normal, harmonics, f"FE LTCA drive, {torque:g} N m")
+    coast = from_samples(study.coast.secant_stiffness[0] * to_normal, harmonics, f"FE LTCA coast, {torque:g} N m")
+    return drive, coast
 
 
 def coast_phase_offset(pair) -> float:
