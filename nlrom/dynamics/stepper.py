@@ -11,12 +11,17 @@ at the end of the step solve
 A the closed contacts. The diagonal part is inverted for any dt by a division and the contact
 part (rank |A| <= 2 S) by the Woodbury identity, so no matrix is refactorised per step.
 
-Contact loss (seed 004 Fig. 2): a closed contact whose force k_s delta_s + c_s delta_s' turns
-tensile is opened and the step repeated until only compressive forces remain. Vibro-impact
+Contact loss (seed 004 Fig. 2): a closed contact whose spring turns tensile (delta_s < 0) is
+opened and the step repeated until only compressed springs remain; the mesh dashpot acts while
+the contact is closed (as the lumped models switch it off in the gap), so a contact separating
+fast may carry a small tensile damping force in the step in which it opens. (Opening on the
+total force left compressed springs open for the next step to close again with 1/2 k delta^2.) Vibro-impact
 (seed 004 eq. 5, generalised): an open contact that closes during the step gets the impulse
 J = (1 + e) v^- / (U_s . U_s) along U_s (U_s . U_s = b^T M^-1 b = 1/m_p + 1/m_g), which turns
-its approach velocity v^- into -e v^- and keeps the momentum of the two bodies; it acts as a
-spring from the next step on. Then displacements and velocities move to the next position's
+its approach velocity v^- into -e v^- and keeps the momentum of the two bodies; the penetration
+reached within the step is removed along the same direction (u += delta U_s / (U_s . U_s), the
+smallest correction in the mass norm), so the contact spring, active from the next step on,
+starts unloaded instead of with 1/2 k delta^2 of energy that no impact supplied. Then displacements and velocities move to the next position's
 basis by the modal transfer (the last one of the mesh cycle re-indexes the teeth) and the
 accelerations are recomputed from the equation of motion there (a projected acceleration is
 not consistent with the new position's operators and feeds a growing error through the
@@ -98,14 +103,14 @@ def run_steps(positions, dt, alpha_pinion, eigenvalues, modal_damping, slot_vect
                 u[k] = u_star[k] + BETA * h * h * acc[k]
                 v[k] = v_star[k] + GAMMA * h * acc[k]
                 a[k] = acc[k]
-            worst, worst_force = -1, 0.0
+            worst, worst_delta = -1, 0.0
             for j in range(m):
                 s = idx[j]
                 us = slot_vectors[z, :, s]
                 delta = -(us @ u) - slot_gap[s]
                 force[s] = slot_stiffness[z, s] * delta - slot_damping[z, s] * (us @ v)
-                if unilateral and force[s] < worst_force:
-                    worst, worst_force = s, force[s]
+                if unilateral and delta < worst_delta:
+                    worst, worst_delta = s, delta
             if worst < 0:
                 break
             active[worst] = False  # tension: open the contact and repeat the step
@@ -123,8 +128,10 @@ def run_steps(positions, dt, alpha_pinion, eigenvalues, modal_damping, slot_vect
                 delta = -(us @ u) - slot_gap[s]
                 approach = -(us @ v)
                 if delta > 0.0 and not removed[s] and approach > 0.0:
-                    impulse = (1.0 + restitution) * approach / (us @ us)
+                    weight = us @ us
+                    impulse = (1.0 + restitution) * approach / weight
                     v += impulse * us
+                    u += (delta / weight) * us  # back onto the contact: the spring starts unloaded
                     impacts += 1
                     active[s] = True
                 elif s < half:
