@@ -230,16 +230,36 @@ def cmd_report(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    """Until the dynamics exist: geometry, meshes and the modes of both demo bodies (PNGs)."""
-    demo = Path(__file__).resolve().parents[1] / "cases" / "demo.toml"
+    """The preprocessing chain on the demo case: geometry, meshes, modes of both bodies, loaded
+    tooth contact (STE, mesh stiffness) and the Craig-Bampton NL-ROM, with pictures."""
+    demo = str(Path(__file__).resolve().parents[1] / "cases" / "demo.toml")
+    output = Path(args.output)
     start = time.perf_counter()
-    cmd_geometry(argparse.Namespace(case=str(demo), json=False))
-    cmd_mesh(argparse.Namespace(case=str(demo), dim=None, mesh_dir=args.mesh_dir, format=[], json=False,
-                                verbose=False))
+    cmd_geometry(argparse.Namespace(case=demo, json=False))
+    cmd_mesh(argparse.Namespace(case=demo, dim=None, mesh_dir=args.mesh_dir, format=[], json=False, verbose=False))
     for body in ("pinion", "gear"):
-        cmd_modes(argparse.Namespace(case=str(demo), body=body, hub="free-rotation", count=6, dim=None,
-                                     mesh_dir=args.mesh_dir, png=str(Path(args.output) / "modes"), json=False))
-    print(f"demo done in {time.perf_counter() - start:.1f} s; pictures in {args.output}/modes")
+        cmd_modes(argparse.Namespace(case=demo, body=body, hub="free-rotation", count=6, dim=None, coupled=False,
+                                     mesh_dir=args.mesh_dir, png=str(output / "modes"), json=False))
+    from nlrom.contact.ltca import contact_setup, mesh_stiffness_study
+    from nlrom.mesh import body_meshes
+    from nlrom.post.contact_figures import plot_mesh_stiffness
+    from nlrom.reduction.rom import reduced_model
+
+    case = load_case(demo)
+    meshes = {k: r.body for k, r in body_meshes(case, 2, args.mesh_dir).items()}
+    study = mesh_stiffness_study(case, setup=contact_setup(case, meshes))
+    for entry in study.summary():
+        d = entry["drive"]
+        print(f"stiffness {entry['torque_Nm']:g} N m: mean {d['mean_N_per_m']:.4e} N/m, p2p "
+              f"{d['peak_to_peak_N_per_m']:.3e} N/m, STE {d['ste_mean_um']:.3f} um "
+              f"(ISO 6336 {entry['iso6336_mesh_stiffness_N_per_m']:.4e} N/m)")
+    plot_mesh_stiffness(study, output / "stiffness", case.name)
+    rom, _ = reduced_model(case, None, args.mesh_dir)
+    accuracy = rom.accuracy()
+    print(f"ROM: {len(rom.positions)} positions, {rom.coupled_dofs} coupled DoFs, max frequency error "
+          f"{max(a['max_freq_error_pct'] for a in accuracy.values()):.1e} %, min MAC "
+          f"{min(a['min_mac'] for a in accuracy.values()):.6f}, lowest coupled mode {rom.coupled_modes_Hz[0]:.0f} Hz")
+    print(f"demo done in {time.perf_counter() - start:.1f} s; pictures in {output}/modes and {output}/stiffness")
     return 0
 
 
