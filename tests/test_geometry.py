@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from nlrom.case import load_case, parse_case
-from nlrom.geometry import GeometryError, pair_geometry, tooth_profile
+from nlrom.geometry import pair_geometry, tooth_profile
 from nlrom.geometry.gear import profile_area
 from nlrom.geometry.involute import involute, inverse_involute
 

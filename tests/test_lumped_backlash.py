@@ -1,5 +1,4 @@
 """Seed 000 backlash study (b = 4, 8, 10, 12 um) and Model A (distinct k2) vs Model B (k2 = k1)."""
-import math
 
 import numpy as np
 import pytest

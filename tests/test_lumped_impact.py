@@ -8,7 +8,6 @@ omega_p = 0.593 mm; the explicit-curve construction agrees to 1e-9 relative. Imp
 at 7000 rpm (no contact loss): DTE harmonics 1..20 of the mesh frequency within 0.46 % (complex
 error) of H(n omega_m) F_n.
 """
-import dataclasses
 import math
 
 import numpy as np

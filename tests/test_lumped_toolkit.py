@@ -6,7 +6,6 @@ Independent values: the resonance speeds come from the eigenvalues of the linear
 balance of the damped Mathieu equation, kappa_c = 4 zeta at Omega = 2.
 """
 import json
-import math
 
 import numpy as np
 import pytest

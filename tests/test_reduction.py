@@ -1,6 +1,5 @@
 """Craig-Bampton NL-ROM: static exactness, modal accuracy, state transfer, LTCA check, file."""
 import json
-import math
 
 import numpy as np
 import pytest
@@ -12,8 +11,8 @@ from nlrom.fe.body_model import body_model
 from nlrom.geometry import pair_geometry
 from nlrom.mesh import body_meshes
 from nlrom.reduction.basis import position_basis
-from nlrom.reduction.rom import (_shift_basis, _slots, build_rom, load_rom, prepare_body, reduced_model,
-                                 rom_inputs_hash, rom_static_ste, save_rom)
+from nlrom.reduction.rom import (_shift_basis, _slots, build_rom, load_rom, prepare_body, rom_inputs_hash,
+                                 rom_static_ste, save_rom)
 
 from conftest import CASES
 

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nlrom.case import Case, NlromInputError
-from nlrom.contact.compliance import FlankCompliance, flank_compliance
+from nlrom.contact.compliance import flank_compliance
 from nlrom.contact.local import LocalLaw, max_contact_pressure
 from nlrom.fe.body_model import body_model
 from nlrom.geometry.pair import FLANKS, PairGeometry, pair_geometry
@@ -75,7 +75,8 @@ class FlankLTCA:
         return np.nansum(self.pair_loads, axis=2)
 
 
-def _setup(case: Case, meshes: dict[str, BodyMesh] | None = None, stations: int = 48) -> ContactSetup:
+def contact_setup(case: Case, meshes: dict[str, BodyMesh] | None = None, stations: int = 48) -> ContactSetup:
+    """Meshes (cached), hub-fixed FE bodies and flank compliance tables of both bodies."""
     start = time.perf_counter()
     pair = pair_geometry(case)
     meshes = meshes or {k: r.body for k, r in body_meshes(case, 2).items()}
@@ -100,11 +101,6 @@ def _setup(case: Case, meshes: dict[str, BodyMesh] | None = None, stations: int 
         law=LocalLaw(strip, case.material.youngs_modulus, case.material.poisson_ratio),
         tip_relief=spec.tip_relief, tip_relief_length=spec.tip_relief_length or pair.pinion.normal_module,
         tip_relief_flanks=relief_flanks, lead_crowning=spec.lead_crowning, build_s=time.perf_counter() - start)
-
-
-def contact_setup(case: Case, meshes: dict[str, BodyMesh] | None = None, stations: int = 48) -> ContactSetup:
-    """Meshes (cached), hub-fixed FE bodies and flank compliance tables of both bodies."""
-    return _setup(case, meshes, stations)
 
 
 def initial_separation(setup: ContactSetup, flank: str, roll, axial) -> np.ndarray:

@@ -148,19 +148,3 @@ def stepper_operators(rom: CoupledROM, torque: float, rayleigh: tuple[float, flo
 def gear_brake_torque(operators: StepperOperators) -> float:
     """T_g = T_p r_bg / r_bp: the brake that balances the pinion torque through the mesh."""
     return operators.torque * operators.gear_ratio
-
-
-def static_dte(operators: StepperOperators, position: int) -> float:
-    """DTE of the static equilibrium at one position with the drive slots closed (no loss)."""
-    z = position
-    u = operators.slot_vectors[z][:, operators.slot_exists[z]]
-    k = operators.slot_stiffness[z][operators.slot_exists[z]]
-    gap = operators.slot_gap[operators.slot_exists[z]]
-    drive = np.arange(operators.slots)[operators.slot_exists[z]] < operators.slots // 2
-    u, k, gap = u[:, drive], k[drive], gap[drive]
-    stiffness = np.diag(operators.eigenvalues[z]) + (u * k) @ u.T
-    force = gear_brake_torque(operators) * operators.brake[z] - u @ (k * gap)
-    eta = np.linalg.solve(stiffness + 1e-300 * np.eye(len(force)), force)
-    return float(operators.dte_row[z] @ eta)
-
-

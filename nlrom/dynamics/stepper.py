@@ -157,12 +157,6 @@ def run_steps(positions, dt, alpha_pinion, eigenvalues, modal_damping, slot_vect
     return loss_steps
 
 
-def impact_velocities(approach: float, reduced_mass_inverse: float, restitution: float) -> tuple[float, float]:
-    """Impulse J = (1 + e) v^- / (1/m_p + 1/m_g) and the rebound approach velocity -e v^-."""
-    impulse = (1.0 + restitution) * approach / reduced_mass_inverse
-    return impulse, approach - impulse * reduced_mass_inverse
-
-
 def modal_energy(eigenvalues, slot_vectors, slot_stiffness, u, v) -> float:
     """Kinetic plus strain energy of the linear coupled system (all contacts as springs)."""
     contact = slot_vectors.T @ u

@@ -14,7 +14,6 @@ reduction to the relative coordinate, the force law and the event handling of th
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from nlrom.case import GearSpec, MeshSpec
 from nlrom.geometry.gear import GearGeometry
-from nlrom.mesh.sector import CURVE_GROUPS, REGIONS, SectorMesh, rotate_points
+from nlrom.mesh.sector import REGIONS, SectorMesh, rotate_points
 
 #: groups whose nodes / boundary cells are kept per tooth
 TOOTH_GROUPS = ("drive_flank", "coast_flank", "root_fillet", "bore")

@@ -121,7 +121,7 @@ def rom_inputs_hash(case: Case, positions: int) -> str:
     return content_hash({"meshes": [mesh_inputs_hash(case, pair, b, 2) for b in ("pinion", "gear")],
                          "material": dataclasses.asdict(case.material), "rom": dataclasses.asdict(case.rom),
                          "contact": dataclasses.asdict(case.contact), "positions": positions,
-                         "lumped_bearings": None, "version": ROM_FORMAT_VERSION})
+                         "version": ROM_FORMAT_VERSION})
 
 
 def _check_case(case: Case) -> None:
