@@ -45,8 +45,9 @@ def test_bad_input_exits_2(capsys, argv, message):
     assert len(err) == 1 and message in err[0]
 
 
-def test_unavailable_stiffness_source_exits_2(capsys, tmp_path):
+def test_ltca_fit_without_enough_loads_exits_2(capsys, tmp_path):
     text = (CASES / "ev_helical.toml").read_text().replace('stiffness_source = "fourier"', 'stiffness_source = "ltca_fit"')
+    text = text.replace("torques_Nm = [80.0, 100.0, 120.0]", "torques_Nm = [80.0, 100.0]", 1)
     (tmp_path / "ltca.toml").write_text(text)
     assert main(["lumped", str(tmp_path / "ltca.toml"), "--study", "stiffness"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

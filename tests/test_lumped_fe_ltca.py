@@ -38,3 +38,29 @@ def test_fe_ltca_needs_a_torque(tmp_path):
 
     with pytest.raises(NlromInputError, match="torques_Nm"):
         fe_ltca_stiffness(case)
+
+
+def test_seed_001_load_fit_reproduces_the_ltca_between_its_loads():
+    """Z_j(P) = c1 + c2 P + c3 P^(2/3) fitted to the FE LTCA at 80/100/120 N m (ev_helical's
+    [contact] torques) passes through them and predicts a 90 N m LTCA at every position."""
+    from nlrom.case import load_case
+    from nlrom.geometry import pair_geometry
+    from nlrom.lumped.stiffness import ltca_load_fit
+
+    case = load_case(CASES / "ev_helical.toml")
+    fit = ltca_load_fit(case, 16)
+    r_b = pair_geometry(case).pinion.base_radius
+    study = mesh_stiffness_study(case, [80.0, 90.0, 120.0], 16)
+    for torque, index in ((80.0, 0), (120.0, 2)):
+        assert fit.ste(torque / r_b)[0] == pytest.approx(study.drive.ste[index], rel=1e-9)
+    assert fit.ste(90.0 / r_b)[0] == pytest.approx(study.drive.ste[1], rel=2e-3)
+    assert np.ptp(fit.coefficients[0, :, 1]) > 0  # the compliance term varies over the mesh cycle
+
+
+def test_ltca_fit_source_needs_three_loads():
+    from nlrom.case import NlromInputError
+    from nlrom.lumped.stiffness import ltca_load_fit
+
+    text = (CASES / "demo.toml").read_text()
+    with pytest.raises(NlromInputError, match="at least three"):
+        ltca_load_fit(parse_case(text, "demo.toml"))

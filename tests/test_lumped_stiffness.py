@@ -57,8 +57,9 @@ def test_iso6336_scales_with_face_width_and_modulus():
     assert base["normal_N_per_m"] * math.cos(beta_b) ** 2 == pytest.approx(base["transverse_N_per_m"], rel=1e-12)
 
 
-def test_unavailable_source_is_an_input_error(tmp_path):
+def test_ltca_fit_with_too_few_loads_is_an_input_error(tmp_path):
     text = (CASES / "ev_helical.toml").read_text().replace('stiffness_source = "fourier"', 'stiffness_source = "ltca_fit"')
+    text = text.replace("torques_Nm = [80.0, 100.0, 120.0]", "torques_Nm = [80.0, 100.0]", 1)
     (tmp_path / "ltca.toml").write_text(text)
     case = load_case(tmp_path / "ltca.toml")
     with pytest.raises(NlromInputError, match="stiffness_source = 'ltca_fit'"):

@@ -191,7 +191,7 @@ def iso6336_gvsb_stiffness(case: Case, pair=None, harmonics: int = DEFAULT_HARMO
     return MeshStiffness(mean, tuple(mean * cos_c), tuple(mean * sin_c), "iso6336 mean + GVSB 2015 shape")
 
 
-IMPLEMENTED_SOURCES = ("fourier", "iso6336", "pem", "fe_ltca")
+IMPLEMENTED_SOURCES = ("fourier", "iso6336", "pem", "fe_ltca", "ltca_fit")
 FE_LTCA_POSITIONS = 64
 
 
@@ -206,7 +206,7 @@ def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, Mesh
       k2 = k1 (symmetric teeth, back side in phase: Model B).
     * ``fe_ltca``: the FE loaded tooth contact analysis of the same gears (:func:`fe_ltca_stiffness`),
       drive k1 and coast k2 from their own LTCA: the back side with its real phase and shape.
-    * ``ltca_fit``: not built yet; an input error names the key.
+    * ``ltca_fit``: seed 001's load-dependent fit of the FE LTCA (:func:`ltca_fit_stiffness`).
     """
     lumped = case.lumped
     source = lumped.stiffness_source
@@ -231,6 +231,8 @@ def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, Mesh
         return pem_stiffness(case, pair)
     if source == "fe_ltca":
         return fe_ltca_stiffness(case)
+    if source == "ltca_fit":
+        return ltca_fit_stiffness(case)
     raise NlromInputError(f"{where} stiffness_source = {source!r}: not available in the lumped models yet; "
                           f"allowed: one of {', '.join(repr(s) for s in IMPLEMENTED_SOURCES)}")
 
@@ -255,6 +257,55 @@ def fe_ltca_stiffness(case: Case, torque: float | None = None,
     drive = from_samples(study.drive.secant_stiffness[0] * to_normal, harmonics, f"FE LTCA drive, {torque:g} N m")
     coast = from_samples(study.coast.secant_stiffness[0] * to_normal, harmonics, f"FE LTCA coast, {torque:g} N m")
     return drive, coast
+
+
+@dataclass(frozen=True)
+class LoadFit:
+    """Seed 001's fit Z_j(P) = c1 + c2 P + c3 P^(2/3) of the STE at each mesh position j."""
+
+    loads: np.ndarray  #: (L,) transverse mesh loads P = T / r_b1 of the LTCA, N
+    coefficients: np.ndarray  #: (2 flanks, N positions, 3)
+
+    def ste(self, load: float) -> np.ndarray:
+        """(2, N) Z(P) of drive and coast flanks."""
+        return self.coefficients @ np.array([1.0, load, load ** (2.0 / 3.0)])
+
+
+def ltca_load_fit(case: Case, positions: int = FE_LTCA_POSITIONS) -> LoadFit:
+    """Fit Z_j(P) (seed 001) by least squares to the FE LTCA at the ``[contact] torques_Nm``
+    (at least three loads) for the drive and the coast flanks."""
+    from nlrom.contact.ltca import mesh_stiffness_study
+    from nlrom.geometry import pair_geometry
+
+    torques = sorted(case.contact.torques)
+    if len(torques) < 3:
+        raise NlromInputError(f"{case.path}: [contact] torques_Nm = {list(torques)}: stiffness_source = 'ltca_fit' "
+                              "needs at least three LTCA loads for the fit c1 + c2 P + c3 P^(2/3)")
+    study = mesh_stiffness_study(case, torques, positions)
+    loads = np.array(torques) / pair_geometry(case).pinion.base_radius
+    basis = np.column_stack([np.ones_like(loads), loads, loads ** (2.0 / 3.0)])
+    coefficients = np.stack([np.linalg.lstsq(basis, flank.ste, rcond=None)[0].T for flank in (study.drive, study.coast)])
+    return LoadFit(loads=loads, coefficients=coefficients)
+
+
+def ltca_fit_stiffness(case: Case, torque: float | None = None,
+                       harmonics: int = DEFAULT_HARMONICS) -> tuple[MeshStiffness, MeshStiffness]:
+    """(k1, k2) = P / Z(P) at the run torque from seed 001's load fit of the FE LTCA, turned to
+    the tooth normal by 1 / cos^2(beta_b); the fit gives the stiffness at any load from a few
+    LTCA runs."""
+    from nlrom.geometry import pair_geometry
+
+    pair = pair_geometry(case)
+    torques = case.manoeuvre.torques or case.contact.torques
+    torque = torque or (torques[0] if torques else None)
+    if torque is None:
+        raise NlromInputError(f"{case.path}: [manoeuvre] torques_Nm: missing; stiffness_source = 'ltca_fit' needs the "
+                              "run torque")
+    load = torque / pair.pinion.base_radius
+    drive_ste, coast_ste = ltca_load_fit(case).ste(load)
+    to_normal = 1.0 / math.cos(pair.pinion.base_helix_angle) ** 2
+    return (from_samples(load / drive_ste * to_normal, harmonics, f"LTCA fit drive, {torque:g} N m"),
+            from_samples(load / coast_ste * to_normal, harmonics, f"LTCA fit coast, {torque:g} N m"))
 
 
 def coast_phase_offset(pair) -> float:
