@@ -63,10 +63,7 @@ def test_undamped_linear_fixed_position_conserves_energy(demo):
     _, _, (u, v, a) = _run(ops, 100_000, 1000.0, advance=False, unilateral=False, state=(u0, active), brake=0.0,
                            acceleration=consistent)
     end = modal_energy(ops.eigenvalues[0], ops.slot_vectors[0], k, u, v)
-    # Measured 3.8e-9 after 1e5 steps (Woodbury path; dense twin 2e-10 after 1e4): round-off of
-    # modal stiffnesses spread over 13 decades, not a drift of the scheme. Issue 6 asks 1e-10;
-    # this bar records what is reached (docs/dynamics.md), it is not met yet.
-    assert abs(end / start - 1) < 1e-8
+    assert abs(end / start - 1) < 1e-10
 
 
 def test_two_mass_impact_follows_the_restitution_law():
