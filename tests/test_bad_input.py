@@ -28,8 +28,8 @@ CASE_ERRORS = [
     ("unknown section", DEMO + "\n[gears]\nx = 1\n", ["[gears]", "unknown section"]),
     ("web wider than face", edited("web_thickness_mm = 6.0", "web_thickness_mm = 16.0"), ["web_thickness_mm = 16", "face_width_mm = 10"]),
     ("hub into the rim", edited("hub_diameter_mm = 26.0", "hub_diameter_mm = 46.0"), ["hub_diameter_mm = 46", "rim inner diameter"]),
-    ("mismatched module", edited("module_mm = 3.0\n", "module_mm = 3.0\n", count=1).replace(
-        "teeth = 30\nmodule_mm = 3.0", "teeth = 30\nmodule_mm = 2.0"), ["[gear] module_mm = 2", "must equal"]),
+    ("mismatched module", edited("teeth = 30\nmodule_mm = 3.0", "teeth = 30\nmodule_mm = 2.0"),
+     ["[gear] module_mm = 2", "must equal"]),
     ("same hand", edited("[pinion]\n", "[pinion]\nhelix_angle_deg = 15.0\n").replace(
         "[gear]\n", "[gear]\nhelix_angle_deg = 15.0\n"), ["helix_angle_deg = 15", "opposite hand"]),
 ]

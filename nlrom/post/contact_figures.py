@@ -35,12 +35,11 @@ def plot_mesh_stiffness(study: MeshStiffnessStudy, folder: Path | str, name: str
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, result in zip(axes, (study.drive, study.coast)):
         for l, torque in enumerate(result.torques):
-            total = result.torques[l] / 1.0
             roll, load = result.pair_roll[l].ravel(), result.pair_loads[l].ravel()
             keep = np.isfinite(roll)
             order = np.argsort(roll[keep])
             share = load[keep][order] / np.nansum(result.pair_loads[l], axis=1).mean()
-            ax.plot(roll[keep][order] * 1e3, share, ".-", ms=3, label=f"{total:g} N m")
+            ax.plot(roll[keep][order] * 1e3, share, ".-", ms=3, label=f"{torque:g} N m")
         ax.set_title(f"{result.flank} flanks: load of one tooth pair along its path")
         ax.set_xlabel("pinion roll distance along the line of action [mm]")
     axes[0].set_ylabel("load share [-]")
