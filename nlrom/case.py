@@ -114,7 +114,9 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("density_kg_m3", float, 100, 30000, doc="density rho"),
     ),
     "mesh": (
-        Key("dim", int, 2, 3, default=2, doc="2: plane stress tri6; 3: tet10"),
+        Key("dim", int, 2, 3, default=2, doc="2: plane tri6 (see plane_model); 3: tet10"),
+        Key("plane_model", str, choices=("generalised", "stress", "strain"), default="generalised",
+            doc="2D bodies: plane stress, plane strain, or the generalised model between them (nlrom.fe.plane_model)"),
         Key("flank_element_size_mm", float, 0, 100, lo_open=True, default=None,
             doc="element size on the flanks and root fillet (default m_n / 4)"),
         Key("body_element_size_mm", float, 0, 1000, lo_open=True, default=None,
@@ -264,6 +266,7 @@ class MeshSpec:
     body_element_size: float
     axial_element_size: float
     profile_points: int
+    plane_model: str = "generalised"
 
 
 @dataclass(frozen=True)

@@ -167,7 +167,16 @@ def cmd_stiffness(args) -> int:
             f = entry[flank]
             print(f"  {entry['torque_Nm']:8.1f} N m {flank:5s}: k mean {f['mean_N_per_m']:.4e} N/m, p2p "
                   f"{f['peak_to_peak_N_per_m']:.3e} N/m; STE mean {f['ste_mean_um']:.3f} um, p2p "
-                  f"{f['ste_peak_to_peak_um']:.3f} um; pairs {f['pairs_in_contact']}")
+                  f"{f['ste_peak_to_peak_um']:.3f} um; pairs {f['pairs_in_contact']}; without the bodies' "
+                  f"torsion {f['mean_without_bodies_N_per_m']:.4e} N/m")
+        b = entry["compliance_breakdown"]["drive"]
+        parts = ", ".join(f"{k} {100 * b[k + '_m_per_N'] / b['total_m_per_N']:.0f} %"
+                          for k in ("tooth", "foundation", "body", "contact"))
+        print(f"  {'':8s}       pitch-point pair: {b['total_m_per_N']:.4e} m/N ({parts}); single-pair "
+              f"stiffness {entry['single_pair_stiffness_N_per_m']['drive']:.4e} N/m")
+    plane = summary[0]["plane_model"]
+    print(f"  2D bodies: {plane['model']} plane model, plane-strain fraction of the toothed rim "
+          + ", ".join(f"{b} {v:.2f}" for b, v in plane["strain_fraction"].items()))
     for path in summary[0].get("png", []):
         print(f"  {path}")
     return 0

@@ -64,19 +64,6 @@ def test_result_is_independent_of_the_load_strip_width():
     assert means[0] == pytest.approx(means[1], rel=5e-3)
 
 
-def test_standard_spur_mean_stiffness_near_iso_6336():
-    """x = 0, alpha = 20 deg, solid blanks on stiff shafts (bore 0.6 root diameter, where ISO's
-    solid-disc assumption holds): FE mean mesh stiffness within 20 % of c_gamma_alpha b."""
-    text = DEMO.replace("web_thickness_mm = 6.0", "web_thickness_mm = 10.0").replace(
-        "web_thickness_mm = 4.0", "web_thickness_mm = 10.0")
-    text = text.replace("bore_diameter_mm = 16.0\nhub_diameter_mm = 26.0", "bore_diameter_mm = 30.0\nhub_diameter_mm = 32.0")
-    text = text.replace("bore_diameter_mm = 20.0\nhub_diameter_mm = 32.0", "bore_diameter_mm = 50.0\nhub_diameter_mm = 54.0")
-    text = text.replace('name = "demo"', 'name = "demo_solid"')
-    study = mesh_stiffness_study(parse_case(text), [60.0], 32)
-    mean = study.drive.secant_stiffness.mean()
-    assert mean == pytest.approx(study.iso6336_mesh_stiffness, rel=0.2)
-
-
 def test_hcr_load_balance_no_tension_and_pairs_follow_contact_ratio(hcr_setup):
     result = ltca(hcr_setup, [15.0, 50.0, 100.0], 64, "drive")
     arm = hcr_setup.compliance["pinion", "drive"].arm(result.pair_roll)

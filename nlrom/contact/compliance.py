@@ -41,14 +41,12 @@ def load_direction(gear: GearGeometry, flank: str, roll_distance, tooth: int = 0
     return direction @ np.array([[c, s], [-s, c]])
 
 
-def strip_weights(arc_length: np.ndarray, centre: float, half_width: float) -> np.ndarray:
-    """Weights w_a = int_strip N_a ds / |strip| of the flank nodes (ordered along the flank,
-    quadratic edges (0,1,2), (2,3,4), ...) for a uniform load on [centre - c, centre + c]
-    clipped to the flank; they sum to 1."""
-    lo, hi = max(centre - half_width, arc_length[0]), min(centre + half_width, arc_length[-1])
-    weights = np.zeros(len(arc_length))
-    for e in range(0, len(arc_length) - 2, 2):
-        s0, s2 = arc_length[e], arc_length[e + 2]
+def quadratic_integrals(coordinates: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """int_lo^hi N_a(s) ds of the quadratic 1D shape functions of nodes at ``coordinates``
+    (ordered; elements (0,1,2), (2,3,4), ...), for the part of [lo, hi] inside them."""
+    weights = np.zeros(len(coordinates))
+    for e in range(0, len(coordinates) - 2, 2):
+        s0, s2 = coordinates[e], coordinates[e + 2]
         a, b = max(lo, s0), min(hi, s2)
         if b <= a:
             continue
@@ -56,6 +54,14 @@ def strip_weights(arc_length: np.ndarray, centre: float, half_width: float) -> n
         t = -1.0 + 2.0 * (s - s0) / (s2 - s0)
         shape = np.stack([0.5 * t * (t - 1.0), 1.0 - t * t, 0.5 * t * (t + 1.0)])
         weights[e:e + 3] += shape @ (_GAUSS_W * 0.5 * (b - a))
+    return weights
+
+
+def strip_weights(arc_length: np.ndarray, centre: float, half_width: float) -> np.ndarray:
+    """Weights w_a = int_strip N_a ds / |strip| of the flank nodes (ordered along the flank,
+    quadratic edges (0,1,2), (2,3,4), ...) for a uniform load on [centre - c, centre + c]
+    clipped to the flank; they sum to 1."""
+    weights = quadratic_integrals(arc_length, centre - half_width, centre + half_width)
     return weights / weights.sum()
 
 
@@ -109,19 +115,34 @@ class FlankCompliance:
         return self._splines[k].ev(roll_load, roll_measure)
 
 
+def station_grid(roll_range: tuple[float, float], stations: int, include: float | None = None) -> np.ndarray:
+    """``stations`` equally spaced roll distances over ``roll_range``; the interior station
+    nearest to ``include`` (if given and inside the range) is moved onto it, so the table holds
+    that point exactly (the pitch point of the compliance breakdown)."""
+    roll = np.linspace(roll_range[0], roll_range[1], stations)
+    if include is not None and roll[0] < include < roll[-1]:
+        k = int(np.clip(np.argmin(np.abs(roll - include)), 1, stations - 2))
+        roll[k] = include
+    return roll
+
+
 def flank_compliance(model: BodyModel, gear: GearGeometry, flank: str, roll_range: tuple[float, float],
-                     strip_half_width: float, stations: int = 48, max_offset: int = 3) -> FlankCompliance:
-    """Tabulate the compliance of ``flank`` flanks of a hub-fixed body (module docstring)."""
+                     strip_half_width: float, stations: int = 48, max_offset: int = 3, factor=None,
+                     include: float | None = None) -> FlankCompliance:
+    """Tabulate the compliance of ``flank`` flanks of a hub-fixed body (module docstring).
+
+    ``factor``: a factorisation of the body's central-node stiffness to reuse (else splu);
+    ``include``: a roll distance the stations must hold (:func:`station_grid`)."""
     mesh, central = model.mesh, model.central
     if mesh.dim != 2:
         raise ValueError("the flank compliance is tabulated on 2D bodies")
-    roll = np.linspace(roll_range[0], roll_range[1], stations)
+    roll = station_grid(roll_range, stations, include)
 
     def measure_vectors(tooth: int) -> np.ndarray:
         return contact_weight_vectors(mesh, gear, flank, roll, tooth, strip_half_width)
 
     loads = measure_vectors(0)
-    factor = spla.splu(central.stiffness.tocsc())
+    factor = factor or spla.splu(central.stiffness.tocsc())
     displacement = central.transformation @ factor.solve(central.transformation.T @ loads)
     offsets = np.arange(-max_offset, max_offset + 1)
     table = np.stack([measure_vectors(int(k)).T @ displacement for k in offsets])  # (offsets, meas, load)

@@ -29,10 +29,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import scipy.sparse.linalg as spla
+
 from nlrom.case import Case, NlromInputError
+from nlrom.contact.breakdown import body_pitch_compliance, pitch_breakdown
 from nlrom.contact.compliance import flank_compliance
 from nlrom.contact.local import LocalLaw, max_contact_pressure
 from nlrom.fe.body_model import body_model
+from nlrom.fe.plane_model import plane_strain_fraction, root_chord
 from nlrom.geometry.pair import FLANKS, PairGeometry, pair_geometry
 from nlrom.mesh import BodyMesh, body_meshes
 
@@ -53,6 +57,11 @@ class ContactSetup:
     tip_relief_flanks: tuple[str, ...]
     lead_crowning: float
     build_s: float
+    pitch_compliance: dict  #: (body, flank) -> BodyPitchCompliance at the pitch point
+    specs: dict  #: body -> GearSpec (blank dimensions)
+    strain_fraction: dict  #: body -> plane-strain fraction psi of the toothed rim (nlrom.fe.plane_model)
+    full_fe_dofs: int  #: FE DoFs of both bodies (2 per node)
+    flank_element_size: float
 
 
 @dataclass(frozen=True)
@@ -87,11 +96,18 @@ def contact_setup(case: Case, meshes: dict[str, BodyMesh] | None = None, station
     length = pair.line_of_action_length
     ranges = {"pinion": (pair.active_start, pair.active_end),
               "gear": (length - pair.active_end, length - pair.active_start)}
-    compliance = {}
+    pitch_roll = {"pinion": pair.pinion.base_radius * math.tan(pair.working_pressure_angle)}
+    pitch_roll["gear"] = length - pitch_roll["pinion"]
+    compliance, pitch, fraction, dofs = {}, {}, {}, 0
     for name, gear in (("pinion", pair.pinion), ("gear", pair.gear)):
         model = body_model(case, name, "fixed", mesh=meshes[name])
+        factor = spla.splu(model.central.stiffness.tocsc())
+        fraction[name] = plane_strain_fraction(case.mesh.plane_model, case.gears()[name].face_width, root_chord(gear))
+        dofs += model.stiffness.shape[0]
         for flank in FLANKS:
-            compliance[name, flank] = flank_compliance(model, gear, flank, ranges[name], strip, stations)
+            compliance[name, flank] = flank_compliance(model, gear, flank, ranges[name], strip, stations,
+                                                       factor=factor, include=pitch_roll[name])
+            pitch[name, flank] = body_pitch_compliance(model, gear, flank, pitch_roll[name], strip, factor)
     slices = spec.slices or (1 if pair.pinion.helix_angle == 0 else 10)
     face = pair.face_width
     axial = (np.arange(slices) + 0.5) * face / slices - face / 2
@@ -100,7 +116,9 @@ def contact_setup(case: Case, meshes: dict[str, BodyMesh] | None = None, station
         pair=pair, compliance=compliance, slices=axial, slice_width=face / slices,
         law=LocalLaw(strip, case.material.youngs_modulus, case.material.poisson_ratio),
         tip_relief=spec.tip_relief, tip_relief_length=spec.tip_relief_length or pair.pinion.normal_module,
-        tip_relief_flanks=relief_flanks, lead_crowning=spec.lead_crowning, build_s=time.perf_counter() - start)
+        tip_relief_flanks=relief_flanks, lead_crowning=spec.lead_crowning, build_s=time.perf_counter() - start,
+        pitch_compliance=pitch, specs=case.gears(), strain_fraction=fraction, full_fe_dofs=dofs,
+        flank_element_size=case.mesh.flank_element_size)
 
 
 def initial_separation(setup: ContactSetup, flank: str, roll, axial) -> np.ndarray:
@@ -129,7 +147,7 @@ def _tooth_offset(a: int, b: int, teeth: int) -> int:
     return d - teeth if d > teeth // 2 else d
 
 
-def _solve_unilateral(compliance, gaps, curvature, width, torque, law: LocalLaw, arm):
+def solve_unilateral(compliance, gaps, curvature, width, torque, law: LocalLaw, arm):
     """Loads F >= 0 and pinion rotation theta of one set of contacts (module docstring, with
     each load's lever arm a_i): a_i theta - e_i = sum_j C_ij F_j + delta_c(F_i) for loaded
     pairs, sum a_i F_i = T. Returns (F, theta, tangent torsional stiffness a^T (C + D)^-1 a)."""
@@ -217,7 +235,7 @@ def ltca(setup: ContactSetup, torques, positions=32, flank: str = "drive") -> Fl
         order = sorted(set(tooth.tolist()), key=lambda t: mid_xi[t])
         arm = cp.arm(xi)
         for l, torque in enumerate(torques):
-            force, theta, torsional = _solve_unilateral(compliance, gaps, curvature, width, torque, setup.law, arm)
+            force, theta, torsional = solve_unilateral(compliance, gaps, curvature, width, torque, setup.law, arm)
             ste[l, z], tangent[l, z] = r_b1 * theta, torsional / r_b1 ** 2
             secant[l, z] = torque / (r_b1 ** 2 * theta)
             pressure = max_contact_pressure(force / width, curvature, setup.law.youngs_modulus,
@@ -254,6 +272,19 @@ class MeshStiffnessStudy:
     iso6336_mesh_stiffness: float  #: ISO 6336-1 method B c_gamma_alpha b, transverse, N/m
     setup_s: float
     solve_s: float
+    breakdowns: dict  #: (flank, torque index) -> PitchBreakdown of the pitch-point pair
+    plane_model: dict  #: {"model", "strain_fraction": {body: psi}}
+    full_fe_dofs: int
+
+    def without_bodies(self, flank: str) -> np.ndarray:
+        """(L, N) mesh stiffness with the bodies' torsion inside the root chord taken out:
+        1 / (1/k - c_body), c_body = r_b1^2 kappa_p + r_b2^2 kappa_g (:mod:`nlrom.contact.breakdown`).
+        The bodies' torsion is a series compliance of the whole mesh (it does not change the
+        load sharing), which ISO 6336 and the PEM do not hold; this is the stiffness to set
+        beside them."""
+        result = getattr(self, flank)
+        series = self.breakdowns[flank, 0].body_series_compliance
+        return 1.0 / (1.0 / result.secant_stiffness - series)
 
     def summary(self, harmonic_count: int = 20) -> list[dict]:
         out = []
@@ -270,8 +301,16 @@ class MeshStiffnessStudy:
                     "ste_harmonics_um": (ste_amplitude * 1e6).tolist(),
                     "tangent_mean_N_per_m": float(result.tangent_stiffness[l].mean()),
                     "pairs_in_contact": [int(result.loaded_pairs[l].min()), int(result.loaded_pairs[l].max())],
-                    "max_pressure_MPa": float(np.nanmax(result.max_pressure[l]) / 1e6)}
+                    "max_pressure_MPa": float(np.nanmax(result.max_pressure[l]) / 1e6),
+                    "body_compliance_m_per_N": self.breakdowns[result.flank, l].body_series_compliance,
+                    "mean_without_bodies_N_per_m": float(self.without_bodies(result.flank)[l].mean())}
             entry["iso6336_mesh_stiffness_N_per_m"] = self.iso6336_mesh_stiffness
+            entry["compliance_breakdown"] = {f: self.breakdowns[f, l].summary() for f in FLANKS}
+            entry["single_pair_stiffness_N_per_m"] = {f: self.breakdowns[f, l].single_pair_stiffness for f in FLANKS}
+            entry["single_pair_loads_N"] = [0.5 * self.breakdowns["drive", l].load, self.breakdowns["drive", l].load]
+            entry["dim"] = 2
+            entry["full_fe_dofs"] = self.full_fe_dofs
+            entry["plane_model"] = self.plane_model
             entry["positions"] = len(self.drive.positions)
             entry["setup_s"], entry["solve_s"] = self.setup_s, self.solve_s
             out.append(entry)
@@ -295,5 +334,8 @@ def mesh_stiffness_study(case: Case, torques=None, positions: int | None = None,
     start = time.perf_counter()
     drive, coast = (ltca(setup, torques, positions, flank) for flank in FLANKS)
     iso = iso6336_mesh_stiffness(case, setup.pair)["transverse_N_per_m"]
+    breakdowns = {(f, l): pitch_breakdown(setup, f, t) for f in FLANKS for l, t in enumerate(torques)}
     return MeshStiffnessStudy(drive=drive, coast=coast, iso6336_mesh_stiffness=iso, setup_s=setup.build_s,
-                              solve_s=time.perf_counter() - start)
+                              solve_s=time.perf_counter() - start, breakdowns=breakdowns,
+                              plane_model={"model": case.mesh.plane_model, "strain_fraction": setup.strain_fraction},
+                              full_fe_dofs=setup.full_fe_dofs)

@@ -7,7 +7,7 @@ import scipy.sparse as sp
 
 from nlrom.fe.elements import (element_mass_matrices, element_stiffness_matrices,
                                get_element_type, jacobians, kernel_arguments)
-from nlrom.fe.material import elasticity_matrix, validate_material
+from nlrom.fe.material import elasticity_matrix, plane_strain_elasticity, validate_material
 
 
 def element_dofs(elements: np.ndarray, dimension: int) -> np.ndarray:
@@ -99,7 +99,7 @@ def element_thickness(thickness, element_count: int, dimension: int) -> np.ndarr
 
 
 def assemble_stiffness_and_mass(nodes, elements, element_type, material,
-                                thickness=None) -> tuple:
+                                thickness=None, strain_fraction=None) -> tuple:
     """Global stiffness K and consistent mass M of a linear elastic mesh (CSR, SI units).
 
     Parameters
@@ -109,6 +109,10 @@ def assemble_stiffness_and_mass(nodes, elements, element_type, material,
     element_type : 'tri6' (plane stress) or 'tet10'.
     material : object with youngs_modulus [Pa], poisson_ratio, density [kg/m3].
     thickness : scalar or (n_elements,) plane-stress thickness [m]; 2D only.
+    strain_fraction : scalar or (n_elements,) psi in [0, 1], 2D only: each element's D is
+        (1 - psi) D_plane_stress + psi D_plane_strain (generalised plane model,
+        :mod:`nlrom.fe.plane_model`); None or 0 is plane stress. K is linear in D, so the
+        blend is done on the element matrices.
 
     Returns
     -------
@@ -121,10 +125,22 @@ def assemble_stiffness_and_mass(nodes, elements, element_type, material,
     element_coordinates = coordinates[elements]
     dofs = element_dofs(elements, dimension)
     dof_count = coordinates.size
-    stiffness = assemble_matrix(
-        element_stiffness_matrices(element_coordinates, element_type,
-                                   elasticity_matrix(material, dimension), thickness),
-        dofs, dof_count)
+    element_stiffness = element_stiffness_matrices(element_coordinates, element_type,
+                                                   elasticity_matrix(material, dimension), thickness)
+    if strain_fraction is not None:
+        if dimension != 2:
+            raise ValueError("strain_fraction applies to 2D elements only")
+        psi = np.broadcast_to(np.asarray(strain_fraction, dtype=float), (len(elements),))
+        if not np.all((psi >= 0.0) & (psi <= 1.0)):
+            raise ValueError("strain_fraction must lie in [0, 1] for every element")
+        blended = np.flatnonzero(psi > 0.0)
+        if len(blended):
+            strain = element_stiffness_matrices(
+                element_coordinates[blended], element_type,
+                plane_strain_elasticity(material.youngs_modulus, material.poisson_ratio), thickness[blended])
+            weight = psi[blended, None, None]
+            element_stiffness[blended] = (1.0 - weight) * element_stiffness[blended] + weight * strain
+    stiffness = assemble_matrix(element_stiffness, dofs, dof_count)
     mass = assemble_matrix(
         element_mass_matrices(element_coordinates, element_type, material.density * thickness),
         dofs, dof_count)

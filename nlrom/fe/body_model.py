@@ -14,6 +14,8 @@ import numpy as np
 from nlrom.case import Case, NlromInputError
 from nlrom.fe.assembly import assemble_stiffness_and_mass
 from nlrom.fe.central_node import BOUNDARY_CONDITIONS, CentralNodeModel, reduce_to_central_node
+from nlrom.fe.plane_model import element_strain_fractions
+from nlrom.geometry.pair import pair_geometry
 from nlrom.fe.modal import modal_analysis, polar_moment_of_inertia, total_mass
 from nlrom.mesh import BodyMesh, body_meshes
 
@@ -72,9 +74,13 @@ def body_model(case: Case, name: str, hub: str = "free-rotation", dim: int | Non
     _check_choice("--hub", hub, BOUNDARY_CONDITIONS)
     mesh = mesh or body_meshes(case, dim, mesh_dir)[name].body
     start = time.perf_counter()
-    thickness = mesh.element_thickness if mesh.dim == 2 else None
+    thickness, strain_fraction = None, None
+    if mesh.dim == 2:
+        thickness = mesh.element_thickness
+        strain_fraction = element_strain_fractions(mesh, case.mesh.plane_model, case.gears()[name].face_width,
+                                                   getattr(pair_geometry(case), name))
     stiffness, mass = assemble_stiffness_and_mass(mesh.nodes, mesh.elements, mesh.element_type,
-                                                  case.material, thickness)
+                                                  case.material, thickness, strain_fraction)
     central = reduce_to_central_node(
         mesh.nodes, stiffness, mass, np.unique(mesh.node_groups["bore"]), np.zeros(mesh.dim),
         boundary_condition=hub, bearing_stiffness=bearing_springs(case, name, mesh.dim) if hub == "bearing" else None)

@@ -55,6 +55,23 @@ def plane_stress_elasticity(youngs_modulus: float, poisson_ratio: float) -> np.n
     )
 
 
+def plane_strain_elasticity(youngs_modulus: float, poisson_ratio: float) -> np.ndarray:
+    """Plane-strain elasticity matrix (eps_zz = 0): the plane-stress matrix of
+    E' = E / (1 - nu^2), nu' = nu / (1 - nu) (Zienkiewicz & Taylor, vol. 1, eq. 6.10)."""
+    nu = poisson_ratio
+    return plane_stress_elasticity(youngs_modulus / (1.0 - nu**2), nu / (1.0 - nu))
+
+
+def generalised_plane_elasticity(youngs_modulus: float, poisson_ratio: float, strain_fraction: float) -> np.ndarray:
+    """D = (1 - psi) D_plane_stress + psi D_plane_strain, psi in [0, 1]: a face of which the
+    fraction psi is held in plane strain and the rest is free (see :mod:`nlrom.fe.plane_model`).
+    The shear term is G in both, so in-plane shear (body torsion) does not depend on psi."""
+    if not 0.0 <= strain_fraction <= 1.0:
+        raise ValueError(f"plane-strain fraction must lie in [0, 1], got {strain_fraction}")
+    return ((1.0 - strain_fraction) * plane_stress_elasticity(youngs_modulus, poisson_ratio)
+            + strain_fraction * plane_strain_elasticity(youngs_modulus, poisson_ratio))
+
+
 def solid_elasticity(youngs_modulus: float, poisson_ratio: float) -> np.ndarray:
     """3D isotropic elasticity matrix D, eps = (exx, eyy, ezz, gamma_yz, gamma_xz, gamma_xy).
 

@@ -416,7 +416,7 @@ def coupled_modes(rom: CoupledROM, position: int = 0, torque_index: int = 0, cou
 def rom_static_ste(rom: CoupledROM, position: int, torque: float, flank: int = 0) -> tuple[float, np.ndarray]:
     """STE and slot loads of the ROM's static solution with the gear held (the LTCA problem on
     the ROM's exact interface flexibilities): for the check against the LTCA."""
-    from nlrom.contact.ltca import _solve_unilateral
+    from nlrom.contact.ltca import solve_unilateral
 
     pinion, gear = rom.pinion, rom.gear
     slots = np.flatnonzero(pinion.interface[position, flank] >= 0)
@@ -429,7 +429,7 @@ def rom_static_ste(rom: CoupledROM, position: int, torque: float, flank: int = 0
     law = LocalLaw(rom.strip_half_width, rom.youngs_modulus, rom.poisson_ratio)
     radius = rom.slot_reduced_radius[position, flank, slots]
     arm = np.abs(pinion.rigid_interface[position, flank, slots])
-    force, theta, _ = _solve_unilateral(compliance, np.zeros(len(slots)), radius, np.full(len(slots), rom.face_width),
+    force, theta, _ = solve_unilateral(compliance, np.zeros(len(slots)), radius, np.full(len(slots), rom.face_width),
                                         torque, law, arm)
     return rom.base_radius_pinion * theta, force
 
