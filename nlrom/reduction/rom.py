@@ -46,7 +46,7 @@ from nlrom.mesh import body_meshes, mesh_inputs_hash
 from nlrom.reduction.basis import BodyOperators, body_operators, position_basis
 from nlrom.reduction.mogesec import select_auxiliary_nodes
 
-ROM_FORMAT_VERSION = 4
+ROM_FORMAT_VERSION = 5
 ACCURACY_MODES = 10
 
 
@@ -97,6 +97,7 @@ class CoupledROM:
     base_radius_gear: float
     coupled_modes_Hz: np.ndarray
     build_s: float
+    full_fe_dofs: float = 0.0  #: FE DoFs of both 2D bodies before reduction
 
     @property
     def coupled_dofs(self) -> int:
@@ -115,7 +116,7 @@ class CoupledROM:
                 "auxiliary_nodes": {b.name: int(len(b.auxiliary_nodes)) for b in (self.pinion, self.gear)},
                 "full_fe_frequencies_Hz": {b.name: [float(f) for f in b.full_frequencies_Hz[1:]]
                                            for b in (self.pinion, self.gear)},
-                "torques_Nm": [float(t) for t in self.torques]}
+                "torques_Nm": [float(t) for t in self.torques], "dim": 2, "full_fe_dofs": int(self.full_fe_dofs)}
 
 
 # ----------------------------------------------------------------------------- building
@@ -379,7 +380,8 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
         slot_load=load, contact_stiffness=stiffness_table, ste=ste, strip_half_width=strip, face_width=width,
         youngs_modulus=case.material.youngs_modulus, poisson_ratio=case.material.poisson_ratio,
         backlash_line_of_action=pair.backlash_line_of_action, base_radius_pinion=pair.pinion.base_radius,
-        base_radius_gear=pair.gear.base_radius, coupled_modes_Hz=np.zeros(0), build_s=0.0)
+        base_radius_gear=pair.gear.base_radius, coupled_modes_Hz=np.zeros(0), build_s=0.0,
+        full_fe_dofs=float(setup.full_fe_dofs))
     rom.coupled_modes_Hz = coupled_modes(rom, 0, 0)
     rom.build_s = time.perf_counter() - start
     return rom
@@ -442,7 +444,7 @@ _BODY_ARRAYS = ("stiffness", "mass", "transfer", "transfer_displacement", "dofs"
 _ROM_ARRAYS = ("positions", "torques", "slot_roll", "slot_reduced_radius", "slot_load", "contact_stiffness",
                "ste", "coupled_modes_Hz")
 _ROM_SCALARS = ("strip_half_width", "face_width", "youngs_modulus", "poisson_ratio", "backlash_line_of_action",
-                "base_radius_pinion", "base_radius_gear", "build_s")
+                "base_radius_pinion", "base_radius_gear", "build_s", "full_fe_dofs")
 
 
 def save_rom(rom: CoupledROM, path: Path | str) -> Path:
