@@ -179,6 +179,9 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
             doc="time steps per period of the resolved frequency at the lowest speed of the run"),
         Key("steps_per_position", int, 1, 100000, default=None,
             doc="time steps per mesh position; default from resolved_frequency_Hz and steps_per_period"),
+        Key("pinion_drive", str, choices=("torque", "speed"), default="torque",
+            doc="torque: both central rotations free, pinion driven by the torque (seed 004); speed: the pinion "
+                "hub follows the manoeuvre (a stiff speed-controlled motor)"),
         Key("samples_per_mesh_cycle", int, 8, 100000, default=64,
             doc="recorded samples per mesh cycle (at least this many; the spectrogram's orders need > 2 per harmonic)"),
     ),
@@ -311,6 +314,7 @@ class DynamicsSpec:
     steps_per_period: int
     steps_per_position: int | None
     samples_per_mesh_cycle: int
+    pinion_drive: str = "torque"
 
     @property
     def rayleigh_stiffness(self) -> float:

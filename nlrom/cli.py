@@ -191,9 +191,10 @@ def cmd_reduce(args) -> int:
     summary = rom.summary() | {"cached": cached, "file": str(rom_path(case, len(rom.positions), args.mesh_dir))}
     from nlrom.dynamics.operators import mesh_mode_frequencies, stepper_operators
 
-    mesh_mode = mesh_mode_frequencies(stepper_operators(rom, float(rom.torques[0])))
+    drive = case.dynamics.pinion_drive
+    mesh_mode = mesh_mode_frequencies(stepper_operators(rom, float(rom.torques[0]), pinion_drive=drive))
     summary["mesh_mode_Hz"] = {"torque_Nm": float(rom.torques[0]), "mean": float(mesh_mode.mean()),
-                               "min": float(mesh_mode.min()), "max": float(mesh_mode.max())}
+                               "min": float(mesh_mode.min()), "max": float(mesh_mode.max()), "pinion_drive": drive}
     if args.json:
         _print_json(summary)
         return 0
@@ -205,7 +206,8 @@ def cmd_reduce(args) -> int:
               f"{acc[body]['max_freq_error_pct']:.2e} %, min MAC {acc[body]['min_mac']:.6f}")
     print("  coupled modes [Hz]: " + ", ".join(f"{f:.1f}" for f in summary["coupled_modes_Hz"]))
     mm = summary["mesh_mode_Hz"]
-    print(f"  mesh mode with the run's boundary conditions (pinion hub held, gear braked), "
+    held = "pinion hub held" if mm["pinion_drive"] == "speed" else "both rotations free under torque"
+    print(f"  mesh mode with the run's boundary conditions ({held}, gear braked), "
           f"{mm['torque_Nm']:g} N m: {mm['mean']:.1f} Hz ({mm['min']:.1f}-{mm['max']:.1f} over the cycle)")
     print(f"  {summary['file']}")
     return 0
@@ -236,6 +238,47 @@ def cmd_run(args) -> int:
         output = Path(args.output) if args.output else _default_result(case, torque)
         path = simulate(case, rom, torque, output, resume=args.resume, force=args.force, progress=not args.quiet)
         print(f"{case.name}: {'torque table' if torque is None else f'{torque:g} N m'} -> {path}")
+    return 0
+
+
+def cmd_campbell(args) -> int:
+    from nlrom.dynamics.run import run_campbell
+    from nlrom.reduction.rom import reduced_model
+
+    case = load_case(args.case)
+    torque = args.torque if args.torque is not None else (case.manoeuvre.torques or case.contact.torques or (None,))[0]
+    if torque is None or not torque > 0:
+        raise NlromInputError(f"--torque = {torque}: allowed: positive values (N m); the case gives none")
+    if args.harmonics < 1:
+        raise NlromInputError(f"--harmonics = {args.harmonics}: allowed: at least 1")
+    rom, _ = reduced_model(case, None, args.mesh_dir, None if args.json else
+                           (lambda message: print(f"  {message}", file=sys.stderr)))
+    diagram = run_campbell(case, rom, torque, args.harmonics)
+    summary = diagram.summary()
+    peaks = None
+    if args.result:
+        from nlrom.post.dte import report
+
+        if not Path(args.result).exists():
+            raise NlromInputError(f"--result {args.result}: no such result file")
+        peaks = report(args.result).peaks()
+        summary["result_peaks"] = peaks
+    if args.png:
+        from nlrom.post.campbell_figures import plot_campbell
+
+        summary["png"] = [str(p) for p in plot_campbell(diagram, args.png, case.name, peaks)]
+    if args.json:
+        _print_json(summary)
+        return 0
+    print(f"{case.name}: Campbell diagram at {torque:g} N m ({diagram.pinion_drive}-driven pinion), "
+          f"{summary['speed_range_rpm'][0]:.0f}-{summary['speed_range_rpm'][1]:.0f} rpm")
+    for j, mode in enumerate(summary["modes_Hz"], start=1):
+        print(f"  mode {j:2d}: {mode['mean']:9.1f} Hz ({mode['min']:.1f}-{mode['max']:.1f} over the cycle), "
+              f"share of the static DTE {100 * mode['participation']:6.2f} %")
+    for c in summary["crossings"]:
+        print(f"  harmonic {c['harmonic']} meets mode {c['mode']} ({c['frequency_Hz']:.0f} Hz) at {c['speed_rpm']:.0f} rpm")
+    for path in summary.get("png", []):
+        print(f"  {path}")
     return 0
 
 
@@ -455,6 +498,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mesh-dir", default="meshes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_run)
+
+    p = verbs.add_parser("campbell", help="Campbell diagram: coupled-ROM modes over the mesh cycle vs mesh harmonics")
+    p.add_argument("case")
+    p.add_argument("--torque", type=float, default=None, help="pinion torque in N m (default: the case's first)")
+    p.add_argument("--harmonics", type=int, default=6, help="mesh harmonics drawn and crossed (default 6)")
+    p.add_argument("--result", default=None, metavar="FILE", help="draw this run's DTE peaks on the diagram")
+    p.add_argument("--png", metavar="DIR")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--mesh-dir", default="meshes")
+    p.set_defaults(run=cmd_campbell)
 
     p = verbs.add_parser("report", help="DTE metrics and figures of a run")
     p.add_argument("file")

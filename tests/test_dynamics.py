@@ -27,8 +27,9 @@ def demo():
     return case, build_rom(case, POSITIONS, "meshes")
 
 
-def _operators(case, rom, torque=20.0, mesh_damping=0.03, resolved=RESOLVED_HZ):
-    return stepper_operators(rom, torque, (0.0, case.dynamics.rayleigh_stiffness), mesh_damping, resolved)
+def _operators(case, rom, torque=20.0, mesh_damping=0.03, resolved=RESOLVED_HZ, drive="torque"):
+    return stepper_operators(rom, torque, (0.0, case.dynamics.rayleigh_stiffness), mesh_damping, resolved,
+                             pinion_drive=drive)
 
 
 def _constant_speed(ops, rpm, cycles, substeps, twin=False, restitution=0.6):
@@ -162,12 +163,14 @@ def test_mesh_mode_free_decay_has_the_mesh_damping_ratio(demo, zeta):
 
 
 def test_speed_up_through_the_mesh_mode_peaks_where_the_mesh_frequency_meets_it(demo):
-    """A ramp across the primary resonance with the contacts as linear springs (zeta_m 0.05):
-    the largest first mesh harmonic per gear revolution sits where z_p n / 60 = f_mode, f_mode
-    the mean over positions of the mesh mode computed with every mode's inertia (the stepper
-    keeps only those below 20 kHz), within the speed step of one gear revolution."""
+    """A ramp across the primary resonance with the contacts as linear springs (zeta_m 0.05),
+    speed-driven pinion: the largest first mesh harmonic per gear revolution sits where
+    z_p n / 60 = f_mode, f_mode the mean over positions of the mesh mode computed with every
+    mode's inertia (the stepper keeps only those below 20 kHz), within the speed step of one
+    gear revolution. (The torque drive's eigenvalues are checked by free vibration in
+    tests/test_dynamics_drive.py.)"""
     case, rom = demo
-    ops = _operators(case, rom, mesh_damping=0.05)
+    ops = _operators(case, rom, mesh_damping=0.05, drive="speed")
     predicted = mesh_mode_frequencies(ops).mean() * 60 / case.pinion.teeth
     manoeuvre = Manoeuvre(0.8 * predicted * math.pi / 30, 1.2 * predicted * math.pi / 30, 0.4)
     substeps, per_revolution = 8, case.gear.teeth * POSITIONS * 8
@@ -247,7 +250,7 @@ def test_a_diverging_run_stops_with_a_message_and_keeps_its_file(demo, tmp_path,
 
     def unstable(*args, **kwargs):
         ops = real(*args, **kwargs)
-        return dataclasses.replace(ops, modal_damping=-2000.0 * ops.dynamic_modes)
+        return dataclasses.replace(ops, modal_damping=-20000.0 * ops.dynamic_modes)
     monkeypatch.setattr(run_module, "stepper_operators", unstable)
     target = tmp_path / "bad.h5"
     with pytest.raises(run_module.RunDiverged, match="diverged at t ="):

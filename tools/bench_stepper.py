@@ -29,8 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from nlrom.case import load_case  # noqa: E402
-from nlrom.dynamics.operators import slot_profile_gaps, stepper_operators  # noqa: E402
-from nlrom.dynamics.run import manoeuvre_from_case, run_settings, simulate, static_state, step_plan  # noqa: E402
+from nlrom.dynamics.run import (manoeuvre_from_case, run_operators, run_settings, simulate, static_state,  # noqa: E402
+                               step_plan)
 from nlrom.dynamics.stepper import StepperState, integrate  # noqa: E402
 from nlrom.post.dte import report  # noqa: E402
 from nlrom.reduction.rom import reduced_model  # noqa: E402
@@ -60,8 +60,7 @@ def main() -> None:
           f"({'cached' if cached else f'built in {time.perf_counter() - start:.1f} s'})")
     torque = args.sweep_torque or case.manoeuvre.torques[0]
     settings = run_settings(case)
-    ops = stepper_operators(rom, torque, settings["rayleigh"], settings["mesh_damping_ratio"],
-                            settings["resolved_frequency"], slot_profile_gaps(case, rom))
+    ops = run_operators(case, rom, torque)
     manoeuvre = manoeuvre_from_case(case)
     plan = step_plan(case, ops.positions, manoeuvre, settings["resolved_frequency"])
     print(f"stepper: {ops.eigenvalues.shape[1]} modal DoFs per position ({int(ops.dynamic_modes[0].sum())} with "

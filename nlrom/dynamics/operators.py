@@ -1,15 +1,24 @@
 """Per-position operators of the coupled NL-ROM for the stepper (:func:`stepper_operators`; the
 torque-dependent springs, dashpots and STE by :func:`at_torque`).
 
-Boundary conditions (docs/dynamics.md): the pinion hub follows the manoeuvre's angle exactly
-(speed-controlled motor: its central rotation theta_p is removed), the gear is braked by the
-constant torque T_g = T_p r_bg / r_bp at its central node and is free otherwise. The only rigid
-mode of the pair is thereby removed: the gear is held by the tooth contacts alone, and when all
-contacts open it turns freely until the next impact, so nothing drifts. The coordinates are
-deviations from the rigid kinematic motion; the manoeuvre's angular acceleration enters as the
-d'Alembert loads of the two bodies' rigid rotations (centrifugal and gyroscopic terms neglected).
+Boundary conditions (docs/dynamics.md), ``pinion_drive``:
 
-Coupled coordinates per position: [pinion q without theta_p, gear q]. Contact slot s joins the
+* ``"torque"`` (seed 004, the default): both central rotations are DoFs; the pinion carries the
+  drive torque T_p, the gear the resisting torque T_g = T_p r_bg / r_bp. The coordinates are
+  deviations from the manoeuvre's rigid kinematic motion, held M-orthogonal to the pair's rigid
+  mode r (pinion turned by 1, gear by -r_bp / r_bg, every contact unstrained): q = Q xi with
+  (M r)^T Q = 0. The rigid mode is thereby removed with its inertia kept: the motor supplies
+  Delta T = (r^T M r) alpha_p at the pinion hub, the torque that accelerates the pair's inertia
+  along the ramp (the d'Alembert loads -M r alpha_p have no component in the complement), and
+  since every load is then orthogonal to r the mean motion follows the manoeuvre exactly: the
+  pair's rigid rotation cannot drift. The flexible modes are those of the free pair.
+* ``"speed"``: the pinion hub follows the manoeuvre's angle exactly (a stiff speed-controlled
+  motor: theta_p is removed), the gear is braked by T_g and is free otherwise; the gear is held
+  by the tooth contacts alone and turns freely when they all open, until the next impact. The
+  manoeuvre's angular acceleration enters as the d'Alembert loads of both bodies' rigid
+  rotations (centrifugal and gyroscopic terms neglected in both models).
+
+Physical coordinates per position: [pinion q (without theta_p under speed drive), gear q]. Contact slot s joins the
 pinion and gear slot coordinates with b_s = e_p,s + e_g,s; its compression is
 delta_s = -(b_s^T q) - e_s (e_s: 0 on the drive flank, the backlash j_bt on the coast flank,
 plus the tip relief and crowning at the pair's roll distance).
@@ -29,6 +38,7 @@ from nlrom.reduction.rom import CoupledROM
 
 
 LOADED_SHARE = 0.1  #: a pair counts as loaded (its opening is contact loss) above this share of T / r_bp
+PINION_DRIVES = ("torque", "speed")
 
 
 @dataclass(frozen=True)
@@ -47,7 +57,7 @@ class StepperOperators:
     slot_next: np.ndarray  #: (N, S2) slot of the same tooth pair at position z + 1 (-1: it leaves the mesh)
     slot_entering: np.ndarray  #: (N, S2) bool: a tooth pair that enters the mesh at position z
     slot_static_load: np.ndarray  #: (N, S2) the static LTCA load of each pair at the run torque (N)
-    slot_loaded: np.ndarray  #: (N, S2) bool: the static LTCA gives this pair at least LOADED_SHARE of T / r_bp
+    slot_loaded: np.ndarray  #: (N, S2) bool: the static solution loads this pair with LOADED_SHARE of T / r_bp at z and z + 1
     slot_vectors_next: np.ndarray  #: (N, n, S2) the pair's slot vector at z + 1 in z's coordinates, T_z^T U_{z+1}
     slot_stiffness_next: np.ndarray  #: (N, S2) its stiffness at z + 1
     slot_damping_next: np.ndarray  #: (N, S2) its dashpot at z + 1
@@ -57,11 +67,13 @@ class StepperOperators:
     transfer: np.ndarray  #: (N, n, n) modal velocity transfer position z -> z + 1
     transfer_displacement: np.ndarray  #: (N, n, n) modal displacement transfer
     dte_row: np.ndarray  #: (N, n) DTE = dte_row . eta
-    mode_shapes: np.ndarray  #: (N, n, n) Phi (physical reduced coordinates)
+    mode_shapes: np.ndarray  #: (N, n_physical, n) Phi (physical reduced coordinates)
     gear_ratio: float
     torque: float
     ste: np.ndarray  #: (N,) LTCA STE at the run torque (drive)
     mesh_damping_ratio: float = 0.0
+    pinion_drive: str = "torque"
+    pinion_row: np.ndarray | None = None  #: (N, n) the pinion's central rotation (deviation) = pinion_row . eta
 
     @property
     def positions(self) -> int:
@@ -138,12 +150,13 @@ def tooth_pair_successors(slot_roll: np.ndarray) -> np.ndarray:
 
 def stepper_operators(rom: CoupledROM, torque: float, rayleigh: tuple[float, float] = (0.0, 0.0),
                       mesh_damping_ratio: float = 0.0, resolved_frequency: float | None = None,
-                      profile_gap: np.ndarray | None = None) -> StepperOperators:
-    """Modal operators of every position for a run at pinion torque ``torque`` (N m).
+                      profile_gap: np.ndarray | None = None, pinion_drive: str = "torque") -> StepperOperators:
+    """Modal operators of every position for a run at pinion torque ``torque`` (N m) with the
+    boundary conditions of ``pinion_drive`` (module docstring).
 
     ``rayleigh`` = (a, b): body damping C = a M + b K; ``mesh_damping_ratio`` zeta_m: a mesh
     dashpot on the DTE rate (as in the lumped models, seeds 000/001) sized at each position so
-    that zeta_m is the damping ratio of the mesh mode (:func:`_mesh_mode`, pinion hub held):
+    that zeta_m is the damping ratio of the mesh mode (:func:`_mesh_mode`, the run's boundary conditions):
     c_m = 2 zeta_m omega / (dte . x)^2, x mass-normalised; each pair carries the share
     c_s = c_m k_s / sum_flank k of it while closed. (Dashpots on the contact nodes' own
     compression rate damp the mesh mode 20 to 100 times less: most of the mesh compliance is in
@@ -153,44 +166,66 @@ def stepper_operators(rom: CoupledROM, torque: float, rayleigh: tuple[float, flo
     inertia: their static flexibility is kept, their ringing, which the time step would not
     resolve, is not); None: every mode has inertia. ``profile_gap`` (N, 2, S): the slots' initial
     separation from tip relief and crowning (:func:`slot_profile_gaps`); None: perfect involutes."""
+    if pinion_drive not in PINION_DRIVES:
+        raise ValueError(f"pinion_drive = {pinion_drive!r}: allowed: {', '.join(PINION_DRIVES)}")
+    torque_drive = pinion_drive == "torque"
     p, g = rom.pinion, rom.gear
     n_p = p.size - 1
-    n = n_p + g.size
+    n = n_p + g.size  # modal coordinates: theta_p held, or the rigid mode removed
+    first = 0 if torque_drive else 1  # the pinion's first physical coordinate (theta_p or the next)
+    gear_theta = p.size - first  # index of the gear's central rotation
     positions, _, per_flank = rom.slot_roll.shape
     s2 = 2 * per_flank
     exists = np.isfinite(rom.slot_roll).reshape(positions, s2)
     ratio = rom.base_radius_gear / rom.base_radius_pinion
     out = {k: np.zeros((positions, n)) for k in ("eigenvalues", "modal_damping", "brake", "inertia_pinion",
-                                                  "inertia_gear", "dte_row")}
+                                                  "inertia_gear", "dte_row", "pinion_row")}
     vectors = np.zeros((positions, n, s2))
-    shapes = np.zeros((positions, n, n))
-    physical_transfer = np.zeros((positions, n, n))
-    physical_displacement = np.zeros((positions, n, n))
+    shapes = np.zeros((positions, n + 1 - first, n))
+    physical_transfer = np.zeros((positions, n + 1 - first, n + 1 - first))
+    physical_displacement = np.zeros_like(physical_transfer)
     masses = []
     for z in range(positions):
-        k = scipy.linalg.block_diag(p.stiffness[z, 1:, 1:], g.stiffness[z])
-        m = scipy.linalg.block_diag(p.mass[z, 1:, 1:], g.mass[z])
-        values, phi = scipy.linalg.eigh(k, m)
+        k = scipy.linalg.block_diag(p.stiffness[z, first:, first:], g.stiffness[z])
+        m = scipy.linalg.block_diag(p.mass[z, first:, first:], g.mass[z])
+        rigid_p = np.concatenate([p.rigid_coordinates[z, first:], np.zeros(g.size)])
+        rigid_g = np.concatenate([np.zeros(p.size - first), g.rigid_coordinates[z]])
+        if torque_drive:  # the complement of the pair's rigid mode r, M-orthogonal
+            rigid = rigid_p - rigid_g / ratio
+            basis = scipy.linalg.null_space((m @ rigid)[None, :])
+            values, reduced = scipy.linalg.eigh(basis.T @ k @ basis, basis.T @ m @ basis)
+            phi = basis @ reduced
+        else:
+            values, phi = scipy.linalg.eigh(k, m)
         shapes[z] = phi
         masses.append(m)
         out["eigenvalues"][z] = np.clip(values, 0.0, None)
         out["modal_damping"][z] = rayleigh[0] + rayleigh[1] * out["eigenvalues"][z]
-        b = np.zeros((n, s2))
+        b = np.zeros((n + 1 - first, s2))
         for f in range(2):
             for s in range(per_flank):
                 i, j = p.interface[z, f, s], g.interface[z, f, s]
                 if i >= 0:
-                    b[i - 1, f * per_flank + s] = 1.0
-                    b[n_p + j, f * per_flank + s] = 1.0
+                    b[i - first, f * per_flank + s] = 1.0
+                    b[gear_theta + j, f * per_flank + s] = 1.0
         vectors[z] = phi.T @ b
-        force = np.zeros(n)
-        force[n_p] = 1.0  # brake torque on the gear's FE theta (counter-clockwise: against the drive)
+        force = np.zeros(n + 1 - first)
+        force[gear_theta] = 1.0  # brake torque on the gear's FE theta (counter-clockwise: against the drive)
+        if torque_drive:
+            force[0] = 1.0 / ratio  # the drive torque T_p = T_g / ratio on the pinion's theta
         out["brake"][z] = phi.T @ force
-        rigid_p = np.concatenate([p.rigid_coordinates[z, 1:], np.zeros(g.size)])
-        rigid_g = np.concatenate([np.zeros(n_p), g.rigid_coordinates[z]])
         out["inertia_pinion"][z] = phi.T @ (-(m @ rigid_p))
         out["inertia_gear"][z] = phi.T @ (m @ rigid_g)  # gear accelerates clockwise = -FE theta
-        out["dte_row"][z] = rom.base_radius_gear * phi[n_p]  # DTE = r_bg theta_g (FE sense)
+        if torque_drive:  # the motor's share: Delta T = (r^T M r) alpha_p at the pinion hub
+            out["inertia_pinion"][z] += (rigid @ m @ rigid) * phi[0]
+            out["pinion_row"][z] = phi[0]
+        out["dte_row"][z] = rom.base_radius_gear * phi[gear_theta]  # DTE = r_bp theta_p + r_bg theta_g (FE sense)
+        if torque_drive:
+            out["dte_row"][z] += rom.base_radius_pinion * phi[0]
+            physical_transfer[z] = scipy.linalg.block_diag(p.transfer[z], g.transfer[z])
+            physical_displacement[z] = scipy.linalg.block_diag(p.transfer_displacement[z],
+                                                               g.transfer_displacement[z])
+            continue
         # velocities: the pinion's M-projection restricted to theta_p = 0 (held hub) is the
         # projection on the constrained basis, (M'_cc)^-1 (M' P)_cc, not the block P_cc
         mass_next = p.mass[(z + 1) % positions]
@@ -227,7 +262,8 @@ def stepper_operators(rom: CoupledROM, torque: float, rayleigh: tuple[float, flo
         slot_damping_next=zeros, brake=out["brake"], inertia_pinion=out["inertia_pinion"],
         inertia_gear=out["inertia_gear"], transfer=transfer, transfer_displacement=transfer_displacement,
         dte_row=out["dte_row"], mode_shapes=shapes, gear_ratio=ratio, torque=0.0, ste=np.zeros(positions),
-        mesh_damping_ratio=mesh_damping_ratio)
+        mesh_damping_ratio=mesh_damping_ratio, pinion_drive=pinion_drive,
+        pinion_row=out["pinion_row"] if torque_drive else None)
     return at_torque(ops, rom, torque)
 
 
@@ -256,11 +292,58 @@ def at_torque(ops: StepperOperators, rom: CoupledROM, torque: float) -> StepperO
     share = stiffness.reshape(positions, 2, per_flank)
     share = (share / np.maximum(share.sum(axis=2, keepdims=True), 1e-300)).reshape(positions, s2)
     damping = dashpot[:, None] * share
-    return dataclasses.replace(
+    ops = dataclasses.replace(
         ops, slot_stiffness=stiffness, slot_stiffness_next=_successor_values(stiffness, ops.slot_next),
         slot_damping=damping, slot_damping_next=_successor_values(damping, ops.slot_next),
-        slot_static_load=static_load, slot_loaded=static_load >= LOADED_SHARE * torque / rom.base_radius_pinion,
-        torque=torque, ste=_interpolate_in_torque(rom.ste[:, :, 0], rom.torques, torque))
+        slot_static_load=static_load, torque=torque, ste=_interpolate_in_torque(rom.ste[:, :, 0], rom.torques, torque))
+    # "loaded" (its opening counts as contact loss, its re-closing as an impact): the model's own
+    # static solution gives the pair LOADED_SHARE of T / r_bp at both ends of the position's
+    # interval, z and z + 1 (a pair inside its tip relief unloads within the interval; the model
+    # and the LTCA differ by up to 2 % where a strip is clipped at a flank end)
+    model_load = np.zeros((positions, s2))
+    for z in range(positions):
+        eta, active = static_state(ops, z)
+        compression = -(ops.slot_vectors[z].T @ eta) - ops.slot_gap[z]
+        model_load[z] = np.where(active & ops.slot_exists[z], ops.slot_stiffness[z] * compression, 0.0)
+    loaded = model_load >= LOADED_SHARE * torque / rom.base_radius_pinion
+    at_next = _successor_values(loaded, ops.slot_next) & (ops.slot_next >= 0)
+    return dataclasses.replace(ops, slot_loaded=loaded & at_next)
+
+
+def static_state(ops: StepperOperators, position: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Modal displacements and closed slots of the static equilibrium at a position: the
+    unilateral contacts by an active-set iteration (start with the drive slots closed, open the
+    tensile, close the penetrating), (Lambda + sum_A k_s U_s U_s^T) eta = T_g f_b - sum_A k_s e_s U_s."""
+    z = position
+    exists = ops.slot_exists[z]
+    active = exists.copy()
+    active[ops.slots // 2:] = False
+    u_s, k, e = ops.slot_vectors[z], ops.slot_stiffness[z], ops.slot_gap[z]
+    for _ in range(2 * ops.slots + 1):
+        kk = k * active
+        eta = np.linalg.solve(np.diag(ops.eigenvalues[z]) + (u_s * kk) @ u_s.T,
+                              gear_brake_torque(ops) * ops.brake[z] - u_s @ (kk * e))
+        compression = -(u_s.T @ eta) - e
+        update = exists & (compression >= 0.0)
+        if np.array_equal(update, active):
+            break
+        active = update
+    return eta, active
+
+
+def ramp_windup(ops: StepperOperators, acceleration: float) -> np.ndarray:
+    """(N,) quasi-static DTE of the manoeuvre's inertial loads at pinion acceleration
+    ``acceleration`` (rad/s^2) per position, the statically closed drive pairs as springs: the
+    windup that a ramp adds to the STE (torque drive: the motor's share Delta T accelerating the
+    gear through the mesh; speed drive: the d'Alembert loads of both bodies)."""
+    out = np.zeros(ops.positions)
+    for z in range(ops.positions):
+        _, active = static_state(ops, z)
+        closed = np.flatnonzero(active & ops.slot_exists[z])
+        u, k = ops.slot_vectors[z][:, closed], ops.slot_stiffness[z, closed]
+        load = acceleration * (ops.inertia_pinion[z] + ops.inertia_gear[z] / ops.gear_ratio)
+        out[z] = ops.dte_row[z] @ np.linalg.solve(np.diag(ops.eigenvalues[z]) + (u * k) @ u.T, load)
+    return out
 
 
 def gear_brake_torque(operators: StepperOperators) -> float:
@@ -281,7 +364,7 @@ def _mesh_mode(eigenvalues, slot_vectors, stiffness, drive, dte_row, brake) -> t
 
 def mesh_mode_frequencies(ops: StepperOperators) -> np.ndarray:
     """(N,) natural frequency (Hz) of the mesh mode at each position (:func:`_mesh_mode`) with
-    the run's boundary conditions (pinion hub held, gear free): the mode a speed-up excites
+    the run's boundary conditions (``ops.pinion_drive``): the mode a speed-up excites
     where a mesh harmonic meets it. All modes keep their inertia here (an independent check of
     the stepper's quasi-static split)."""
     half = ops.slots // 2

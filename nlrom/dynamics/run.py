@@ -24,12 +24,17 @@ import numpy as np
 
 from nlrom import __version__
 from nlrom.case import Case, NlromInputError
-from nlrom.dynamics.operators import (StepperOperators, at_torque, gear_brake_torque, slot_profile_gaps,
+from nlrom.dynamics.operators import (StepperOperators, at_torque, slot_profile_gaps, static_state,
                                       stepper_operators)
 from nlrom.dynamics.stepper import StepperState, integrate
 from nlrom.reduction.rom import CoupledROM
 
-RESULT_FORMAT_VERSION = 2
+RESULT_FORMAT_VERSION = 3
+#: default resolved band of a torque-driven run, in ROM cutoffs: the free pinion's flexible modes
+#: (from 26.7 kHz on the demo and hcr_spur pinions) take part in the mesh mode through its hub
+#: rotation; with them quasi-static the resonant DTE of the tip-relieved demo at 5 N m is 4x too
+#: small, resolved to 60 kHz it is within 2 % of all modes dynamic (docs/dynamics.md)
+TORQUE_DRIVE_RESOLVED_FACTOR = 3.0
 
 
 IMPACT_DATASETS = (("impact_time_s", "f8"), ("impact_slot", "i2"), ("impact_approach_m_s", "f8"),
@@ -115,10 +120,31 @@ def manoeuvre_from_case(case: Case, duration: float | None = None) -> Manoeuvre:
 
 
 def run_settings(case: Case) -> dict:
-    """Rayleigh damping of the bodies, the mesh damping ratio and the resolved band from the case."""
+    """Rayleigh damping of the bodies, the mesh damping ratio, the resolved band and the pinion's
+    drive from the case."""
     d = case.dynamics
+    default = case.rom.cutoff_frequency * (TORQUE_DRIVE_RESOLVED_FACTOR if d.pinion_drive == "torque" else 1.0)
     return {"rayleigh": (d.rayleigh_mass, d.rayleigh_stiffness), "mesh_damping_ratio": d.mesh_damping_ratio,
-            "resolved_frequency": d.resolved_frequency or case.rom.cutoff_frequency}
+            "resolved_frequency": d.resolved_frequency or default, "pinion_drive": d.pinion_drive}
+
+
+def run_campbell(case: Case, rom: CoupledROM, torque: float, harmonics: int = 6):
+    """Campbell diagram (:mod:`nlrom.dynamics.campbell`) of ``case``'s run at ``torque``: its
+    boundary conditions and the speed range of its manoeuvre."""
+    from nlrom.dynamics.campbell import campbell_diagram
+
+    rpm = np.asarray(manoeuvre_from_case(case).knots[1]) * 30 / math.pi
+    return campbell_diagram(run_operators(case, rom, torque), (float(rpm.min()), float(rpm.max())),
+                            case.pinion.teeth, harmonics)
+
+
+def run_operators(case: Case, rom: CoupledROM, torque: float) -> StepperOperators:
+    """The stepper's operators for a run of ``case`` at pinion torque ``torque``: its damping,
+    resolved band, profile modifications and boundary conditions."""
+    settings = run_settings(case)
+    return _with_model_ste(case, stepper_operators(rom, torque, settings["rayleigh"], settings["mesh_damping_ratio"],
+                                                   settings["resolved_frequency"], slot_profile_gaps(case, rom),
+                                                   settings["pinion_drive"]))
 
 
 @dataclass(frozen=True)
@@ -169,7 +195,14 @@ def _create(path: Path, case: Case, rom: CoupledROM, ops: StepperOperators, mano
                    resolved_frequency_Hz=resolved_frequency, dynamic_modes=int(ops.dynamic_modes[0].sum()),
                    total_steps=total, steps_done=0,
                    status="running", wall_s=0.0, pinion_teeth=case.pinion.teeth, gear_teeth=case.gear.teeth,
-                   backlash_line_of_action_um=rom.backlash_line_of_action * 1e6)
+                   backlash_line_of_action_um=rom.backlash_line_of_action * 1e6, pinion_drive=ops.pinion_drive,
+                   base_radius_pinion_m=rom.base_radius_pinion)
+    from nlrom.dynamics.campbell import campbell_diagram
+
+    rpm = np.asarray(manoeuvre.knots[1]) * 30 / math.pi
+    diagram = campbell_diagram(ops, (float(rpm.min()), float(rpm.max())), case.pinion.teeth)
+    f.attrs["campbell_modes_Hz"] = diagram.frequencies_Hz.mean(axis=0)
+    f.attrs["campbell_participation"] = diagram.participation
     f.attrs["case_toml"] = Path(case.path).read_text() if Path(case.path).exists() else ""
     if manoeuvre.table_times:
         f.attrs.update(time_table_s=manoeuvre.table_times,
@@ -190,6 +223,8 @@ def _create(path: Path, case: Case, rom: CoupledROM, ops: StepperOperators, mano
     f.create_dataset("checkpoint/engaged", shape=(s2,), dtype="i1")
     for name, dtype in IMPACT_DATASETS:
         f.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(4096,))
+    for name in ("chunk_end_step", "chunk_loss_steps"):  # contact loss per pinion revolution
+        f.create_dataset(name, shape=(0,), maxshape=(None,), dtype="i8", chunks=(4096,))
     f.attrs["contact_loss_steps"] = 0
     f.attrs["impacts_logged"] = 0
     return f
@@ -208,27 +243,6 @@ def _checkpoint(f, state: StepperState, done: int) -> None:
     for name in ("u", "v", "a", "active", "engaged"):
         f[f"checkpoint/{name}"][...] = getattr(state, name)
     f.attrs["steps_done"] = done
-
-
-def static_state(ops: StepperOperators, position: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Modal displacements and closed slots of the static equilibrium at a position: the
-    unilateral contacts by an active-set iteration (start with the drive slots closed, open the
-    tensile, close the penetrating), (Lambda + sum_A k_s U_s U_s^T) eta = T_g f_b - sum_A k_s e_s U_s."""
-    z = position
-    exists = ops.slot_exists[z]
-    active = exists.copy()
-    active[ops.slots // 2:] = False
-    u_s, k, e = ops.slot_vectors[z], ops.slot_stiffness[z], ops.slot_gap[z]
-    for _ in range(2 * ops.slots + 1):
-        kk = k * active
-        eta = np.linalg.solve(np.diag(ops.eigenvalues[z]) + (u_s * kk) @ u_s.T,
-                              gear_brake_torque(ops) * ops.brake[z] - u_s @ (kk * e))
-        compression = -(u_s.T @ eta) - e
-        update = exists & (compression >= 0.0)
-        if np.array_equal(update, active):
-            break
-        active = update
-    return eta, active
 
 
 def _with_model_ste(case: Case, ops: StepperOperators) -> StepperOperators:
@@ -256,8 +270,7 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
     elif torque is None or torque <= 0:
         raise NlromInputError(f"--torque = {torque}: allowed: positive values (N m), or a [manoeuvre] torque_table_Nm")
     settings = run_settings(case)
-    ops = _with_model_ste(case, stepper_operators(rom, torque, settings["rayleigh"], settings["mesh_damping_ratio"],
-                                                  settings["resolved_frequency"], slot_profile_gaps(case, rom)))
+    ops = run_operators(case, rom, torque)
     e = case.contact.restitution_coefficient if restitution is None else restitution
     plan = step_plan(case, ops.positions, manoeuvre, settings["resolved_frequency"])
     chunk = case.pinion.teeth * plan.steps_per_mesh_cycle  # one pinion revolution
@@ -266,8 +279,10 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
     if resume and partial.exists():
         f = h5py.File(partial, "a")
         done = int(f.attrs["steps_done"])
+        chunks_kept = int(np.count_nonzero(f["chunk_end_step"][()] <= done))
         for name, ds in f.items():  # drop rows written after the last checkpoint
-            keep = int(f.attrs["impacts_logged"]) if name.startswith("impact_") else done // plan.stride
+            keep = (int(f.attrs["impacts_logged"]) if name.startswith("impact_") else
+                    chunks_kept if name.startswith("chunk_") else done // plan.stride)
             if isinstance(ds, h5py.Dataset) and ds.maxshape[0] is None and ds.shape[0] > keep:
                 ds.resize(keep, axis=0)
         state = StepperState(*(f[f"checkpoint/{k}"][()] for k in ("u", "v", "a")),
@@ -317,6 +332,7 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
                         "impact_rebound_m_s": -e * events[:, 2]})
             f.attrs["impacts_logged"] = f["impact_time_s"].shape[0]
             done += count
+            _append(f, {"chunk_end_step": np.array([done]), "chunk_loss_steps": np.array([int(loss)])})
             bad = not np.all(np.isfinite(out["dte"])) or np.abs(out["dte"]).max() > 100 * max(
                 rom.backlash_line_of_action, 1e-6)
             _checkpoint(f, state, done)

@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from nlrom.contact.ltca import MeshStiffnessStudy, harmonics  # noqa: E402
+from nlrom.post.figures import save_figure  # noqa: E402
 
 
 def plot_mesh_stiffness(study: MeshStiffnessStudy, folder: Path | str, name: str) -> list[Path]:
@@ -30,7 +31,7 @@ def plot_mesh_stiffness(study: MeshStiffnessStudy, folder: Path | str, name: str
     axes[1, 0].legend(fontsize=8)
     fig.suptitle(f"{name}: static transmission error and mesh stiffness")
     fig.tight_layout()
-    paths.append(_save(fig, folder / f"{name}_ste_stiffness.png"))
+    paths.append(save_figure(fig, folder / f"{name}_ste_stiffness.png"))
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, result in zip(axes, (study.drive, study.coast)):
@@ -45,7 +46,7 @@ def plot_mesh_stiffness(study: MeshStiffnessStudy, folder: Path | str, name: str
     axes[0].set_ylabel("load share [-]")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    paths.append(_save(fig, folder / f"{name}_load_sharing.png"))
+    paths.append(save_figure(fig, folder / f"{name}_load_sharing.png"))
 
     fig, ax = plt.subplots(figsize=(9, 4))
     width = 0.8 / (2 * len(study.drive.torques))
@@ -60,13 +61,5 @@ def plot_mesh_stiffness(study: MeshStiffnessStudy, folder: Path | str, name: str
     ax.set_title(f"{name}: harmonic content of the mesh stiffness")
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    paths.append(_save(fig, folder / f"{name}_harmonics.png"))
+    paths.append(save_figure(fig, folder / f"{name}_harmonics.png"))
     return paths
-
-
-def _save(fig, path: Path) -> Path:
-    tmp = path.with_name(path.stem + ".partial.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path

@@ -8,7 +8,14 @@ Mean DTE amplitude (seed 004: "the difference between the mean value of the STE 
 value of the DTE, averaged across one full revolution of the gear"): read here as the mean over
 the revolution of |DTE(t) - mean(STE)|, the mean distance of the dynamic from the static
 transmission error (the literal difference of two means vanishes for any oscillation about the
-static curve); the literal mean(STE) - mean(DTE) is reported too (``mean_offset``).
+static curve); the literal mean(STE) - mean(DTE) is reported too (``mean_offset``). Beside it:
+the peak-to-peak and RMS (about the revolution's mean) DTE, and the same as the pinion's angular
+DTE in microradians (DTE / r_bp), since the seed's unit is uncertain.
+
+Peaks (:meth:`RunReport.peaks`): the local maxima of the mean DTE amplitude over speed whose
+prominence is at least ``PEAK_PROMINENCE`` of the largest; each is named by its dominant mesh
+harmonic h (the largest of the revolution's harmonics), its frequency h z_p n / 60, and the
+nearest mode of the run's Campbell diagram (stored in the result file).
 """
 from __future__ import annotations
 
@@ -17,6 +24,11 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+from scipy.signal import find_peaks
+
+from nlrom.post.figures import save_figure
+
+PEAK_PROMINENCE = 0.1  #: a peak stands out of its surroundings by this share of the largest mean DTE
 
 
 @dataclass(frozen=True)
@@ -32,6 +44,33 @@ class RunReport:
     mesh_cycles: int
     wall_s: float
     status: str
+    rms_dte_um: np.ndarray | None = None  #: (R,) RMS of DTE about the revolution's mean
+    revolution_contact_loss: np.ndarray | None = None  #: (R,) bool: a loaded pair opened in (or next to) it
+    pinion_teeth: int = 0
+    base_radius_pinion_m: float = 0.0
+    pinion_drive: str = "speed"
+    campbell_modes_Hz: np.ndarray | None = None
+
+    def peaks(self) -> list[dict]:
+        """Local maxima of the mean DTE amplitude (module docstring)."""
+        if len(self.mean_dte_um) < 3:
+            return []
+        index, _ = find_peaks(self.mean_dte_um, prominence=PEAK_PROMINENCE * self.mean_dte_um.max())
+        out = []
+        for r in index:
+            h = int(np.nanargmax(self.harmonics_um[r])) + 1
+            frequency = h * self.pinion_teeth * self.speed_rpm[r] / 60.0
+            modes = self.campbell_modes_Hz
+            out.append({"speed_rpm": float(self.speed_rpm[r]), "mean_dte_um": float(self.mean_dte_um[r]),
+                        "p2p_dte_um": float(self.p2p_dte_um[r]), "rms_dte_um": float(self.rms_dte_um[r]),
+                        "mean_dte_urad": float(self.mean_dte_um[r] / self.base_radius_pinion_m)
+                        if self.base_radius_pinion_m else None,
+                        "harmonic": h, "frequency_Hz": float(frequency),
+                        "nearest_mode_Hz": float(modes[np.argmin(np.abs(modes - frequency))])
+                        if modes is not None and len(modes) else None,
+                        "contact_loss": bool(self.revolution_contact_loss[r])
+                        if self.revolution_contact_loss is not None else None})
+        return out
 
     def summary(self) -> dict:
         peak = int(np.argmax(self.mean_dte_um)) if len(self.mean_dte_um) else 0
@@ -44,6 +83,11 @@ class RunReport:
             "contact_loss_steps": self.contact_loss_steps, "impacts": self.impacts,
             "mesh_cycles": self.mesh_cycles, "wall_s": self.wall_s, "status": self.status,
             "gear_revolutions": int(len(self.speed_rpm)),
+            "peak_rms_dte_um": float(self.rms_dte_um.max()) if self.rms_dte_um is not None and len(self.rms_dte_um)
+            else 0.0,
+            "peak_mean_dte_urad": float(self.mean_dte_um[peak] / self.base_radius_pinion_m)
+            if len(self.mean_dte_um) and self.base_radius_pinion_m else None,
+            "pinion_drive": self.pinion_drive, "peaks": self.peaks(),
         }
 
 
@@ -53,6 +97,8 @@ def report(path: Path | str, harmonic_count: int = 20) -> RunReport:
         attrs = dict(f.attrs)
         dte, ste, speed = f["dte_m"][()], f["ste_m"][()], f["speed_rpm"][()]
         impacts = int(f["impacts"][()].sum())
+        chunk_end = f["chunk_end_step"][()] if "chunk_end_step" in f else np.zeros(0, dtype=np.int64)
+        chunk_loss = f["chunk_loss_steps"][()] if "chunk_loss_steps" in f else np.zeros(0, dtype=np.int64)
     samples, z_g = int(attrs.get("samples_per_mesh_cycle", attrs["positions"])), int(attrs["gear_teeth"])
     per_rev = z_g * samples
     revs = len(dte) // per_rev
@@ -63,11 +109,20 @@ def report(path: Path | str, harmonic_count: int = 20) -> RunReport:
     spectrum = np.abs(np.fft.rfft(d - d.mean(axis=1, keepdims=True), axis=1)) * 2 / per_rev
     orders = np.arange(1, harmonic_count + 1) * z_g
     harmonics = np.where(orders < spectrum.shape[1], spectrum[:, np.minimum(orders, spectrum.shape[1] - 1)], np.nan)
+    stride = int(attrs.get("record_stride", 1))
+    starts = np.concatenate([[0], chunk_end[:-1]])  # pinion revolutions (chunks) that lost contact
+    lossy = [(a, b) for a, b, n in zip(starts, chunk_end, chunk_loss) if n > 0]
+    revolution_loss = np.array([any(a < (r + 1) * per_rev * stride and b > r * per_rev * stride for a, b in lossy)
+                                for r in range(revs)], dtype=bool)
     return RunReport(
         torque_Nm=float(attrs["torque_Nm"]), speed_rpm=speed[: revs * per_rev].reshape(shape).mean(axis=1),
         mean_dte_um=np.abs(d - mean_ste).mean(axis=1), mean_offset_um=(mean_ste[:, 0] - d.mean(axis=1)),
         p2p_dte_um=np.ptp(d, axis=1), harmonics_um=harmonics, contact_loss_steps=int(attrs["contact_loss_steps"]),
-        impacts=impacts, mesh_cycles=len(dte) // samples, wall_s=float(attrs["wall_s"]), status=str(attrs["status"]))
+        impacts=impacts, mesh_cycles=len(dte) // samples, wall_s=float(attrs["wall_s"]), status=str(attrs["status"]),
+        rms_dte_um=(d - d.mean(axis=1, keepdims=True)).std(axis=1), revolution_contact_loss=revolution_loss,
+        pinion_teeth=int(attrs.get("pinion_teeth", 0)), base_radius_pinion_m=float(attrs.get("base_radius_pinion_m", 0.0)),
+        pinion_drive=str(attrs.get("pinion_drive", "speed")),
+        campbell_modes_Hz=np.asarray(attrs["campbell_modes_Hz"]) if "campbell_modes_Hz" in attrs else None)
 
 
 def plot_report(rep: RunReport, folder: Path | str, name: str) -> list[Path]:
@@ -95,9 +150,5 @@ def plot_report(rep: RunReport, folder: Path | str, name: str) -> list[Path]:
     bottom.legend()
     fig.tight_layout()
     path = folder / f"{name}_{rep.torque_Nm:g}Nm_dte.png"
-    tmp = path.with_name(path.stem + ".partial.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return [path]
+    return [save_figure(fig, path)]
 

@@ -1,0 +1,17 @@
+"""Shared figure helpers of post/."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+
+def save_figure(fig, path: Path | str, dpi: int = 110) -> Path:
+    """Write ``fig`` to ``path`` atomically (a ``.partial.png`` renamed when written) and close it."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    tmp = path.with_name(path.stem + ".partial.png")
+    fig.savefig(tmp, dpi=dpi)
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path

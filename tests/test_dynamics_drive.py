@@ -1,0 +1,219 @@
+"""Boundary conditions of a run: the torque-driven pinion (seed 004) against the free pair's
+eigenvalues, no drift of the rigid rotation, homogeneity in the torque, DTE bounds without
+contact loss, peaks named by the Campbell diagram; the speed-driven pinion against its golden
+result (tests/data, made before the torque drive existed)."""
+import dataclasses
+import math
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+import scipy.linalg
+
+from nlrom.case import load_case
+from nlrom.dynamics.campbell import campbell_diagram
+from nlrom.dynamics.operators import mesh_mode_frequencies, ramp_windup, stepper_operators
+from nlrom.dynamics.run import Manoeuvre, run_operators, simulate, static_state
+from nlrom.dynamics.stepper import StepperState, integrate
+from nlrom.post.dte import report
+from nlrom.reduction.rom import build_rom, load_rom
+
+from conftest import CASES
+
+DATA = Path(__file__).parent / "data"
+
+
+@pytest.fixture(scope="module")
+def demo_rom():
+    """The demo pair at 8 positions, frozen in tests/data (torques 20 and 60 N m)."""
+    rom = load_rom(DATA / "demo_rom_8.h5")
+    assert rom is not None, "tests/data/demo_rom_8.h5 is of another ROM format version: rebuild it"
+    return load_case(CASES / "demo.toml"), rom
+
+
+def test_speed_drive_reproduces_the_golden_result(demo_rom):
+    case, rom = demo_rom
+    golden = np.load(DATA / "speed_drive_golden.npz")
+    for torque, factor in ((20.0, 0.5), (2.0, 3.0)):
+        ops = stepper_operators(rom, torque, (0.0, case.dynamics.rayleigh_stiffness), 0.03, 20000.0,
+                                pinion_drive="speed")
+        rpm = factor * mesh_mode_frequencies(ops).mean()
+        assert rpm == pytest.approx(float(golden[f"rpm_{torque:g}"]), rel=1e-12)
+        u, active = static_state(ops, 0)
+        state = StepperState(u, np.zeros_like(u), np.zeros_like(u), active)
+        steps = 10 * ops.positions * 8
+        dt = np.full(steps, 2 * math.pi / (20 * ops.positions * 8) / (rpm * math.pi / 30))
+        out, _ = integrate(ops, state, dt, np.full(steps, 500.0), substeps=8)
+        reference = golden[f"dte_{torque:g}"]
+        assert np.abs(out["dte"] - reference).max() <= 1e-9 * np.abs(reference).max()
+        assert np.array_equal(out["closed"], golden[f"closed_{torque:g}"])
+
+
+def _free_pair_frequencies(rom, ops, z):
+    """Eigenfrequencies of the full coupled ROM, both rotations free, with the stepper's drive
+    springs at position z, the rigid mode (lowest) and the dummy DoFs dropped."""
+    p, g = rom.pinion, rom.gear
+    k = scipy.linalg.block_diag(p.stiffness[z], g.stiffness[z])
+    m = scipy.linalg.block_diag(p.mass[z], g.mass[z])
+    for s in range(rom.slot_roll.shape[2]):
+        i, j = p.interface[z, 0, s], g.interface[z, 0, s]
+        if i >= 0:
+            idx = [i, p.size + j]
+            k[np.ix_(idx, idx)] += ops.slot_stiffness[z, s]
+    keep = np.concatenate([np.arange(p.dofs[z]), p.size + np.arange(g.dofs[z])])
+    values = scipy.linalg.eigh(k[np.ix_(keep, keep)], m[np.ix_(keep, keep)], eigvals_only=True)
+    return np.sqrt(np.clip(values, 0, None))[1:] / (2 * math.pi)
+
+
+def test_torque_drive_free_vibration_has_the_free_pair_eigenvalues(demo_rom):
+    """Linear, undamped, one position: released in a coupled mode, the stepper oscillates at the
+    free pair's eigenfrequency (both rotations free, rigid mode excluded) within 0.5 %."""
+    case, rom = demo_rom
+    ops = stepper_operators(rom, 20.0, pinion_drive="torque")
+    z = 0
+    drive = np.flatnonzero(ops.slot_exists[z, : ops.slots // 2])
+    u_s, k = ops.slot_vectors[z][:, drive], ops.slot_stiffness[z, drive]
+    stiffness = np.diag(ops.eigenvalues[z]) + (u_s * k) @ u_s.T
+    values, vectors = np.linalg.eigh(stiffness)
+    reference = _free_pair_frequencies(rom, ops, z)
+    active = np.zeros(ops.slots, dtype=bool)
+    active[drive] = True
+    modal = np.sqrt(np.clip(values, 0, None)) / (2 * math.pi)
+    for f_ref in reference[:2]:
+        j = int(np.argmin(np.abs(modal - f_ref)))
+        x = vectors[:, j] * 1e-6
+        state = StepperState(x.copy(), np.zeros_like(x), -(stiffness @ x), active.copy())
+        periods, per_period = 40, 100
+        h = 1.0 / (f_ref * per_period)
+        out, _ = integrate(ops, state, np.full(periods * per_period, h), brake_torque=0.0, advance=False,
+                           unilateral=False)
+        signal = out["dte"] if abs(ops.dte_row[z] @ x) > 1e-12 else None
+        if signal is None:
+            continue
+        t = h * np.arange(1, len(signal) + 1)
+        crossings = t[:-1][np.sign(signal[:-1]) != np.sign(signal[1:])]
+        measured = (len(crossings) - 1) / (2 * (crossings[-1] - crossings[0]))
+        assert measured == pytest.approx(f_ref, rel=5e-3)
+        assert modal[j] == pytest.approx(f_ref, rel=1e-4)  # the projected basis has the same eigenvalues
+
+
+def test_torque_drive_mean_speed_follows_a_ten_second_ramp_without_drift(demo_rom):
+    """1000 to 1100 rpm in 10 s: the pinion's rotation deviates from the manoeuvre's angle only
+    by its static twist and its (bounded) vibration, so the mean speed of the run follows the
+    manoeuvre within 1e-6 relative and the deviation does not grow."""
+    case, rom = demo_rom
+    ops = stepper_operators(rom, 20.0, (0.0, case.dynamics.rayleigh_stiffness), 0.03, 20000.0, pinion_drive="torque")
+    manoeuvre = Manoeuvre(1000 * math.pi / 30, 1100 * math.pi / 30, 10.0)
+    substeps = 8
+    angle_step = 2 * math.pi / (case.pinion.teeth * ops.positions * substeps)
+    per_revolution = case.pinion.teeth * ops.positions * substeps
+    revolutions = int(manoeuvre.total_angle() / (2 * math.pi))
+    u, active = static_state(ops, 0)
+    state = StepperState(u, np.zeros_like(u), np.zeros_like(u), active)
+    deviation = [ops.pinion_row[0] @ state.u]
+    for r in range(revolutions):
+        steps = np.arange(r * per_revolution, (r + 1) * per_revolution + 1)
+        times = manoeuvre.time_at_angle(steps * angle_step)
+        integrate(ops, state, np.diff(times), np.full(per_revolution, manoeuvre.acceleration), first=steps[0],
+                  substeps=substeps)
+        deviation.append(ops.pinion_row[0] @ state.u)  # back at position 0 after each revolution
+    deviation = np.array(deviation)
+    assert abs(deviation[-1] - deviation[0]) / (2 * math.pi * revolutions) < 1e-6
+    half = len(deviation) // 2  # bounded: the second half wanders no further than the first
+    assert np.ptp(deviation[half:]) <= 2 * np.ptp(deviation[:half])
+    assert np.abs(deviation).max() < 10 * ops.ste.max() / rom.base_radius_pinion
+
+
+@pytest.fixture(scope="module")
+def homogeneous_rom(tmp_path_factory):
+    case = load_case(CASES / "demo.toml")
+    case = dataclasses.replace(case, name="demo_15_100", contact=dataclasses.replace(case.contact, torques=(15.0, 100.0)))
+    return case, build_rom(case, 8, tmp_path_factory.mktemp("meshes"))
+
+
+def test_dte_over_torque_is_homogeneous_without_contact_loss(homogeneous_rom):
+    """Perfect involutes, constant 500 rpm (mesh harmonic 42 meets the mesh mode), no contact
+    loss: DTE / T at 15 and 100 N m agree within the change of the LTCA mesh stiffness between
+    the two loads plus 1 %."""
+    case, rom = homogeneous_rom
+    per_torque = {}
+    for torque in (15.0, 100.0):
+        ops = stepper_operators(rom, torque, (0.0, case.dynamics.rayleigh_stiffness), 0.03, 60000.0,
+                                pinion_drive="torque")
+        u, active = static_state(ops, 0)
+        state = StepperState(u, np.zeros_like(u), np.zeros_like(u), active)
+        substeps = 450  # 10 steps per period at 60 kHz
+        steps = 20 * ops.positions * substeps
+        dt = np.full(steps, 2 * math.pi / (case.pinion.teeth * ops.positions * substeps) / (500 * math.pi / 30))
+        out, loss = integrate(ops, state, dt, substeps=substeps)
+        assert loss == 0
+        per_torque[torque] = out["dte"][steps // 2:] / torque
+    # the change of the LTCA mean mesh stiffness T / STE between the two loads
+    change = abs((rom.ste[1, :, 0].mean() / 100.0) / (rom.ste[0, :, 0].mean() / 15.0) - 1)
+    a, b = per_torque[15.0], per_torque[100.0]
+    assert a.mean() == pytest.approx(b.mean(), rel=change + 0.01)  # the mean DTE per N m
+    # its fluctuation per N m changes as the LTCA's STE fluctuation does (load sharing, Hertz)
+    fluctuation = abs((rom.ste[0, :, 0] / 15.0).std() / (rom.ste[1, :, 0] / 100.0).std() - 1)
+    assert a.std() == pytest.approx(b.std(), rel=fluctuation + 0.01)
+
+
+def _speed_up(demo_rom, folder, harmonic):
+    """The demo pair's speed-up across the crossing of mesh harmonic ``harmonic`` with the mesh
+    mode (the 8-position ROM resolves the STE's low harmonics), mesh damping 0.1 so that the
+    contacts hold, one gear revolution moving the speed by 0.3 % at most, torque-driven pinion."""
+    case, rom = demo_rom
+    case = dataclasses.replace(case, dynamics=dataclasses.replace(case.dynamics, mesh_damping_ratio=0.1))
+    ops = run_operators(case, rom, 20.0)
+    diagram = campbell_diagram(ops, (5000.0, 25000.0), case.pinion.teeth, 4)
+    rpm = next(c for c in diagram.crossings() if c["harmonic"] == harmonic and c["mode"] == 1)["speed_rpm"]
+    manoeuvre = Manoeuvre(0.9 * rpm * math.pi / 30, 1.1 * rpm * math.pi / 30, 1.0)
+    path = simulate(case, rom, 20.0, folder / f"speed_up_{harmonic}.h5", manoeuvre, progress=False)
+    return case, rom, ops, diagram, manoeuvre, report(path), path
+
+
+@pytest.fixture(scope="module")
+def second_harmonic_speed_up(demo_rom, tmp_path_factory):
+    return _speed_up(demo_rom, tmp_path_factory.mktemp("runs"), 2)
+
+
+@pytest.fixture(scope="module")
+def primary_speed_up(demo_rom, tmp_path_factory):
+    return _speed_up(demo_rom, tmp_path_factory.mktemp("runs"), 1)
+
+
+def test_reported_peaks_are_campbell_crossings(second_harmonic_speed_up):
+    """Each reported peak without contact loss: harmonic x speed x z_p / 60 is a Campbell mode
+    (its mean over the cycle) within 1 %."""
+    case, rom, ops, diagram, manoeuvre, rep, _ = second_harmonic_speed_up
+    peaks = rep.peaks()
+    assert any(not p["contact_loss"] for p in peaks), "the speed-up across a crossing has a peak"
+    for peak in peaks:
+        if not peak["contact_loss"]:
+            frequency = peak["harmonic"] * case.pinion.teeth * peak["speed_rpm"] / 60
+            assert frequency == pytest.approx(peak["frequency_Hz"], rel=1e-12)
+            assert frequency == pytest.approx(diagram.nearest_mode(frequency), rel=0.01)
+            assert peak["nearest_mode_Hz"] == pytest.approx(diagram.nearest_mode(frequency), rel=1e-9)
+
+
+def test_without_contact_loss_the_dte_keeps_its_bounds(primary_speed_up):
+    """Each gear revolution without contact loss: DTE above the unloaded kinematic TE (0 for
+    perfect involutes) minus the ramp's inertial windup (its static DTE, computed); where one
+    mesh harmonic carries 90 % of the dynamic DTE's energy, the peak-to-peak DTE below
+    2 max(STE) plus that windup."""
+    case, rom, ops, diagram, manoeuvre, rep, path = primary_speed_up
+    windup = np.abs(ramp_windup(ops, manoeuvre.acceleration)).max() * 1e6
+    with h5py.File(path, "r") as f:
+        dte = f["dte_m"][()] * 1e6
+        per_rev = case.gear.teeth * int(f.attrs["samples_per_mesh_cycle"])
+    ste_max = ops.ste.max() * 1e6
+    checked = 0
+    for r in np.flatnonzero(~rep.revolution_contact_loss):
+        d = dte[r * per_rev:(r + 1) * per_rev]
+        assert d.min() >= -windup
+        energy = np.abs(np.fft.rfft(d - d.mean())[1:]) ** 2
+        mesh_lines = energy[case.gear.teeth - 1::case.gear.teeth]  # gear orders h z_g
+        if mesh_lines.max() >= 0.9 * energy.sum():
+            assert np.ptp(d) <= 2 * ste_max + windup
+            checked += 1
+    assert checked > 0
