@@ -14,6 +14,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -460,6 +461,17 @@ def _gear_from(file: str, name: str, v: dict[str, Any]) -> GearSpec:
     return GearSpec(**v)
 
 
+_CASE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
+
+
+def _case_name(file: str, name: str) -> str:
+    """The case name names folders (meshes/<name>, results/<name>): one plain path component."""
+    if not _CASE_NAME.fullmatch(name) or name in (".", ".."):
+        raise CaseError(f"{file}: [case] name = {name!r}: allowed: letters, digits, '_', '-', '.', starting with a "
+                        "letter or digit, at most 100 characters (it becomes a folder name)")
+    return name
+
+
 def parse_case(text: str, file: str = "<case>") -> Case:
     """Parse TOML text into a :class:`Case`; ``file`` names the source in error messages."""
     try:
@@ -491,7 +503,7 @@ def parse_case(text: str, file: str = "<case>") -> Case:
     _check_tables(file, man)
     info = values["case"]
     return Case(
-        name=info["name"] or Path(file).stem,
+        name=_case_name(file, info["name"] or Path(file).stem),
         description=info["description"],
         path=file,
         pinion=pinion,
@@ -546,7 +558,9 @@ def load_case(path: str | Path) -> Case:
     """Read and validate a case file."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_bytes().decode("utf-8")
     except OSError as err:
         raise CaseError(f"{path}: cannot read case file: {err.strerror}") from None
+    except UnicodeDecodeError as err:
+        raise CaseError(f"{path}: not a UTF-8 text file (byte {err.start}); allowed: a TOML case file") from None
     return parse_case(text, str(path))

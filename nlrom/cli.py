@@ -14,7 +14,10 @@ from pathlib import Path
 
 from nlrom.case import NlromInputError, load_case
 
+EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3
+EXIT_INTERRUPTED = 130
 
 
 def _print_json(data) -> None:
@@ -385,7 +388,9 @@ def cmd_demo(args) -> int:
     """The whole chain on the demo case: geometry, meshes, modes of both bodies, loaded tooth
     contact (STE, mesh stiffness), the Craig-Bampton NL-ROM and the speed-up run with its DTE
     report (spectrogram and mean DTE vs speed), with pictures."""
-    demo = str(Path(__file__).resolve().parents[1] / "cases" / "demo.toml")
+    from importlib.resources import files
+
+    demo = str(files("nlrom") / "data" / "demo.toml")  # package data: works from any folder, editable or not
     output = Path(args.output)
     start = time.perf_counter()
     cmd_geometry(argparse.Namespace(case=demo, json=False))
@@ -424,6 +429,9 @@ def cmd_demo(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nlrom", description="Nonlinear dynamics of gear pairs.")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
+    parser.add_argument("--max-memory-GiB", type=float, default=None, help="refuse meshes whose estimated memory "
+                        "exceeds this (default: 80 %% of the machine's memory)")
     verbs = parser.add_subparsers(dest="verb", required=True)
 
     p = verbs.add_parser("geometry", help="derived gear and pair quantities")
@@ -546,15 +554,52 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """The one error boundary: bad input or files exit 2 with one line naming the file, key or
+    value; a run that diverges exits 3 with the time, speed and what to change; anything else is
+    an internal error, exit 1 with one line (the traceback with ``--debug``)."""
     args = build_parser().parse_args(argv)
+    import logging
+    import os
+
+    logging.basicConfig(format="nlrom: %(message)s", level=logging.WARNING)  # the library's notices, one line each
+    if args.max_memory_GiB is not None and not args.max_memory_GiB > 0:
+        print(f"nlrom: error: --max-memory-GiB = {args.max_memory_GiB}: allowed: positive values", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    previous = os.environ.get("NLROM_MAX_MEMORY_GIB")
+    if args.max_memory_GiB is not None:  # read by nlrom.mesh.estimate, for this call only
+        os.environ["NLROM_MAX_MEMORY_GIB"] = str(args.max_memory_GiB)
+    try:
+        return _run_verb(args)
+    finally:
+        if previous is None:
+            os.environ.pop("NLROM_MAX_MEMORY_GIB", None)
+        else:
+            os.environ["NLROM_MAX_MEMORY_GIB"] = previous
+
+
+def _run_verb(args) -> int:
+    from nlrom.dynamics.run import RunDiverged
+
     try:
         return args.run(args)
     except NlromInputError as err:
         print(f"nlrom {args.verb}: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except RunDiverged as err:
+        print(f"nlrom {args.verb}: diverged: {err}", file=sys.stderr)
+        return EXIT_DIVERGED
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()
         return 0
+    except KeyboardInterrupt:
+        print(f"nlrom {args.verb}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as err:  # noqa: BLE001 - the boundary: one line, the traceback on request
+        if args.debug:
+            raise
+        print(f"nlrom {args.verb}: internal error: {type(err).__name__}: {err} (run again with --debug for the "
+              "traceback)", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ from nlrom.dynamics.stepper import StepperState, integrate, modal_energy
 from nlrom.post.dte import report
 from nlrom.reduction.rom import build_rom
 
-from conftest import CASES
+from conftest import CASES, make_unstable
 
 POSITIONS = 8
 RESOLVED_HZ = 20000.0
@@ -23,7 +23,9 @@ RESOLVED_HZ = 20000.0
 
 @pytest.fixture(scope="module")
 def demo():
+    """The demo pair with its stiffness table at every torque a test runs (2 to 60 N m)."""
     case = load_case(CASES / "demo.toml")
+    case = dataclasses.replace(case, contact=dataclasses.replace(case.contact, torques=(2.0, 5.0, 20.0, 60.0)))
     return case, build_rom(case, POSITIONS, "meshes")
 
 
@@ -246,12 +248,7 @@ def test_a_diverging_run_stops_with_a_message_and_keeps_its_file(demo, tmp_path,
     case, rom = demo
     import nlrom.dynamics.run as run_module
 
-    real = run_module.stepper_operators
-
-    def unstable(*args, **kwargs):
-        ops = real(*args, **kwargs)
-        return dataclasses.replace(ops, modal_damping=-20000.0 * ops.dynamic_modes)
-    monkeypatch.setattr(run_module, "stepper_operators", unstable)
+    make_unstable(monkeypatch, run_module)
     target = tmp_path / "bad.h5"
     with pytest.raises(run_module.RunDiverged, match="diverged at t ="):
         simulate(case, rom, 20.0, target, Manoeuvre(900 * math.pi / 30, 1000 * math.pi / 30, 0.3), progress=False)

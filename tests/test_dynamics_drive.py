@@ -35,7 +35,7 @@ def demo_rom():
 def test_speed_drive_reproduces_the_golden_result(demo_rom):
     case, rom = demo_rom
     golden = np.load(DATA / "speed_drive_golden.npz")
-    for torque, factor in ((20.0, 0.5), (2.0, 3.0)):
+    for torque, factor in ((20.0, 0.5), (60.0, 3.0)):
         ops = stepper_operators(rom, torque, (0.0, case.dynamics.rayleigh_stiffness), 0.03, 20000.0,
                                 pinion_drive="speed")
         rpm = factor * mesh_mode_frequencies(ops).mean()

@@ -202,8 +202,8 @@ def ltca(setup: ContactSetup, torques, positions=32, flank: str = "drive") -> Fl
         raise NlromInputError(f"flank = {flank!r}: allowed: {', '.join(FLANKS)}")
     tau = np.arange(positions) / positions if np.isscalar(positions) else np.asarray(positions, dtype=float)
     torques = np.atleast_1d(np.asarray(torques, dtype=float))
-    if np.any(torques <= 0):
-        raise NlromInputError(f"--torque = {torques.tolist()}: allowed: positive values (N m)")
+    if not np.all(np.isfinite(torques) & (torques > 0)):
+        raise NlromInputError(f"--torque = {torques.tolist()}: allowed: positive finite values (N m)")
     pair = setup.pair
     cp, cg = setup.compliance["pinion", flank], setup.compliance["gear", flank]
     length, r_b1 = pair.line_of_action_length, pair.pinion.base_radius
@@ -325,9 +325,9 @@ def mesh_stiffness_study(case: Case, torques=None, positions: int | None = None,
     torques = list(torques or case.contact.torques or case.manoeuvre.torques)
     if not torques:
         raise NlromInputError(f"{case.path}: [contact] torques_Nm: missing; give torques in the case or --torque")
-    if any(t <= 0 for t in torques):
-        raise NlromInputError(f"--torque = {torques}: allowed: positive values (N m)")
-    positions = positions or case.rom.positions_per_mesh
+    if not all(math.isfinite(t) and t > 0 for t in torques):
+        raise NlromInputError(f"--torque = {torques}: allowed: positive finite values (N m)")
+    positions = case.rom.positions_per_mesh if positions is None else positions
     if positions < 2:
         raise NlromInputError(f"--positions = {positions}: allowed: at least 2")
     setup = setup or contact_setup(case)

@@ -28,11 +28,13 @@ the Newmark matrix is diagonal for every time step plus the rank-|A| contact upd
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
+from nlrom.case import NlromInputError
 from nlrom.contact.local import local_approach
 from nlrom.reduction.rom import CoupledROM
 
@@ -85,7 +87,8 @@ class StepperOperators:
 
 
 def _interpolate_in_torque(table: np.ndarray, torques: np.ndarray, torque: float) -> np.ndarray:
-    """Linear interpolation along the first axis (clamped outside the tabulated torques)."""
+    """Linear interpolation along the first axis, inside the tabulated torques
+    (:func:`at_torque` refuses a torque outside them)."""
     if len(torques) == 1:
         return table[0]
     k = int(np.clip(np.searchsorted(torques, torque) - 1, 0, len(torques) - 2))
@@ -280,6 +283,11 @@ def at_torque(ops: StepperOperators, rom: CoupledROM, torque: float) -> StepperO
     """The operators at another pinion torque: the contact springs (secant stiffness at the
     LTCA's static pair loads), the mesh dashpots, the static loads and the STE; the modal bases
     and transfers do not depend on the load."""
+    lo, hi = float(np.min(rom.torques)), float(np.max(rom.torques))
+    if not (math.isfinite(torque) and lo - 1e-9 <= torque <= hi + 1e-9):
+        raise NlromInputError(f"torque {torque:g} N m: outside the ROM's stiffness table "
+                              f"({', '.join(f'{t:g}' for t in rom.torques)} N m); allowed: {lo:g} to {hi:g} N m, or "
+                              "add the torque to [contact] torques_Nm (the ROM is then rebuilt)")
     positions, s2 = ops.slot_exists.shape
     per_flank = s2 // 2
     stiffness = slot_secant_stiffness(rom, torque).reshape(positions, s2)

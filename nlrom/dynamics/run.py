@@ -41,8 +41,9 @@ IMPACT_DATASETS = (("impact_time_s", "f8"), ("impact_slot", "i2"), ("impact_appr
                    ("impact_rebound_m_s", "f8"))
 
 
-class RunDiverged(NlromInputError):
-    """The state blew up (time step, stiffness or input out of any sensible range)."""
+class RunDiverged(RuntimeError):
+    """The state blew up (time step, stiffness or input out of any sensible range): a numerical
+    failure, not bad input (the CLI exits 3)."""
 
 
 @dataclass(frozen=True)
@@ -213,18 +214,20 @@ def _create(path: Path, case: Case, rom: CoupledROM, ops: StepperOperators, mano
     chunk = (min(max(total // plan.stride, 1), 65536),)
     for name, dtype in (("time_s", "f8"), ("pinion_angle_rad", "f8"), ("speed_rpm", "f8"), ("dte_m", "f8"),
                         ("ste_m", "f8"), ("position", "i4"), ("impacts", "i2")):
-        f.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=chunk)
-    f.create_dataset("contact_force_N", shape=(0, s2), maxshape=(None, s2), dtype="f4", chunks=chunk + (s2,))
-    f.create_dataset("contact_closed", shape=(0, s2), maxshape=(None, s2), dtype="i1", chunks=chunk + (s2,))
+        f.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=chunk, fletcher32=True)
+    f.create_dataset("contact_force_N", shape=(0, s2), maxshape=(None, s2), dtype="f4", chunks=chunk + (s2,),
+                     fletcher32=True)
+    f.create_dataset("contact_closed", shape=(0, s2), maxshape=(None, s2), dtype="i1", chunks=chunk + (s2,),
+                     fletcher32=True)
     n = ops.eigenvalues.shape[1]
-    for name in ("u", "v", "a"):
-        f.create_dataset(f"checkpoint/{name}", shape=(n,), dtype="f8")
-    f.create_dataset("checkpoint/active", shape=(s2,), dtype="i1")
-    f.create_dataset("checkpoint/engaged", shape=(s2,), dtype="i1")
+    for name in ("u", "v", "a"):  # every dataset carries a Fletcher-32 checksum, checked on read
+        f.create_dataset(f"checkpoint/{name}", shape=(n,), dtype="f8", fletcher32=True)
+    f.create_dataset("checkpoint/active", shape=(s2,), dtype="i1", fletcher32=True)
+    f.create_dataset("checkpoint/engaged", shape=(s2,), dtype="i1", fletcher32=True)
     for name, dtype in IMPACT_DATASETS:
-        f.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(4096,))
+        f.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(4096,), fletcher32=True)
     for name in ("chunk_end_step", "chunk_loss_steps"):  # contact loss per pinion revolution
-        f.create_dataset(name, shape=(0,), maxshape=(None,), dtype="i8", chunks=(4096,))
+        f.create_dataset(name, shape=(0,), maxshape=(None,), dtype="i8", chunks=(4096,), fletcher32=True)
     f.attrs["contact_loss_steps"] = 0
     f.attrs["impacts_logged"] = 0
     return f
@@ -255,6 +258,55 @@ def _with_model_ste(case: Case, ops: StepperOperators) -> StepperOperators:
     return dataclasses.replace(ops, ste=ste)
 
 
+def run_inputs(case: Case, rom: CoupledROM, torque: float, manoeuvre: Manoeuvre, settings: dict, restitution: float,
+               plan: StepPlan) -> dict:
+    """The hashes that make a run: a partial resumes only when every one of them is the same."""
+    from nlrom.case import content_hash
+
+    knots = [np.asarray(k).tolist() for k in manoeuvre.knots]
+    return {"case_hash": case.inputs_hash, "rom_hash": rom.inputs_hash, "torque_Nm": float(torque),
+            "manoeuvre_hash": content_hash({"knots": knots, "torques": list(manoeuvre.table_torques)}),
+            "dynamics_hash": content_hash({"settings": {k: (list(v) if isinstance(v, tuple) else v)
+                                                        for k, v in settings.items()},
+                                           "restitution": restitution, "plan": dataclasses.asdict(plan)}),
+            "format_version": RESULT_FORMAT_VERSION}
+
+
+def _check_output_path(output: Path) -> None:
+    if output.is_dir():
+        raise NlromInputError(f"-o {output}: is a folder; allowed: a result file name (.h5)")
+    parent = output.parent if str(output.parent) else Path(".")
+    probe = parent
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK):
+        raise NlromInputError(f"-o {output}: {probe} is not writable")
+
+
+def _open_partial(partial: Path, inputs: dict, force: bool):
+    """The partial file to resume, or None to start over (``force``, when it cannot resume)."""
+    try:
+        f = h5py.File(partial, "a")
+    except OSError as err:
+        if force:
+            return None
+        raise NlromInputError(f"--resume {partial}: unreadable ({err}); use --force to start again") from None
+    different = [k for k, v in inputs.items() if f.attrs.get(k) != v]
+    status = f.attrs.get("status")
+    if different or status != "running":
+        f.close()
+        if force:
+            return None
+        if different:
+            raise NlromInputError(f"--resume {partial}: made with another {', '.join(different)} than this run; "
+                                  "allowed: resume the same case, torque, manoeuvre, ROM and [dynamics] settings, "
+                                  "or --force to start again")
+        raise NlromInputError(f"--resume {partial}: its run {status}; resuming would repeat it: change the case "
+                              "([dynamics] steps_per_period, mesh_damping_ratio, resolved_frequency_Hz) and run with "
+                              "--force")
+    return f
+
+
 def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | str, manoeuvre: Manoeuvre | None = None,
              resume: bool = False, force: bool = False, progress: bool = True, restitution: float | None = None) -> Path:
     """Run one manoeuvre at pinion torque ``torque`` (None: the manoeuvre's torque table) and
@@ -262,22 +314,29 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
     and the contact springs and dashpots are re-evaluated at each pinion revolution's torque."""
     output = Path(output)
     partial = output.with_name(output.name + ".partial")
-    if output.exists() and not force and not resume:
-        raise NlromInputError(f"-o {output}: a finished result exists; use --force to overwrite it")
     manoeuvre = manoeuvre or manoeuvre_from_case(case)
     if manoeuvre.table_torques:
         torque = float(manoeuvre.torque_at(0.0))
-    elif torque is None or torque <= 0:
+    elif torque is None or not math.isfinite(torque) or torque <= 0:
         raise NlromInputError(f"--torque = {torque}: allowed: positive values (N m), or a [manoeuvre] torque_table_Nm")
+    for t in manoeuvre.table_torques:  # the springs follow the table: all of it inside the ROM's torques
+        if not float(np.min(rom.torques)) - 1e-9 <= t <= float(np.max(rom.torques)) + 1e-9:
+            raise NlromInputError(f"[manoeuvre] torque_table_Nm: {t:g} N m is outside the ROM's stiffness table "
+                                  f"({', '.join(f'{x:g}' for x in rom.torques)} N m); add it to [contact] torques_Nm")
     settings = run_settings(case)
     ops = run_operators(case, rom, torque)
     e = case.contact.restitution_coefficient if restitution is None else restitution
     plan = step_plan(case, ops.positions, manoeuvre, settings["resolved_frequency"])
     chunk = case.pinion.teeth * plan.steps_per_mesh_cycle  # one pinion revolution
     total = int(manoeuvre.total_angle() / plan.angle_step) // plan.stride * plan.stride
+    inputs = run_inputs(case, rom, torque, manoeuvre, settings, e, plan)
+    _check_output_path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     if resume and partial.exists():
-        f = h5py.File(partial, "a")
+        f = _open_partial(partial, inputs, force)
+    else:
+        f = None
+    if f is not None:
         done = int(f.attrs["steps_done"])
         chunks_kept = int(np.count_nonzero(f["chunk_end_step"][()] <= done))
         for name, ds in f.items():  # drop rows written after the last checkpoint
@@ -288,9 +347,15 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
         state = StepperState(*(f[f"checkpoint/{k}"][()] for k in ("u", "v", "a")),
                              f["checkpoint/active"][()].astype(bool), f["checkpoint/engaged"][()].astype(bool))
     else:
-        if output.exists():
-            output.unlink()
+        if output.exists() and not force:
+            raise NlromInputError(f"-o {output}: a finished result exists"
+                                  + ("; there is no partial run to resume" if resume else "")
+                                  + "; use --force to run again (the result is replaced only when the new one is complete)")
+        if partial.exists() and not force:
+            raise NlromInputError(f"-o {output}: a partial run exists ({partial}); use --resume to continue it or "
+                                  "--force to start again")
         f = _create(partial, case, rom, ops, manoeuvre, plan, total, settings["resolved_frequency"])
+        f.attrs.update(inputs)
         done = 0
         u, active = static_state(ops, 0)
         state = StepperState(u, np.zeros_like(u), np.zeros_like(u), active)
@@ -302,7 +367,11 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
         from tqdm import tqdm
 
         cycles = plan.steps_per_mesh_cycle
+        from nlrom.dynamics.stepper import run_steps
+
         bar = tqdm(total=total // cycles, initial=done // cycles, unit="mesh cycle", dynamic_ncols=True)
+        if not run_steps.signatures:  # the first chunk also loads or compiles the kernel: no ETA from it
+            bar.set_description("compiling kernels (first run only)")
     try:
         while done < total:
             count = min(chunk, total - done)
@@ -342,10 +411,17 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
                 f.attrs["status"] = "diverged"
                 f.flush()
                 raise RunDiverged(f"the run diverged at t = {times[-1]:.4f} s, {speed[-1] * 30 / math.pi:.0f} rpm "
-                                  f"(DTE not finite or beyond 100 x the backlash); kept {partial}")
+                                  f"(DTE not finite or beyond 100 x the backlash); kept {partial}. Change "
+                                  "[dynamics] steps_per_period (more steps), mesh_damping_ratio or resolved_frequency_Hz "
+                                  "and run with --force")
             f.flush()
             if bar is not None:
-                bar.update(count // plan.steps_per_mesh_cycle)
+                if bar.desc:
+                    bar.set_description("")
+                    bar.reset(total=total // plan.steps_per_mesh_cycle)  # the rate and ETA start after compiling
+                    bar.update(done // plan.steps_per_mesh_cycle)
+                else:
+                    bar.update(count // plan.steps_per_mesh_cycle)
                 bar.set_postfix(rpm=f"{speed[-1] * 30 / math.pi:.0f}")
         f.attrs["status"] = "complete"
         f.close()

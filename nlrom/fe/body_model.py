@@ -94,6 +94,9 @@ def body_modes(case: Case, name: str, hub: str = "free-rotation", count: int = 1
     if count < 1:
         raise NlromInputError(f"--count = {count}: allowed: at least 1")
     model = body_model(case, name, hub, dim, mesh_dir, mesh)
+    dofs = model.central.stiffness.shape[0]
+    if count >= dofs - 1:
+        raise NlromInputError(f"--count = {count}: allowed: 1 to {dofs - 2} (the {name} model has {dofs} DoFs)")
     start = time.perf_counter()
     result = modal_analysis(model.central.stiffness, model.central.mass, count, progress=progress)
     nodal = model.central.full_displacements(result.mode_shapes)

@@ -9,7 +9,8 @@ from pathlib import Path
 from nlrom.case import Case, content_hash
 from nlrom.geometry.pair import PairGeometry, pair_geometry
 from nlrom.mesh.body import BodyMesh, body_mesh_2d, body_mesh_3d, element_quality
-from nlrom.mesh.io import FORMAT_VERSION, load_cache, save_cache, write_exchange
+from nlrom.mesh.estimate import check_memory
+from nlrom.mesh.io import FORMAT_VERSION, check_formats, load_cache, save_cache, write_exchange
 from nlrom.mesh.sector import MeshError, mesh_sector
 
 DEFAULT_FORMATS = ("msh", "vtu")
@@ -45,7 +46,11 @@ def body_meshes(case: Case, dim: int | None = None, mesh_dir: Path | str = "mesh
     """Meshes of pinion and gear, read from ``mesh_dir/<case>/`` when the inputs are unchanged,
     else built and written there (cache .npz plus the exchange ``formats``)."""
     dim = dim or case.mesh.dim
+    check_formats(formats)  # before any file is written
     pair = pair_geometry(case)
+    folder_exists = (Path(mesh_dir) / case.name).exists()
+    if not folder_exists or not all((Path(mesh_dir) / case.name / f"{b}_{dim}d.npz").exists() for b in ("pinion", "gear")):
+        check_memory(case, dim)  # refuse what would exhaust the machine before meshing
     folder = Path(mesh_dir) / case.name
     folder.mkdir(parents=True, exist_ok=True)
     reports = {}

@@ -6,12 +6,15 @@ partial mesh behind.
 """
 from __future__ import annotations
 
+import logging
 import os
+import zipfile
 from pathlib import Path
 
 import meshio
 import numpy as np
 
+from nlrom.case import NlromInputError
 from nlrom.mesh.body import TOOTH_GROUPS, BodyMesh
 from nlrom.mesh.sector import REGIONS
 
@@ -44,7 +47,8 @@ def save_cache(body: BodyMesh, path: Path, inputs_hash: str) -> None:
 
 
 def load_cache(path: Path, inputs_hash: str) -> BodyMesh | None:
-    """The cached mesh if the file is readable, current and made from the same inputs."""
+    """The cached mesh if the file is readable, current and made from the same inputs (a
+    damaged file, which the zip members' CRC-32 reveals, is reported and rebuilt)."""
     try:
         with np.load(path, allow_pickle=False) as data:
             version, dim, teeth, per_sector = (int(v) for v in data["meta"])
@@ -57,7 +61,10 @@ def load_cache(path: Path, inputs_hash: str) -> BodyMesh | None:
                 tooth_permutation=data["tooth_permutation"],
                 node_groups={g: data[f"group_{g}"] for g in TOOTH_GROUPS},
                 boundary={g: data[f"boundary_{g}"] for g in TOOTH_GROUPS})
-    except (OSError, KeyError, ValueError):
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as err:  # zip CRC-32 checks the data
+        if Path(path).exists():
+            logging.getLogger("nlrom").warning("%s: cached mesh unreadable or damaged (%s): rebuilding it", path,
+                                               type(err).__name__)
         return None
 
 
@@ -89,8 +96,18 @@ def to_meshio(body: BodyMesh) -> meshio.Mesh:
                                                  "region": region}, field_data=field_data)
 
 
+def check_formats(formats) -> None:
+    """Refuse, before any file is written, an extension meshio cannot write."""
+    known = set(meshio.extension_to_filetypes) | {".msh"}
+    bad = [ext for ext in formats if "." + str(ext).lstrip(".") not in known]
+    if bad:
+        raise NlromInputError(f"--format {', '.join(bad)}: not a mesh format meshio writes; allowed: "
+                              f"{', '.join(sorted(e.lstrip('.') for e in known))}")
+
+
 def write_exchange(body: BodyMesh, stem: Path, formats: list[str]) -> list[Path]:
     """Write ``stem.<ext>`` for each format (``msh`` is gmsh 2.2 with physical groups)."""
+    check_formats(formats)
     mesh = to_meshio(body)
     written = []
     for ext in formats:

@@ -26,6 +26,7 @@ import h5py
 import numpy as np
 from scipy.signal import find_peaks
 
+from nlrom.case import NlromInputError
 from nlrom.post.figures import save_figure
 
 PEAK_PROMINENCE = 0.1  #: a peak stands out of its surroundings by this share of the largest mean DTE
@@ -91,17 +92,41 @@ class RunReport:
         }
 
 
+def _read_result(path: Path):
+    """Attributes and the datasets the report needs; NlromInputError naming the file and what is
+    wrong when it is not a readable nlrom result (truncated, damaged: every dataset carries a
+    Fletcher-32 checksum)."""
+    try:
+        with h5py.File(path, "r") as f:
+            attrs = dict(f.attrs)
+            missing = [k for k in ("torque_Nm", "gear_teeth", "contact_loss_steps", "wall_s", "status") if k not in attrs]
+            if missing:
+                raise NlromInputError(f"{path}: not an nlrom result file: attribute {missing[0]} missing")
+            data = {k: f[k][()] for k in ("dte_m", "ste_m", "speed_rpm", "impacts")}
+            data["chunk_end"] = f["chunk_end_step"][()] if "chunk_end_step" in f else np.zeros(0, dtype=np.int64)
+            data["chunk_loss"] = f["chunk_loss_steps"][()] if "chunk_loss_steps" in f else np.zeros(0, dtype=np.int64)
+    except KeyError as err:
+        raise NlromInputError(f"{path}: not an nlrom result file: dataset {err} missing") from None
+    except OSError as err:
+        what = "data checksum mismatch (the file is damaged)" if "filter" in str(err).lower() else str(err)
+        raise NlromInputError(f"{path}: cannot read the result file: {what}") from None
+    return attrs, data
+
+
 def report(path: Path | str, harmonic_count: int = 20) -> RunReport:
     """Metrics of one result file (finished or partial)."""
-    with h5py.File(path, "r") as f:
-        attrs = dict(f.attrs)
-        dte, ste, speed = f["dte_m"][()], f["ste_m"][()], f["speed_rpm"][()]
-        impacts = int(f["impacts"][()].sum())
-        chunk_end = f["chunk_end_step"][()] if "chunk_end_step" in f else np.zeros(0, dtype=np.int64)
-        chunk_loss = f["chunk_loss_steps"][()] if "chunk_loss_steps" in f else np.zeros(0, dtype=np.int64)
+    attrs, data = _read_result(Path(path))
+    dte, ste, speed = data["dte_m"], data["ste_m"], data["speed_rpm"]
+    impacts = int(data["impacts"].sum())
+    chunk_end, chunk_loss = data["chunk_end"], data["chunk_loss"]
     samples, z_g = int(attrs.get("samples_per_mesh_cycle", attrs["positions"])), int(attrs["gear_teeth"])
     per_rev = z_g * samples
     revs = len(dte) // per_rev
+    if revs < 1:
+        raise NlromInputError(f"{path}: {len(dte)} samples, shorter than one gear revolution ({per_rev}); the "
+                              "metrics are per gear revolution: run longer (or resume the run)")
+    if not np.all(np.isfinite(dte)):
+        raise NlromInputError(f"{path}: the DTE holds non-finite values (a diverged run?)")
     shape = (revs, per_rev)
     d = dte[: revs * per_rev].reshape(shape) * 1e6
     s = ste[: revs * per_rev].reshape(shape) * 1e6

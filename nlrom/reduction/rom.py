@@ -25,6 +25,7 @@ vectors turned by 2 pi / z); Pi^T M Pi = M and Pi^T K Pi = K keep its reduced ma
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import os
 import time
@@ -455,15 +456,15 @@ def save_rom(rom: CoupledROM, path: Path | str) -> Path:
     try:
         with h5py.File(tmp, "w") as f:
             f.attrs.update(format_version=ROM_FORMAT_VERSION, inputs_hash=rom.inputs_hash, case_name=rom.case_name)
-            for key in _ROM_ARRAYS:
-                f.create_dataset(key, data=getattr(rom, key))
+            for key in _ROM_ARRAYS:  # Fletcher-32 checksums, checked when the ROM is read back
+                f.create_dataset(key, data=getattr(rom, key), fletcher32=True)
             for key in _ROM_SCALARS:
                 f.attrs[key] = getattr(rom, key)
             for body in (rom.pinion, rom.gear):
                 group = f.create_group(body.name)
                 group.attrs["tooth_shift"] = body.tooth_shift
                 for key in _BODY_ARRAYS:
-                    group.create_dataset(key, data=getattr(body, key))
+                    group.create_dataset(key, data=getattr(body, key), fletcher32=True)
         os.replace(tmp, path)
     finally:
         if tmp.exists():
@@ -472,8 +473,9 @@ def save_rom(rom: CoupledROM, path: Path | str) -> Path:
 
 
 def load_rom(path: Path | str, inputs_hash: str | None = None) -> CoupledROM | None:
-    """The ROM in ``path``, or None when it is missing, unreadable, of another format version
-    or built from other inputs (never silently used)."""
+    """The ROM in ``path``, or None when it is missing, unreadable or damaged (its datasets carry
+    Fletcher-32 checksums; reported), of another format version or built from other inputs
+    (never silently used)."""
     try:
         with h5py.File(path, "r") as f:
             if f.attrs["format_version"] != ROM_FORMAT_VERSION:
@@ -485,7 +487,10 @@ def load_rom(path: Path | str, inputs_hash: str | None = None) -> CoupledROM | N
             return CoupledROM(case_name=str(f.attrs["case_name"]), inputs_hash=str(f.attrs["inputs_hash"]),
                               pinion=bodies["pinion"], gear=bodies["gear"],
                               **{k: f[k][()] for k in _ROM_ARRAYS}, **{k: float(f.attrs[k]) for k in _ROM_SCALARS})
-    except (OSError, KeyError, ValueError, TypeError):
+    except (OSError, KeyError, ValueError, TypeError) as err:
+        if Path(path).exists():
+            logging.getLogger("nlrom").warning("%s: cached ROM unreadable or damaged (%s): rebuilding it", path,
+                                               type(err).__name__)
         return None
 
 

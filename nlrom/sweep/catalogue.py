@@ -25,6 +25,7 @@ import h5py
 import numpy as np
 
 from nlrom import __version__
+from nlrom.case import NlromInputError
 from nlrom.sweep.runners import HEADLINES, failure_path, headline, result_complete
 from nlrom.sweep.spec import TORQUE, Point, SweepSpec
 
@@ -93,10 +94,11 @@ def _write_h5(path: Path, rows: list[dict], columns: list[str], spec: SweepSpec)
                        sweep_toml=spec.text,
                        base_case=spec.base_path, columns=json.dumps(columns),
                        parameters=json.dumps(spec.parameters), headlines=json.dumps(list(HEADLINES[spec.study])))
-        index = f.create_dataset("index", data=np.array([r["index"] for r in rows], dtype=np.int64))
+        index = f.create_dataset("index", data=np.array([r["index"] for r in rows], dtype=np.int64), fletcher32=True)
         index.make_scale("index")
         for column in columns[1:]:
-            ds = f.create_dataset(column, data=_column_array([r[column] for r in rows]))
+            data = _column_array([r[column] for r in rows])  # checksums on numbers (HDF5 filters skip strings)
+            ds = f.create_dataset(column, data=data, fletcher32=data.dtype.kind in "biuf")
             ds.dims[0].attach_scale(index)
     os.replace(tmp, path)
 
@@ -118,12 +120,16 @@ def read_catalogue(path: Path | str) -> tuple[list[dict], dict]:
     path = Path(path)
     if path.is_dir():
         path = path / "catalogue.h5"
-    with h5py.File(path, "r") as f:
-        attrs = {k: f.attrs[k] for k in f.attrs}
-        columns = json.loads(attrs["columns"])
-        data = {c: f[c][()] for c in columns}
-    for key in ("columns", "parameters", "headlines"):
-        attrs[key] = json.loads(attrs[key])
+    try:
+        with h5py.File(path, "r") as f:
+            attrs = {k: f.attrs[k] for k in f.attrs}
+            columns = json.loads(attrs["columns"])
+            data = {c: f[c][()] for c in columns}
+        for key in ("columns", "parameters", "headlines"):
+            attrs[key] = json.loads(attrs[key])
+    except (OSError, KeyError, ValueError) as err:
+        raise NlromInputError(f"{path}: not a readable sweep catalogue ({type(err).__name__}: {err}); run the "
+                              "sweep again to rewrite it") from None
     decoded = {c: [v.decode() if isinstance(v, bytes) else v.item() if hasattr(v, "item") else v for v in data[c]]
                for c in columns}
     rows = [{c: decoded[c][i] for c in columns} for i in range(len(decoded["index"]))]

@@ -165,7 +165,7 @@ def _run_nlrom(case, task: PointTask) -> None:
         if not keep:
             partial.unlink()
     rom, _ = reduced_model(case, None, task.preprocessing_dir or "meshes")
-    simulate(case, rom, task.torque, output, resume=True, progress=False)
+    simulate(case, rom, task.torque, output, resume=True, force=True, progress=False)  # the point is to be (re)run
 
 
 def order_tracked_harmonics(signal, mesh_phase, speed, harmonics: int = SPECTRUM_HARMONICS, windows: int = 60):

@@ -256,9 +256,11 @@ def parse_sweep(text: str, file: str = "<sweep>") -> SweepSpec:
         raise SweepError(f"{file}: [sweep] description = {description!r}: must be a string")
     base_path = Path(base) if Path(base).is_absolute() else Path(os.path.normpath(Path(file).parent / base))
     try:
-        base_text = base_path.read_text()
+        base_text = base_path.read_bytes().decode("utf-8")
     except OSError as err:
         raise SweepError(f"{file}: [sweep] base = {base!r}: cannot read {base_path}: {err.strerror}") from None
+    except UnicodeDecodeError:
+        raise SweepError(f"{file}: [sweep] base = {base!r}: {base_path} is not a UTF-8 text file") from None
     base_case = parse_case(base_text, str(base_path))  # a bad base case refuses the whole sweep
     base_data = tomllib.loads(base_text)
     base_data.setdefault("case", {})["name"] = base_case.name  # every point keeps the base's name
@@ -317,9 +319,11 @@ def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep file."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_bytes().decode("utf-8")
     except OSError as err:
         raise SweepError(f"{path}: cannot read sweep file: {err.strerror}") from None
+    except UnicodeDecodeError as err:
+        raise SweepError(f"{path}: not a UTF-8 text file (byte {err.start}); allowed: a TOML sweep file") from None
     return parse_sweep(text, str(path))
 
 
