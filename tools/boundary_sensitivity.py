@@ -66,8 +66,10 @@ def main() -> None:
         print(f"{label:55s} mesh mode {means[mesh]:7.1f} Hz ({100 * diagram.participation[mesh]:.0f} % of the "
               f"static DTE); h = 2, 3, 4 at {crossings[2]:.0f}, {crossings[3]:.0f}, {crossings[4]:.0f} rpm; "
               f"lowest modes {', '.join(f'{f:.0f}' for f in means[:4])} Hz ({time.perf_counter() - start:.0f} s)")
-        if case.rom.hub == "bearing":
-            bearing_modes.append((case.lumped.gear_radial_bearing_stiffness, means[:6], diagram.participation[:6]))
+        if case.rom.hub == "bearing":  # the lowest six (fewer when the diagram stops below six)
+            pad = np.full(6, np.nan)
+            bearing_modes.append((case.lumped.gear_radial_bearing_stiffness, np.concatenate([means, pad])[:6],
+                                  np.concatenate([diagram.participation, pad])[:6]))
     if args.png:
         import matplotlib
 
