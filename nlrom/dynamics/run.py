@@ -419,7 +419,8 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
                 if bar.desc:
                     bar.set_description("")
                     bar.reset(total=total // plan.steps_per_mesh_cycle)  # the rate and ETA start after compiling
-                    bar.update(done // plan.steps_per_mesh_cycle)
+                    bar.initial = bar.n = done // plan.steps_per_mesh_cycle
+                    bar.refresh()
                 else:
                     bar.update(count // plan.steps_per_mesh_cycle)
                 bar.set_postfix(rpm=f"{speed[-1] * 30 / math.pi:.0f}")
