@@ -40,7 +40,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
 import scipy.sparse.linalg as spla
 
 from nlrom.contact.compliance import contact_weight_vectors, load_direction, strip_weights
@@ -70,6 +69,7 @@ class BodyPitchCompliance:
     foundation: float  #: root section's rigid motion at P_c - body
     body_rotation: float  #: a phi_0
     depth: float  #: h = |P_c - p|, flank point to the centre line along the load (m)
+    root_chord_x: float  #: x_0 = r_f cos(theta_f), the root chord's distance from the axis (m)
 
     @property
     def torsional_compliance(self) -> float:
@@ -117,7 +117,7 @@ def body_pitch_compliance(model, gear, flank: str, roll: float, strip_half_width
     return BodyPitchCompliance(body=mesh.name, flank=flank, roll=roll, arm=arm, total=total,
                                near_field=total - at_centre, tooth=at_centre - rigid_at_centre,
                                foundation=rigid_at_centre - body, body_rotation=body,
-                               depth=float(np.linalg.norm(centre - p)))
+                               depth=float(np.linalg.norm(centre - p)), root_chord_x=x0)
 
 
 def clamped_tooth_compliance(gear, youngs_modulus: float, poisson_ratio: float, strain_fraction: float,
@@ -211,7 +211,7 @@ def pitch_breakdown(setup, flank: str, torque: float) -> PitchBreakdown:
                                                                                                length - xi))]])
 
     def approach_at(force):
-        force_vector, theta, _ = solve_unilateral(compliance, np.zeros(1), np.array([reduced_radius]),
+        _, theta, _ = solve_unilateral(compliance, np.zeros(1), np.array([reduced_radius]),
                                                   np.array([width]), force * arm, law, np.array([arm]))
         return arm * theta
 
@@ -230,8 +230,7 @@ def pitch_breakdown(setup, flank: str, torque: float) -> PitchBreakdown:
         references["tooth_clamped_fe"] += clamped_tooth_compliance(
             gear, e, nu, setup.strain_fraction[name], part.roll, law.strip_half_width, setup.flank_element_size) / width
         references["foundation_plus_body_sainsot"] += float(pem["foundation"][0]) / width
-        x0 = gear.root_radius * math.cos(tooth_profile(gear).root_angle)
-        references["body_stepped_disc"] += stepped_disc_torsion(spec, gear, x0, shear) * part.arm ** 2
+        references["body_stepped_disc"] += stepped_disc_torsion(spec, gear, part.root_chord_x, shear) * part.arm ** 2
         references["contact_weber"] += weber_contact(load / width, part.depth, reduced_radius, e, nu) / width
         series += part.torsional_compliance * scale[name] * gear.base_radius ** 2
     return PitchBreakdown(flank=flank, load=load, parts=parts, references=references, ltca_total=float(ltca_total),

@@ -16,7 +16,6 @@ Spur pairs only (a helical contact line crosses the profile); the hub is held.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -87,8 +86,7 @@ def single_pair_stiffness_3d(case: Case, torque: float, flank: str = "drive", me
                               "pairs; allowed: 0")
     strip = case.contact.load_strip_half_width or 0.3 * pair.pinion.normal_module
     length = pair.line_of_action_length
-    roll = {"pinion": pair.pinion.base_radius * math.tan(pair.working_pressure_angle)}
-    roll["gear"] = length - roll["pinion"]
+    roll = {"pinion": pair.pitch_point_roll, "gear": length - pair.pitch_point_roll}
     strips = np.unique(np.round(np.concatenate([_rim_levels(case, b) for b in roll]), 12))
     compliance = {}
     for name, gear in (("pinion", pair.pinion), ("gear", pair.gear)):

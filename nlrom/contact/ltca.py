@@ -88,16 +88,16 @@ def contact_setup(case: Case, meshes: dict[str, BodyMesh] | None = None, station
     """Meshes (cached), hub-fixed FE bodies and flank compliance tables of both bodies."""
     start = time.perf_counter()
     pair = pair_geometry(case)
+    if case.mesh.dim != 2 or (meshes and any(m.dim != 2 for m in meshes.values())):
+        raise NlromInputError(f"{case.path}: [mesh] dim = 3: the LTCA runs on 2D bodies so far; allowed: 2 "
+                              "(the 3D face compliance check: nlrom.contact.compliance3d)")
     meshes = meshes or {k: r.body for k, r in body_meshes(case, 2).items()}
-    if any(m.dim != 2 for m in meshes.values()):
-        raise NlromInputError("[mesh] dim = 3: the LTCA runs on the 2D bodies; use dim = 2")
     spec = case.contact
     strip = spec.load_strip_half_width or 0.3 * pair.pinion.normal_module
     length = pair.line_of_action_length
     ranges = {"pinion": (pair.active_start, pair.active_end),
               "gear": (length - pair.active_end, length - pair.active_start)}
-    pitch_roll = {"pinion": pair.pinion.base_radius * math.tan(pair.working_pressure_angle)}
-    pitch_roll["gear"] = length - pitch_roll["pinion"]
+    pitch_roll = {"pinion": pair.pitch_point_roll, "gear": length - pair.pitch_point_roll}
     compliance, pitch, fraction, dofs = {}, {}, {}, 0
     for name, gear in (("pinion", pair.pinion), ("gear", pair.gear)):
         model = body_model(case, name, "fixed", mesh=meshes[name])

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlrom.dynamics.operators import StepperOperators, gear_brake_torque, static_state
+from nlrom.dynamics.operators import StepperOperators, gear_brake_torque, linearised_stiffness
 
 #: modes below this are the dummy padding DoFs of the ROM (unit K and M) or rigid
 _MIN_FREQUENCY_HZ = 1.0
@@ -68,10 +68,7 @@ class CampbellDiagram:
 def linearised_modes(ops: StepperOperators, position: int) -> tuple[np.ndarray, np.ndarray]:
     """(omega^2, participation) of every mode of the pair linearised at ``position`` (module docstring)."""
     z = position
-    _, active = static_state(ops, z)
-    closed = np.flatnonzero(active & ops.slot_exists[z])
-    u, k = ops.slot_vectors[z][:, closed], ops.slot_stiffness[z, closed]
-    values, vectors = np.linalg.eigh(np.diag(ops.eigenvalues[z]) + (u * k) @ u.T)
+    values, vectors = np.linalg.eigh(linearised_stiffness(ops, z))
     load = gear_brake_torque(ops) * ops.brake[z]
     with np.errstate(divide="ignore", invalid="ignore"):
         share = np.where(values > 0, (ops.dte_row[z] @ vectors) * (vectors.T @ load) / values, 0.0)

@@ -219,11 +219,10 @@ def stepper_operators(rom: CoupledROM, torque: float, rayleigh: tuple[float, flo
         out["brake"][z] = phi.T @ force
         out["inertia_pinion"][z] = phi.T @ (-(m @ rigid_p))
         out["inertia_gear"][z] = phi.T @ (m @ rigid_g)  # gear accelerates clockwise = -FE theta
+        out["dte_row"][z] = rom.base_radius_gear * phi[gear_theta]  # DTE = r_bp theta_p + r_bg theta_g (FE sense)
         if torque_drive:  # the motor's share: Delta T = (r^T M r) alpha_p at the pinion hub
             out["inertia_pinion"][z] += (rigid @ m @ rigid) * phi[0]
             out["pinion_row"][z] = phi[0]
-        out["dte_row"][z] = rom.base_radius_gear * phi[gear_theta]  # DTE = r_bp theta_p + r_bg theta_g (FE sense)
-        if torque_drive:
             out["dte_row"][z] += rom.base_radius_pinion * phi[0]
             physical_transfer[z] = scipy.linalg.block_diag(p.transfer[z], g.transfer[z])
             physical_displacement[z] = scipy.linalg.block_diag(p.transfer_displacement[z],
@@ -279,15 +278,21 @@ def _successor_values(values: np.ndarray, successor: np.ndarray) -> np.ndarray:
     return out
 
 
-def at_torque(ops: StepperOperators, rom: CoupledROM, torque: float) -> StepperOperators:
-    """The operators at another pinion torque: the contact springs (secant stiffness at the
-    LTCA's static pair loads), the mesh dashpots, the static loads and the STE; the modal bases
-    and transfers do not depend on the load."""
+def check_table_torque(rom: CoupledROM, torque: float) -> None:
+    """The contact springs, static loads and STE are tabulated in the ROM at its torques; a
+    torque outside them (it would take the nearest table's) is refused, not clamped."""
     lo, hi = float(np.min(rom.torques)), float(np.max(rom.torques))
     if not (math.isfinite(torque) and lo - 1e-9 <= torque <= hi + 1e-9):
         raise NlromInputError(f"torque {torque:g} N m: outside the ROM's stiffness table "
                               f"({', '.join(f'{t:g}' for t in rom.torques)} N m); allowed: {lo:g} to {hi:g} N m, or "
                               "add the torque to [contact] torques_Nm (the ROM is then rebuilt)")
+
+
+def at_torque(ops: StepperOperators, rom: CoupledROM, torque: float) -> StepperOperators:
+    """The operators at another pinion torque: the contact springs (secant stiffness at the
+    LTCA's static pair loads), the mesh dashpots, the static loads and the STE; the modal bases
+    and transfers do not depend on the load."""
+    check_table_torque(rom, torque)
     positions, s2 = ops.slot_exists.shape
     per_flank = s2 // 2
     stiffness = slot_secant_stiffness(rom, torque).reshape(positions, s2)
@@ -339,6 +344,16 @@ def static_state(ops: StepperOperators, position: int = 0) -> tuple[np.ndarray, 
     return eta, active
 
 
+def linearised_stiffness(ops: StepperOperators, position: int) -> np.ndarray:
+    """Lambda + sum_A k_s U_s U_s^T at ``position``, A the slots its static solution closes: the
+    pair linearised about its static equilibrium (modal coordinates, M = I)."""
+    z = position
+    _, active = static_state(ops, z)
+    closed = np.flatnonzero(active & ops.slot_exists[z])
+    u, k = ops.slot_vectors[z][:, closed], ops.slot_stiffness[z, closed]
+    return np.diag(ops.eigenvalues[z]) + (u * k) @ u.T
+
+
 def ramp_windup(ops: StepperOperators, acceleration: float) -> np.ndarray:
     """(N,) quasi-static DTE of the manoeuvre's inertial loads at pinion acceleration
     ``acceleration`` (rad/s^2) per position, the statically closed drive pairs as springs: the
@@ -346,11 +361,8 @@ def ramp_windup(ops: StepperOperators, acceleration: float) -> np.ndarray:
     gear through the mesh; speed drive: the d'Alembert loads of both bodies)."""
     out = np.zeros(ops.positions)
     for z in range(ops.positions):
-        _, active = static_state(ops, z)
-        closed = np.flatnonzero(active & ops.slot_exists[z])
-        u, k = ops.slot_vectors[z][:, closed], ops.slot_stiffness[z, closed]
         load = acceleration * (ops.inertia_pinion[z] + ops.inertia_gear[z] / ops.gear_ratio)
-        out[z] = ops.dte_row[z] @ np.linalg.solve(np.diag(ops.eigenvalues[z]) + (u * k) @ u.T, load)
+        out[z] = ops.dte_row[z] @ np.linalg.solve(linearised_stiffness(ops, z), load)
     return out
 
 

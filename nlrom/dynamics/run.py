@@ -24,9 +24,9 @@ import numpy as np
 
 from nlrom import __version__
 from nlrom.case import Case, NlromInputError
-from nlrom.dynamics.operators import (StepperOperators, at_torque, slot_profile_gaps, static_state,
-                                      stepper_operators)
-from nlrom.dynamics.stepper import StepperState, integrate
+from nlrom.dynamics.operators import (StepperOperators, at_torque, check_table_torque, slot_profile_gaps,
+                                      static_state, stepper_operators)
+from nlrom.dynamics.stepper import StepperState, integrate, run_steps
 from nlrom.reduction.rom import CoupledROM
 
 RESULT_FORMAT_VERSION = 3
@@ -134,9 +134,14 @@ def run_campbell(case: Case, rom: CoupledROM, torque: float, harmonics: int = 6)
     boundary conditions and the speed range of its manoeuvre."""
     from nlrom.dynamics.campbell import campbell_diagram
 
-    rpm = np.asarray(manoeuvre_from_case(case).knots[1]) * 30 / math.pi
-    return campbell_diagram(run_operators(case, rom, torque), (float(rpm.min()), float(rpm.max())),
+    return campbell_diagram(run_operators(case, rom, torque), speed_range_rpm(manoeuvre_from_case(case)),
                             case.pinion.teeth, harmonics)
+
+
+def speed_range_rpm(manoeuvre: Manoeuvre) -> tuple[float, float]:
+    """The lowest and highest pinion speed of a manoeuvre (rpm)."""
+    rpm = np.asarray(manoeuvre.knots[1]) * 30 / math.pi
+    return float(rpm.min()), float(rpm.max())
 
 
 def run_operators(case: Case, rom: CoupledROM, torque: float) -> StepperOperators:
@@ -200,8 +205,7 @@ def _create(path: Path, case: Case, rom: CoupledROM, ops: StepperOperators, mano
                    base_radius_pinion_m=rom.base_radius_pinion)
     from nlrom.dynamics.campbell import campbell_diagram
 
-    rpm = np.asarray(manoeuvre.knots[1]) * 30 / math.pi
-    diagram = campbell_diagram(ops, (float(rpm.min()), float(rpm.max())), case.pinion.teeth)
+    diagram = campbell_diagram(ops, speed_range_rpm(manoeuvre), case.pinion.teeth)
     f.attrs["campbell_modes_Hz"] = diagram.frequencies_Hz.mean(axis=0)
     f.attrs["campbell_participation"] = diagram.participation
     f.attrs["case_toml"] = Path(case.path).read_text() if Path(case.path).exists() else ""
@@ -275,8 +279,7 @@ def run_inputs(case: Case, rom: CoupledROM, torque: float, manoeuvre: Manoeuvre,
 def _check_output_path(output: Path) -> None:
     if output.is_dir():
         raise NlromInputError(f"-o {output}: is a folder; allowed: a result file name (.h5)")
-    parent = output.parent if str(output.parent) else Path(".")
-    probe = parent
+    probe = output.parent
     while not probe.exists():
         probe = probe.parent
     if not os.access(probe, os.W_OK):
@@ -320,9 +323,7 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
     elif torque is None or not math.isfinite(torque) or torque <= 0:
         raise NlromInputError(f"--torque = {torque}: allowed: positive values (N m), or a [manoeuvre] torque_table_Nm")
     for t in manoeuvre.table_torques:  # the springs follow the table: all of it inside the ROM's torques
-        if not float(np.min(rom.torques)) - 1e-9 <= t <= float(np.max(rom.torques)) + 1e-9:
-            raise NlromInputError(f"[manoeuvre] torque_table_Nm: {t:g} N m is outside the ROM's stiffness table "
-                                  f"({', '.join(f'{x:g}' for x in rom.torques)} N m); add it to [contact] torques_Nm")
+        check_table_torque(rom, t)
     settings = run_settings(case)
     ops = run_operators(case, rom, torque)
     e = case.contact.restitution_coefficient if restitution is None else restitution
@@ -332,10 +333,7 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
     inputs = run_inputs(case, rom, torque, manoeuvre, settings, e, plan)
     _check_output_path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
-    if resume and partial.exists():
-        f = _open_partial(partial, inputs, force)
-    else:
-        f = None
+    f = _open_partial(partial, inputs, force) if resume and partial.exists() else None
     if f is not None:
         done = int(f.attrs["steps_done"])
         chunks_kept = int(np.count_nonzero(f["chunk_end_step"][()] <= done))
@@ -367,8 +365,6 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
         from tqdm import tqdm
 
         cycles = plan.steps_per_mesh_cycle
-        from nlrom.dynamics.stepper import run_steps
-
         bar = tqdm(total=total // cycles, initial=done // cycles, unit="mesh cycle", dynamic_ncols=True)
         if not run_steps.signatures:  # the first chunk also loads or compiles the kernel: no ETA from it
             bar.set_description("compiling kernels (first run only)")

@@ -14,9 +14,9 @@ import numpy as np
 from nlrom.case import Case, NlromInputError
 from nlrom.fe.assembly import assemble_stiffness_and_mass
 from nlrom.fe.central_node import BOUNDARY_CONDITIONS, CentralNodeModel, reduce_to_central_node
+from nlrom.fe.modal import modal_analysis, polar_moment_of_inertia, total_mass
 from nlrom.fe.plane_model import element_strain_fractions
 from nlrom.geometry.pair import pair_geometry
-from nlrom.fe.modal import modal_analysis, polar_moment_of_inertia, total_mass
 from nlrom.mesh import BodyMesh, body_meshes
 
 BODIES = ("pinion", "gear")

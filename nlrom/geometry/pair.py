@@ -63,6 +63,11 @@ class PairGeometry:
     active_end: float  #: xi_E, from T1
 
     @property
+    def pitch_point_roll(self) -> float:
+        """Pinion roll distance of the pitch point, r_b1 tan(alpha_w) (the gear's: L - it)."""
+        return self.pinion.base_radius * math.tan(self.working_pressure_angle)
+
+    @property
     def base_pitch(self) -> float:
         return self.pinion.base_pitch
 

@@ -141,6 +141,10 @@ def rom_inputs_hash(case: Case, positions: int) -> str:
 
 
 def _check_case(case: Case) -> None:
+    """What the reduction cannot take yet is refused, never quietly turned into what it can."""
+    if case.mesh.dim != 2:
+        raise NlromInputError(f"{case.path}: [mesh] dim = {case.mesh.dim}: the NL-ROM (reduce, run, campbell, "
+                              "modes --coupled, contact-view) is built on 2D bodies so far; allowed: 2")
     if case.pinion.helix_angle != 0.0:
         raise NlromInputError(f"{case.path}: [pinion] helix_angle_deg = {math.degrees(case.pinion.helix_angle):g}: "
                               "the NL-ROM reduces 2D spur pairs; allowed: 0 (helical pairs need 3D bodies)")
