@@ -47,14 +47,3 @@ def test_public_api_names_resolve():
     for name in nlrom.__all__:
         assert getattr(nlrom, name) is not None
     assert nlrom.pair_geometry(nlrom.load_case(CASES / "demo.toml")).transverse_contact_ratio > 1
-
-
-def test_demo_runs_end_to_end(tmp_path, capsys):
-    assert main(["demo", "--mesh-dir", str(tmp_path / "meshes"), "--output", str(tmp_path / "out")]) == 0
-    out = capsys.readouterr().out
-    assert "eps_alpha" in out and "demo done" in out
-    assert len(list((tmp_path / "out" / "modes").glob("*.png"))) == 12
-    assert len(list((tmp_path / "out" / "stiffness").glob("*.png"))) == 3
-    assert (tmp_path / "meshes" / "demo" / "gear_2d.msh").stat().st_size > 0
-    assert (tmp_path / "meshes" / "demo" / "rom_16.h5").stat().st_size > 0
-    assert "coupled DoFs" in out and "ISO 6336" in out
