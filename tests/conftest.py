@@ -8,6 +8,16 @@ CASES = ROOT / "cases"
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def work_in_tmp(tmp_path_factory):
+    """Every test runs in a fresh temporary folder, so the library's default folders
+    (``meshes/``, ``results/``) never land in the checkout; case files are found by path."""
+    previous = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("work"))
+    yield
+    os.chdir(previous)
+
+
 @pytest.fixture(scope="session")
 def hcr_case():
     from nlrom.case import load_case

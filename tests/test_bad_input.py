@@ -112,3 +112,23 @@ def test_failed_mesh_leaves_no_files(tmp_path, monkeypatch, capsys):
     assert main(["mesh", str(CASES / "demo.toml"), "--mesh-dir", str(mesh_dir)]) == 2
     assert "synthetic failure" in capsys.readouterr().err
     assert not any(p.is_file() for p in mesh_dir.rglob("*"))
+
+
+@pytest.mark.parametrize("argv, fragments", [
+    (["--max-memory-GiB", "0", "geometry", "DEMO"], ["--max-memory-GiB", "0", "> 0 (GiB)"]),
+    (["stiffness", "DEMO", "--positions", "1"], ["--positions", "1", "an integer 2 <= value <= 4096"]),
+    (["stiffness", "DEMO", "--torque", "20", "nan"], ["--torque", "nan", "> 0 (N m)"]),
+    (["campbell", "DEMO", "--harmonics", "0"], ["--harmonics", "0", "1 <= value <= 100"]),
+    (["run", "DEMO", "--torque", "x"], ["--torque", "'x'", "a number > 0 (N m)"]),
+    (["modes", "DEMO", "--body", "gear", "--count", "0"], ["--count", "0", "1 <= value <= 500"]),
+    (["lumped", "DEMO", "--study", "cloud", "--fluctuation", "0:1:3"], ["--fluctuation", "'0:1:3'", "< 1"]),
+    (["lumped", "DEMO", "--study", "rms-map", "--torques-nm", "80,-1"], ["--torques-nm", "numbers > 0 (N m)"]),
+    (["encoder", "x.csv", "--pinion-teeth", "3"], ["--pinion-teeth", "3", "5 <= value <= 2000"]),
+])
+def test_bad_option_values_are_refused_as_they_are_read(capsys, argv, fragments):
+    """An option's value is checked by its argparse type (nlrom.cli.common): one line naming the
+    option, the value and the allowed range, exit 2, before any work is done."""
+    argv = [str(CASES / "demo.toml") if a == "DEMO" else a for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and all(f in err[0] for f in fragments), err

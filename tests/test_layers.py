@@ -9,20 +9,17 @@ ROOT = Path(__file__).resolve().parents[1] / "nlrom"
 #: rank along the data flow, one per package (a strict order: no cycle between packages); a
 #: module may import its own package and any of lower rank
 RANK = {"geometry": 1, "stiffness": 2, "mesh": 3, "fe": 4, "contact": 5, "lumped": 6, "reduction": 7, "dynamics": 8,
-        "post": 9, "sweep": 10}
+        "post": 9, "sweep": 10, "pipeline": 11, "cli": 12}
 BASE = {"nlrom", "nlrom.case", "nlrom.units", "nlrom.bracketing"}  #: imported by every layer
-CLI = {"nlrom.cli", "nlrom.lumped.cli", "nlrom.post.encoder_cli"}  #: the verbs: on top of everything
 
 #: upward imports still to be taken out (none left; add none)
 KNOWN_UPWARD: set = set()
 
 
 def _rank(module: str) -> int:
-    if module in CLI:
-        return 100
-    if module in BASE or module.split(".")[1] not in RANK:
+    if module in BASE:
         return 0
-    return RANK[module.split(".")[1]]
+    return RANK[module.split(".")[1]]  # a module outside RANK and BASE fails here: give it a place
 
 
 def _imports():
@@ -42,6 +39,7 @@ def test_packages_import_only_downward_along_the_data_flow():
     assert KNOWN_UPWARD - upward == set(), "gone: take them off KNOWN_UPWARD"
 
 
-def test_every_package_has_a_rank():
+def test_every_package_and_top_module_has_a_rank():
     packages = {p.name for p in ROOT.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
-    assert packages == set(RANK)
+    modules = {p.stem for p in ROOT.glob("*.py") if f"nlrom.{p.stem}" not in BASE and p.stem != "__init__"}
+    assert packages | modules == set(RANK)

@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -83,14 +84,16 @@ class FlankLTCA:
         return np.nansum(self.pair_loads, axis=2)
 
 
-def contact_setup(case: Case, meshes: dict[str, BodyMesh] | None = None, stations: int = 48) -> ContactSetup:
-    """Meshes (cached), hub-fixed FE bodies and flank compliance tables of both bodies."""
+def contact_setup(case: Case, meshes: dict[str, BodyMesh] | None = None, stations: int = 48,
+                  mesh_dir: Path | str = "meshes") -> ContactSetup:
+    """Meshes (given, or cached in ``mesh_dir``), hub-fixed FE bodies and flank compliance
+    tables of both bodies."""
     start = time.perf_counter()
     pair = pair_geometry(case)
     if case.mesh.dim != 2 or (meshes and any(m.dim != 2 for m in meshes.values())):
         raise NlromInputError(f"{case.path}: [mesh] dim = 3: the LTCA runs on 2D bodies so far; allowed: 2 "
                               "(the 3D face compliance check: nlrom.contact.compliance3d)")
-    meshes = meshes or {k: r.body for k, r in body_meshes(case, 2).items()}
+    meshes = meshes or {k: r.body for k, r in body_meshes(case, 2, mesh_dir).items()}
     spec = case.contact
     strip = spec.load_strip_half_width or 0.3 * pair.pinion.normal_module
     length = pair.line_of_action_length
@@ -320,7 +323,7 @@ class MeshStiffnessStudy:
 
 
 def mesh_stiffness_study(case: Case, torques=None, positions: int | None = None,
-                         setup: ContactSetup | None = None) -> MeshStiffnessStudy:
+                         setup: ContactSetup | None = None, mesh_dir: Path | str = "meshes") -> MeshStiffnessStudy:
     """LTCA of drive and coast flanks at the case's torques and positions (or those given)."""
     from nlrom.stiffness.iso6336 import iso6336_mesh_stiffness
 
@@ -332,7 +335,7 @@ def mesh_stiffness_study(case: Case, torques=None, positions: int | None = None,
     positions = case.rom.positions_per_mesh if positions is None else positions
     if positions < 2:
         raise NlromInputError(f"--positions = {positions}: allowed: at least 2")
-    setup = setup or contact_setup(case)
+    setup = setup or contact_setup(case, mesh_dir=mesh_dir)
     start = time.perf_counter()
     drive, coast = (ltca(setup, torques, positions, flank) for flank in FLANKS)
     iso = iso6336_mesh_stiffness(case, setup.pair)["transverse_N_per_m"]

@@ -1,8 +1,7 @@
 """``nlrom encoder FILE.csv``: measured DTE from two encoder records (seed 000 test procedure).
 
-Registered on the ``nlrom`` sub-parsers next to ``nlrom lumped`` (from
-:func:`nlrom.lumped.cli.add_parser`). Base radii and the pinion tooth count come from
-``--case`` or from ``--pinion-base-radius-mm``, ``--gear-base-radius-mm``, ``--pinion-teeth``.
+Base radii and the pinion tooth count come from ``--case`` or from
+``--pinion-base-radius-mm``, ``--gear-base-radius-mm``, ``--pinion-teeth``.
 """
 from __future__ import annotations
 
@@ -10,21 +9,24 @@ import json
 import os
 from pathlib import Path
 
+from nlrom.cli.common import JSON, PNG, bounded, print_json
 
-def add_parser(verbs) -> None:
-    p = verbs.add_parser("encoder", help="measured DTE, its dynamic part, acceleration and figures from two "
-                                         "encoder angle records (CSV)")
+
+def register(verbs) -> None:
+    p = verbs.add_parser("encoder", parents=[PNG, JSON], help="measured DTE, its dynamic part, acceleration and "
+                         "figures from two encoder angle records (CSV)")
     p.add_argument("csv", help="CSV with header time_s, pinion_angle_rad|deg, gear_angle_rad|deg")
     p.add_argument("--case", default=None, help="case file giving the base radii and the pinion teeth")
-    p.add_argument("--pinion-base-radius-mm", type=float, default=None)
-    p.add_argument("--gear-base-radius-mm", type=float, default=None)
-    p.add_argument("--pinion-teeth", type=int, default=None, help="for the orders (mesh order = z_p)")
-    p.add_argument("--highpass-hz", type=float, default=100.0, help="high-pass cutoff of the dynamic DTE (100)")
-    p.add_argument("--lowpass-hz", type=float, default=None, help="low-pass before differentiation (none)")
+    p.add_argument("--pinion-base-radius-mm", type=bounded(float, 0.0, low_open=True, unit="mm"), default=None)
+    p.add_argument("--gear-base-radius-mm", type=bounded(float, 0.0, low_open=True, unit="mm"), default=None)
+    p.add_argument("--pinion-teeth", type=bounded(int, 5, 2000), default=None,
+                   help="for the orders (mesh order = z_p)")
+    p.add_argument("--highpass-hz", type=bounded(float, 0.0, low_open=True, unit="Hz"), default=100.0,
+                   help="high-pass cutoff of the dynamic DTE (100)")
+    p.add_argument("--lowpass-hz", type=bounded(float, 0.0, low_open=True, unit="Hz"), default=None,
+                   help="low-pass before differentiation (none)")
     p.add_argument("--overlay", default=None, metavar="JSON",
                    help="simulated run-up to overlay (the --json output of nlrom lumped --study runup)")
-    p.add_argument("--png", metavar="DIR", default=None, help="write the envelope and order-spectrogram figures")
-    p.add_argument("--json", action="store_true", help="print the numbers as JSON")
     p.set_defaults(run=run_encoder)
 
 
@@ -44,10 +46,6 @@ def _radii(args):
         teeth = teeth or case.pinion.teeth
     if rp is None or rg is None:
         raise NlromInputError("base radii: give --case or both --pinion-base-radius-mm and --gear-base-radius-mm")
-    if not (rp > 0 and rg > 0):
-        raise NlromInputError("--pinion-base-radius-mm, --gear-base-radius-mm: allowed: > 0")
-    if teeth is not None and not 5 <= teeth <= 2000:
-        raise NlromInputError(f"--pinion-teeth {teeth}: allowed 5 to 2000")
     return rp, rg, teeth
 
 
@@ -77,7 +75,7 @@ def run_encoder(args) -> int:
             os.replace(temporary, target)
         summary["figures"] = [target for _, target in pairs]
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print_json(summary)
         return 0
     print(f"encoder {Path(args.csv).name}: {summary['samples']} samples at {summary['sample_rate_Hz']:.0f} Hz, "
           f"{summary['speed_range_rpm'][0]:.0f} to {summary['speed_range_rpm'][1]:.0f} rpm; dynamic DTE RMS "

@@ -1,7 +1,5 @@
 """``nlrom lumped CASE --study runup|stiffness|backlash|rms-map|bifurcation|lyapunov|cloud|spectrum [--png DIR] [--json]``.
 
-The same call registers ``nlrom encoder FILE.csv`` (:mod:`nlrom.post.encoder_cli`).
-
 Sweeps (``rms-map``, ``bifurcation``, ``lyapunov``, ``cloud``) run their independent points on
 ``--workers`` processes (default 2). Grids are ``LO:HI:N`` (N points, ends included); the
 defaults are coarse so that a run stays near a minute on a 2-core laptop.
@@ -11,101 +9,62 @@ inside the handler so that ``nlrom --help`` stays fast.
 """
 from __future__ import annotations
 
-import json
-import os
-import tempfile
 import time
 from pathlib import Path
+
+from nlrom.case import NlromInputError, load_case
+from nlrom.cli.common import CASE, JSON, PNG, TORQUE, bounded, grid, number_list, plain, print_json, write_figure
+from nlrom.units import SUFFIX_TO_SI
 
 STUDIES = ("runup", "stiffness", "backlash", "rms-map", "bifurcation", "lyapunov", "cloud", "spectrum")
 SWEEP_STUDIES = ("bifurcation", "lyapunov", "cloud")
 DEFAULT_OMEGA = {"bifurcation": "1.0:2.25:126", "lyapunov": "1.0:2.25:51", "cloud": "1.0:2.25:26"}
 DEFAULT_FLUCTUATION = "0.0:0.5:11"
+OMEGA_GRID = grid()
+RPM = SUFFIX_TO_SI["rpm"]  #: rad/s per rpm
 
 
-def add_parser(verbs) -> None:
-    """Register the ``lumped`` verb on the ``nlrom`` sub-parsers."""
-    p = verbs.add_parser("lumped", help="lumped helical pair studies (run-up, stiffness, RMS maps, bifurcation, Lyapunov, clouds)")
-    p.add_argument("case")
+def register(verbs) -> None:
+    p = verbs.add_parser("lumped", parents=[CASE, PNG, JSON], help="lumped helical pair studies (run-up, "
+                         "stiffness, RMS maps, bifurcation, Lyapunov, clouds)")
     p.add_argument("--study", choices=STUDIES, default="runup")
-    p.add_argument("--png", metavar="DIR", default=None, help="write the study's figures into DIR")
-    p.add_argument("--json", action="store_true", help="print the numbers as JSON")
-    p.add_argument("--torque", type=float, default=None, metavar="NM",
+    p.add_argument("--torque", type=TORQUE, default=None, metavar="NM",
                    help="pinion torque (default: the case's first [manoeuvre] torque)")
-    p.add_argument("--half-backlash-um", type=float, default=None, metavar="UM",
+    p.add_argument("--half-backlash-um", type=bounded(float, 0.0, unit="um"), default=None, metavar="UM",
                    help="half backlash b along the tooth normal (default: from the case; backlash study: "
                         "the one b to run instead of seed 000's 4, 8, 10, 12)")
     p.add_argument("--run-down", action="store_true",
                    help="runup: play the manoeuvre backwards (end speed down to start speed at -alpha)")
-    p.add_argument("--steps-per-period", type=int, default=50,
+    p.add_argument("--steps-per-period", type=bounded(int, 8, 10000), default=50,
                    help="time steps per period of the highest natural or mesh frequency (default 50)")
-    p.add_argument("--workers", type=int, default=2, help="processes for the sweeps (default 2)")
-    p.add_argument("--speed-rpm", type=float, default=None,
+    p.add_argument("--workers", type=bounded(int, 1, 64), default=2, help="processes for the sweeps (default 2)")
+    p.add_argument("--speed-rpm", type=bounded(float, 0.0, low_open=True, unit="rpm"), default=None,
                    help="spectrum: constant pinion speed (default: the manoeuvre's end speed)")
-    p.add_argument("--speeds-rpm", default=None, metavar="LO:HI:N",
+    p.add_argument("--speeds-rpm", type=grid(), default=None, metavar="LO:HI:N",
                    help="rms-map speeds (default: 40 over the case's manoeuvre range)")
-    p.add_argument("--torques-nm", default=None, metavar="T1,T2,..",
+    p.add_argument("--torques-nm", type=number_list(unit="N m"), default=None, metavar="T1,T2,..",
                    help="rms-map torques (default: the case's [manoeuvre] torques_Nm)")
     p.add_argument("--excitation", choices=("stiffness", "impact", "combined"), default=None,
                    help="excitation of the pair model (default: the case's [lumped] excitation)")
-    p.add_argument("--omega", default=None, metavar="LO:HI:N",
+    p.add_argument("--omega", type=OMEGA_GRID, default=None, metavar="LO:HI:N",
                    help="bifurcation/lyapunov/cloud Omega_h grid (default: "
                         + ", ".join(f"{k} {v}" for k, v in DEFAULT_OMEGA.items()) + ")")
-    p.add_argument("--fluctuation", default=DEFAULT_FLUCTUATION, metavar="LO:HI:N",
-                   help=f"cloud stiffness fluctuation grid (default {DEFAULT_FLUCTUATION})")
+    p.add_argument("--fluctuation", type=grid(0.0, inclusive=True, below=1.0), default=DEFAULT_FLUCTUATION,
+                   metavar="LO:HI:N", help=f"cloud stiffness fluctuation grid k_k (default {DEFAULT_FLUCTUATION})")
     p.add_argument("--model", choices=("torsional", "6dof"), default="torsional",
                    help="bifurcation/lyapunov/cloud model: seed 003's non-dimensional torsional equation "
                         "(default) or the lumped pair at constant speed (with the case's tooth friction and "
                         "STE: seed 003's 5-DOF model)")
-    p.add_argument("--transient-periods", type=int, default=None, help="periods discarded per sweep point")
-    p.add_argument("--sample-periods", type=int, default=None, help="Poincare samples per sweep point")
-    p.add_argument("--intervals", type=int, default=300, help="Lyapunov renormalisation intervals (periods)")
+    p.add_argument("--transient-periods", type=bounded(int, 1, 100000), default=None,
+                   help="periods discarded per sweep point")
+    p.add_argument("--sample-periods", type=bounded(int, 1, 100000), default=None,
+                   help="Poincare samples per sweep point")
+    p.add_argument("--intervals", type=bounded(int, 10, 100000), default=300,
+                   help="Lyapunov renormalisation intervals (periods)")
     p.set_defaults(run=run_lumped)
-    from nlrom.post.encoder_cli import add_parser as add_encoder_parser
-
-    add_encoder_parser(verbs)  # ``nlrom encoder``: the measured counterpart of the lumped run-ups
-
-
-def parse_grid(text: str, option: str, lo_bound: float = 0.0):
-    """``LO:HI:N`` -> N values from LO to HI (N >= 1; LO = HI allowed only for N = 1)."""
-    import numpy as np
-
-    from nlrom.case import NlromInputError
-
-    try:
-        lo, hi, n = text.split(":")
-        lo, hi, n = float(lo), float(hi), int(n)
-    except ValueError:
-        raise NlromInputError(f"{option} {text!r}: allowed: LO:HI:N with numbers LO <= HI and an integer N >= 1") \
-            from None
-    if not (lo > lo_bound and hi >= lo and 1 <= n <= 10000):
-        raise NlromInputError(f"{option} {text!r}: allowed: {lo_bound:g} < LO <= HI, 1 <= N <= 10000")
-    return np.linspace(lo, hi, n)
-
-
-def _check_options(args) -> None:
-    from nlrom.case import NlromInputError
-
-    if args.torque is not None and not args.torque > 0:
-        raise NlromInputError(f"--torque {args.torque:g}: must be > 0 (N m)")
-    if args.half_backlash_um is not None and not args.half_backlash_um >= 0:
-        raise NlromInputError(f"--half-backlash-um {args.half_backlash_um:g}: must be >= 0")
-    if not 8 <= args.steps_per_period <= 10000:
-        raise NlromInputError(f"--steps-per-period {args.steps_per_period}: allowed 8 to 10000")
-    if not 1 <= args.workers <= 64:
-        raise NlromInputError(f"--workers {args.workers}: allowed 1 to 64")
-    for name in ("transient_periods", "sample_periods"):
-        value = getattr(args, name)
-        if value is not None and not 1 <= value <= 100000:
-            raise NlromInputError(f"--{name.replace('_', '-')} {value}: allowed 1 to 100000")
-    if not 10 <= args.intervals <= 100000:
-        raise NlromInputError(f"--intervals {args.intervals}: allowed 10 to 100000")
 
 
 def run_lumped(args) -> int:
-    from nlrom.case import NlromInputError, load_case
-
-    _check_options(args)
     case = load_case(args.case)
     if args.excitation is not None:
         import dataclasses
@@ -144,7 +103,7 @@ def run_lumped(args) -> int:
     if args.png:
         summary["figures"] = _write_figures(args.study, case, figure_data, Path(args.png))
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print_json(summary)
         return 0
     if args.study == "spectrum":
         h = summary["mesh_harmonics_m_s2"]
@@ -176,42 +135,31 @@ def run_lumped(args) -> int:
 
 
 def _rms_map(args, case) -> dict:
-    from nlrom.case import NlromInputError
     from nlrom.post.rms_map import rms_map
 
-    speeds = None if args.speeds_rpm is None else parse_grid(args.speeds_rpm, "--speeds-rpm")
-    torques = None
-    if args.torques_nm is not None:
-        try:
-            torques = tuple(float(t) for t in args.torques_nm.split(","))
-        except ValueError:
-            raise NlromInputError(f"--torques-nm {args.torques_nm!r}: allowed: comma-separated numbers > 0") from None
-        if not all(t > 0 for t in torques):
-            raise NlromInputError(f"--torques-nm {args.torques_nm!r}: allowed: comma-separated numbers > 0")
-    elif args.torque is not None:
-        torques = (args.torque,)
-    result = rms_map(case, speeds, torques, workers=args.workers)
+    torques = args.torques_nm if args.torques_nm is not None else None if args.torque is None else (args.torque,)
+    result = rms_map(case, args.speeds_rpm, torques, workers=args.workers)
     return result.summary()
 
 
 def _spectrum(args, case) -> dict:
-    from nlrom.case import NlromInputError
     from nlrom.lumped.model import helical_pair_model
     from nlrom.post.spectrum import steady_spectrum
 
-    speed = args.speed_rpm if args.speed_rpm is not None else case.manoeuvre.speed_end * 30 / 3.141592653589793
+    speed = args.speed_rpm * RPM if args.speed_rpm is not None else case.manoeuvre.speed_end
     if not speed > 0:
-        raise NlromInputError(f"--speed-rpm {speed:g}: allowed: > 0")
+        raise NlromInputError(f"{case.path}: [manoeuvre] speed_end_rpm = {speed / RPM:g}: allowed: > 0 for the "
+                              "spectrum, or give --speed-rpm")
     half_backlash = None if args.half_backlash_um is None else args.half_backlash_um * 1e-6
     model = helical_pair_model(case, torque=args.torque, half_backlash=half_backlash)
-    summary, _ = steady_spectrum(model, speed / (30 / 3.141592653589793))
+    summary, _ = steady_spectrum(model, speed)
     return summary
 
 
 def _nonlinear_sweep(args, case) -> dict:
     from nlrom.post import nonlinear
 
-    omegas = parse_grid(args.omega or DEFAULT_OMEGA[args.study], "--omega")
+    omegas = args.omega if args.omega is not None else OMEGA_GRID(DEFAULT_OMEGA[args.study])
     if args.model == "torsional":
         system = nonlinear.torsional_system_from_case(case, torque=args.torque)
     else:
@@ -230,15 +178,10 @@ def _nonlinear_sweep(args, case) -> dict:
     elif args.study == "lyapunov":
         out = nonlinear.lyapunov_sweep(system, omegas, intervals=args.intervals, workers=args.workers, **kw)
     else:
-        fluctuations = parse_grid(args.fluctuation, "--fluctuation", lo_bound=-1e-300)
-        if not fluctuations.max() < 1:
-            from nlrom.case import NlromInputError
-
-            raise NlromInputError(f"--fluctuation {args.fluctuation!r}: allowed: 0 <= k_k < 1")
-        out = nonlinear.amplitude_cloud(system, omegas, fluctuations, workers=args.workers, **kw)
+        out = nonlinear.amplitude_cloud(system, omegas, args.fluctuation, workers=args.workers, **kw)
     out["model"] = args.model
     out["parameters"] = _system_parameters(system)
-    return _plain(out)
+    return plain(out)
 
 
 def _system_parameters(system) -> dict:
@@ -250,21 +193,6 @@ def _system_parameters(system) -> dict:
                 "static_error_amplitude_ratio": system.error_amplitude, "steps_per_period": system.steps_per_period}
     return {"reference_frequency_Hz": system.reference_frequency, "steps_per_period": system.steps_per_period,
             "torque_Nm": system.model.pinion_torque, "half_backlash_um": system.model.half_backlash * 1e6}
-
-
-def _plain(value):
-    """numpy scalars and arrays -> JSON-able Python values."""
-    import numpy as np
-
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
 
 
 def _sweep_line(study, case, summary) -> str:
@@ -282,27 +210,15 @@ def _sweep_line(study, case, summary) -> str:
     return text + f"; {summary['wall_s']:.1f} s"
 
 
-def _write_figures(study, case, runup, folder: Path) -> list[str]:
+def _write_figures(study, case, result, folder: Path) -> list[str]:
     from nlrom.post import lumped_figures
 
-    folder.mkdir(parents=True, exist_ok=True)
     if study == "stiffness":
         jobs = [(f"{case.name}_{study}.png", lambda path: lumped_figures.stiffness_figure(case, path))]
     elif study == "runup":
-        jobs = [(f"{case.name}_runup.png", lambda path: lumped_figures.runup_figure(runup, path)),
-                (f"{case.name}_runup_spectrogram.png", lambda path: lumped_figures.runup_spectrogram_figure(runup, path))]
+        jobs = [(f"{case.name}_runup.png", lambda path: lumped_figures.runup_figure(result, path)),
+                (f"{case.name}_runup_spectrogram.png", lambda path: lumped_figures.runup_spectrogram_figure(result, path))]
     else:
         draw = getattr(lumped_figures, study.replace("-", "_") + "_figure")
-        jobs = [(f"{case.name}_{study}.png", lambda path: draw(runup, path))]
-    written = []
-    for name, job in jobs:
-        fd, temporary = tempfile.mkstemp(suffix=".png", dir=folder, prefix=".partial_")
-        os.close(fd)
-        try:
-            job(temporary)
-            os.replace(temporary, folder / name)
-        finally:
-            if os.path.exists(temporary):
-                os.remove(temporary)
-        written.append(str(folder / name))
-    return written
+        jobs = [(f"{case.name}_{study}.png", lambda path: draw(result, path))]
+    return [str(write_figure(job, folder / name)) for name, job in jobs]

@@ -1,0 +1,67 @@
+"""The whole NL-ROM chain on one case, the library behind ``nlrom demo``.
+
+:func:`chain` runs, in the order of the data flow: the geometry, the meshes of both bodies, the
+first modes of each body (hub free to turn) rendered off-screen, the loaded tooth contact
+analysis with its figures, the Craig-Bampton NL-ROM (cached by its inputs), and the speed-up
+at each ``[manoeuvre]`` torque with its DTE report and figures. It yields each stage's result
+as it is done, so that a caller can show progress and keep what was computed.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator
+
+from nlrom.case import Case
+
+
+@dataclass(frozen=True)
+class ModesStage:
+    body: str
+    hub: str
+    modes: object  #: nlrom.fe.body_model.BodyModes
+    dim: int
+    pictures: list[Path]
+
+
+@dataclass(frozen=True)
+class RunStage:
+    torque_Nm: float | None
+    result: Path  #: the HDF5 result file
+    report: object  #: nlrom.post.dte.RunReport
+    pictures: list[Path]
+
+
+def chain(case: Case, output: Path | str, mesh_dir: Path | str = "meshes", mode_count: int = 6,
+          mode_progress=None) -> Iterator[tuple[str, object]]:
+    """Yield ``(stage, result)``: ``("geometry", summary dict)``, ``("meshes", {body:
+    MeshReport})``, ``("modes", ModesStage)`` per body, ``("stiffness", (MeshStiffnessStudy,
+    figures))``, ``("rom", (CoupledROM, cached))`` and ``("run", RunStage)`` per torque.
+    Pictures go into ``output/modes``, ``output/stiffness`` and ``output/dynamics``, results
+    into ``output/run_<T>Nm.h5``."""
+    from nlrom.contact.ltca import contact_setup, mesh_stiffness_study
+    from nlrom.dynamics.run import simulate
+    from nlrom.fe.body_model import body_modes, render_body_modes
+    from nlrom.geometry import geometry_summary, pair_geometry
+    from nlrom.mesh import body_meshes
+    from nlrom.post.contact_figures import plot_mesh_stiffness
+    from nlrom.post.dte import plot_report, report
+    from nlrom.reduction.rom import reduced_model
+
+    output = Path(output)
+    yield "geometry", geometry_summary(pair_geometry(case))
+    reports = body_meshes(case, None, mesh_dir)
+    yield "meshes", reports
+    hub = "free-rotation"
+    for body, mesh_report in reports.items():
+        mesh = mesh_report.body
+        modes = body_modes(case, body, hub, mode_count, mesh=mesh, progress=mode_progress)
+        yield "modes", ModesStage(body, hub, modes, mesh.dim, render_body_modes(modes, mesh, output / "modes"))
+    study = mesh_stiffness_study(case, setup=contact_setup(case, {k: r.body for k, r in reports.items()}))
+    yield "stiffness", (study, plot_mesh_stiffness(study, output / "stiffness", case.name))
+    rom, cached = reduced_model(case, None, mesh_dir)
+    yield "rom", (rom, cached)
+    for torque in case.manoeuvre.torques:
+        result = simulate(case, rom, torque, output / f"run_{torque:g}Nm.h5", force=True)
+        run_report = report(result)
+        yield "run", RunStage(torque, result, run_report, plot_report(run_report, output / "dynamics", result.stem))
