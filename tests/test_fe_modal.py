@@ -96,3 +96,51 @@ def test_mode_count_is_checked(annulus):
     _, _, stiffness, mass = annulus
     with pytest.raises(ValueError, match="mode_count"):
         modal_analysis(stiffness, mass, mode_count=0)
+
+
+def kirchhoff_annular_plate_eigenvalues(radius_ratio: float, poisson_ratio: float, n: int) -> float:
+    """Lowest lambda^2 = k^2 a^2 of a Kirchhoff annular plate clamped at r = b, free at r = a,
+    with n nodal diameters: W = A J_n + B Y_n + C I_n + D K_n (kr), W = W' = 0 at r = b,
+    M_r = W'' + nu (W'/r - n^2 W/r^2) = 0 and V_r = (W'' + W'/r - n^2 W/r^2)' -
+    (1 - nu) n^2 (W' - W/r) / r^2 = 0 at r = a (Leissa, NASA SP-160, sec. 2.2); root of the
+    4 x 4 determinant."""
+    from scipy import special
+    from scipy.optimize import brentq
+
+    def basis(x, derivative):
+        return np.array([special.jvp(n, x, derivative), special.yvp(n, x, derivative),
+                         special.ivp(n, x, derivative), special.kvp(n, x, derivative)])
+
+    def determinant(k):
+        w = [k ** d * basis(k, d) for d in range(4)]  # W, W', W'', W''' at r = a = 1
+        moment = w[2] + poisson_ratio * (w[1] - n ** 2 * w[0])
+        shear = w[3] + w[2] - w[1] - n ** 2 * w[1] + 2 * n ** 2 * w[0] - (1 - poisson_ratio) * n ** 2 * (w[1] - w[0])
+        rows = np.array([basis(k * radius_ratio, 0), k * basis(k * radius_ratio, 1), moment, shear])
+        return np.linalg.det(rows / np.abs(rows).max(axis=0))
+
+    grid = np.linspace(1.0, 6.0, 501)
+    values = [determinant(k) for k in grid]
+    first = next(i for i in range(len(grid) - 1) if np.sign(values[i]) != np.sign(values[i + 1]))
+    return brentq(determinant, grid[first], grid[first + 1]) ** 2
+
+
+def test_annular_plate_clamped_at_the_bore_out_of_plane_modes_3d():
+    """Solid tet10 annular plate, b/a = 0.5, h/a = 0.03, clamped at the bore: the first
+    out-of-plane modes (n = 0, 1, 2, 3 nodal diameters; n >= 1 in pairs) against the Kirchhoff
+    plate's closed form within 2 % (REFERENCES.md; Leissa's lambda^2 = 13.0, 13.3, 14.7, 18.5,
+    which the Bessel solution reproduces to 0.5 %). Measured: +1.1, +1.1, +0.9, +0.7 %: the
+    clamp's 3D restraint of the Poisson contraction stiffens, shear and rotary inertia soften."""
+    from nlrom.fe.structured_mesh import annular_plate_mesh
+
+    outer, inner, thickness = 0.1, 0.05, 0.003
+    nodes, elements = annular_plate_mesh(inner, outer, thickness, 8, 64, 1)
+    stiffness, mass = assemble_stiffness_and_mass(nodes, elements, "tet10", STEEL)
+    clamped = np.isclose(np.hypot(nodes[:, 0], nodes[:, 1]), inner)
+    free = np.flatnonzero(~np.repeat(clamped, 3))
+    modes = modal_analysis(stiffness[free][:, free].tocsc(), mass[free][:, free].tocsc(), 7, shift=0.0)
+    plate = STEEL.youngs_modulus * thickness ** 3 / (12 * (1 - STEEL.poisson_ratio ** 2))
+    scale = np.sqrt(plate / (STEEL.density * thickness)) / (2 * np.pi * outer ** 2)
+    closed_form = [kirchhoff_annular_plate_eigenvalues(inner / outer, STEEL.poisson_ratio, n) for n in range(4)]
+    assert closed_form == pytest.approx([13.0, 13.3, 14.7, 18.5], rel=5e-3)
+    expected = np.repeat(closed_form, [1, 2, 2, 2]) * scale
+    assert np.asarray(modes.frequencies_hz) == pytest.approx(expected, rel=0.02)

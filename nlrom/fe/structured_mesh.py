@@ -93,3 +93,20 @@ def annulus_mesh(inner_radius, outer_radius, radial_divisions,
     angle = half_lattice_nodes[:, 1] * (np.pi / circumferential_divisions)
     nodes = np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
     return nodes, orient_positively(nodes, elements, "tri6")
+
+
+def annular_plate_mesh(inner_radius, outer_radius, thickness, radial_divisions, circumferential_divisions,
+                       axial_divisions=1) -> tuple:
+    """Structured tet10 mesh of the annular plate inner_radius <= r <= outer_radius,
+    0 <= z <= thickness: the (r, theta, z) lattice mesh mapped like :func:`annulus_mesh`.
+    Returns (nodes (n, 3), elements (n_elements, 10))."""
+    if not (0.0 < inner_radius < outer_radius and thickness > 0):
+        raise ValueError("radii and thickness must satisfy 0 < inner_radius < outer_radius, thickness > 0, got "
+                         f"{inner_radius}, {outer_radius}, {thickness}")
+    half_lattice_nodes, elements = lattice_simplex_mesh(
+        (radial_divisions, circumferential_divisions, axial_divisions), "tet10", periodic_axis=1)
+    radius = inner_radius + half_lattice_nodes[:, 0] * ((outer_radius - inner_radius) / (2 * radial_divisions))
+    angle = half_lattice_nodes[:, 1] * (np.pi / circumferential_divisions)
+    z = half_lattice_nodes[:, 2] * (thickness / (2 * axial_divisions))
+    nodes = np.column_stack([radius * np.cos(angle), radius * np.sin(angle), z])
+    return nodes, orient_positively(nodes, elements, "tet10")
