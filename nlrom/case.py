@@ -380,6 +380,45 @@ class Case:
         return {"pinion": self.pinion, "gear": self.gear}
 
 
+#: what a study needs pinion torques for (:func:`study_torques`)
+TORQUE_PURPOSES = ("table", "run")
+
+
+def study_torques(case: Case, given=None, *, purpose: str) -> tuple[float, ...]:
+    """The pinion torques (N m) of a study: the one rule of every analysis.
+
+    ``given`` (a torque or a list of torques, e.g. ``--torque``) wins; otherwise the case gives them:
+
+    * ``purpose='table'``: the torques a stiffness table spans (the LTCA, the ROM's contact
+      table, seed 001's load fit): ``[contact] torques_Nm``, else ``[manoeuvre] torques_Nm``,
+      else the two ends of ``[manoeuvre] torque_table_Nm`` (the range the run's table passes through);
+    * ``purpose='run'``: the one torque a run uses (the lumped models and their FE LTCA
+      stiffness, the Campbell diagram): the first of ``[manoeuvre] torques_Nm``, else the first of
+      ``[contact] torques_Nm``; a tuple of one.
+
+    No torque anywhere, or one that is not positive and finite: :class:`NlromInputError` naming the keys."""
+    if purpose not in TORQUE_PURPOSES:
+        raise ValueError(f"purpose {purpose!r}: allowed: one of {', '.join(TORQUE_PURPOSES)}")
+    torques = tuple(float(t) for t in ((given,) if isinstance(given, (int, float)) else () if given is None else given))
+    if torques:
+        if not all(math.isfinite(t) and t > 0 for t in torques):
+            raise NlromInputError(f"--torque = {list(torques)}: allowed: positive finite values (N m)")
+        if purpose == "run" and len(torques) != 1:
+            raise NlromInputError(f"--torque = {list(torques)}: a run uses one torque")
+        return torques
+    man, table = case.manoeuvre, case.manoeuvre.torque_table
+    if purpose == "table":
+        torques = case.contact.torques or man.torques or (tuple(sorted({min(table), max(table)})) if table else ())
+        keys = "[contact] torques_Nm, [manoeuvre] torques_Nm or [manoeuvre] torque_table_Nm"
+    else:
+        torques = (man.torques or case.contact.torques)[:1]
+        keys = "[manoeuvre] torques_Nm or [contact] torques_Nm"
+    if not torques:
+        raise NlromInputError(f"{case.path}: no pinion torque for the {'stiffness table' if purpose == 'table' else 'run'}"
+                              f"; allowed: {keys} (numbers > 0), or --torque")
+    return tuple(torques)
+
+
 def content_hash(obj: Any) -> str:
     """Short stable hash of a JSON-able structure (dataclasses via ``asdict``)."""
     text = json.dumps(obj, sort_keys=True, default=repr)

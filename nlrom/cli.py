@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from nlrom.case import NlromInputError, load_case
+from nlrom.case import NlromInputError, load_case, study_torques
 
 EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
@@ -250,9 +250,7 @@ def cmd_campbell(args) -> int:
     from nlrom.reduction.rom import reduced_model
 
     case = load_case(args.case)
-    torque = args.torque if args.torque is not None else (case.manoeuvre.torques or case.contact.torques or (None,))[0]
-    if torque is None or not torque > 0:
-        raise NlromInputError(f"--torque = {torque}: allowed: positive values (N m); the case gives none")
+    torque, = study_torques(case, args.torque, purpose="run")
     if args.harmonics < 1:
         raise NlromInputError(f"--harmonics = {args.harmonics}: allowed: at least 1")
     rom, _ = reduced_model(case, None, args.mesh_dir, None if args.json else

@@ -112,3 +112,30 @@ def test_failed_mesh_leaves_no_files(tmp_path, monkeypatch, capsys):
     assert main(["mesh", str(CASES / "demo.toml"), "--mesh-dir", str(mesh_dir)]) == 2
     assert "synthetic failure" in capsys.readouterr().err
     assert not any(p.is_file() for p in mesh_dir.rglob("*"))
+
+
+def test_one_torque_rule_for_tables_and_runs():
+    """study_torques: the torques given win; a stiffness table spans [contact], else [manoeuvre],
+    else the ends of the torque table; a run takes the first of [manoeuvre], else [contact];
+    no torque anywhere is one error naming the keys."""
+    from nlrom.case import NlromInputError, study_torques
+
+    demo = parse_case(DEMO, "demo.toml")  # [contact] 20, 60; [manoeuvre] 20
+    assert study_torques(demo, purpose="table") == (20.0, 60.0)
+    assert study_torques(demo, purpose="run") == (20.0,)
+    assert study_torques(demo, [30.0, 40.0], purpose="table") == (30.0, 40.0)
+    assert study_torques(demo, 30.0, purpose="run") == (30.0,)
+    contact_only = parse_case(edited("torques_Nm = [20.0]\n", "torques_Nm = []\n"), "c.toml")
+    assert study_torques(contact_only, purpose="run") == (20.0,)
+    table = parse_case(edited("torques_Nm = [20.0, 60.0]\n", "torques_Nm = []\n",
+                              edited("torques_Nm = [20.0]\n", "time_table_s = [0.0, 0.5]\ntorque_table_Nm = [40.0, 30.0]\n")),
+                       "t.toml")
+    assert study_torques(table, purpose="table") == (30.0, 40.0)
+    none = parse_case(edited("torques_Nm = [20.0, 60.0]\n", "torques_Nm = []\n", edited("torques_Nm = [20.0]\n", "")),
+                      "none.toml")
+    for purpose in ("table", "run"):
+        with pytest.raises(NlromInputError, match=r"\[manoeuvre\] torques_Nm or \[contact\] torques_Nm|torque_table_Nm"):
+            study_torques(none, purpose=purpose)
+    for bad in (-5.0, float("nan"), [20.0, 0.0]):
+        with pytest.raises(NlromInputError, match="--torque"):
+            study_torques(demo, bad, purpose="table")

@@ -29,11 +29,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from nlrom.case import load_case  # noqa: E402
+from nlrom.case import load_case, study_torques  # noqa: E402
 from nlrom.dynamics.campbell import campbell_diagram  # noqa: E402
 from nlrom.dynamics.run import manoeuvre_from_case, run_operators, speed_range_rpm, static_state  # noqa: E402
 from nlrom.dynamics.stepper import StepperState, integrate  # noqa: E402
-from nlrom.reduction.rom import reduced_model, rom_torques  # noqa: E402
+from nlrom.reduction.rom import reduced_model  # noqa: E402
 
 
 def steady_state(case, rom, torque: float, damping: float, rpm: float, cycles: int, substeps: int) -> dict:
@@ -91,8 +91,9 @@ def main() -> None:
     if args.body_damping is not None:
         case = dataclasses.replace(case, dynamics=dataclasses.replace(case.dynamics,
                                                                       body_damping_ratio=args.body_damping))
-    table = tuple(sorted(set(rom_torques(case)) | set(args.torques) | {args.torque}))
-    if table != tuple(sorted(rom_torques(case))):  # a ROM with these torques in its stiffness table
+    rom_table = study_torques(case, purpose="table")
+    table = tuple(sorted(set(rom_table) | set(args.torques) | {args.torque}))
+    if table != tuple(sorted(rom_table)):  # a ROM with these torques in its stiffness table
         case = dataclasses.replace(case, contact=dataclasses.replace(case.contact, torques=table))
     start = time.perf_counter()
     rom, _ = reduced_model(case)

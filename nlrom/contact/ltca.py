@@ -31,7 +31,7 @@ import numpy as np
 
 import scipy.sparse.linalg as spla
 
-from nlrom.case import Case, NlromInputError
+from nlrom.case import Case, NlromInputError, study_torques
 from nlrom.contact.breakdown import body_pitch_compliance, pitch_breakdown
 from nlrom.contact.compliance import flank_compliance
 from nlrom.contact.local import LocalLaw, max_contact_pressure
@@ -324,11 +324,7 @@ def mesh_stiffness_study(case: Case, torques=None, positions: int | None = None,
     """LTCA of drive and coast flanks at the case's torques and positions (or those given)."""
     from nlrom.stiffness.iso6336 import iso6336_mesh_stiffness
 
-    torques = list(torques or case.contact.torques or case.manoeuvre.torques)
-    if not torques:
-        raise NlromInputError(f"{case.path}: [contact] torques_Nm: missing; give torques in the case or --torque")
-    if not all(math.isfinite(t) and t > 0 for t in torques):
-        raise NlromInputError(f"--torque = {torques}: allowed: positive finite values (N m)")
+    torques = list(study_torques(case, torques, purpose="table"))
     positions = case.rom.positions_per_mesh if positions is None else positions
     if positions < 2:
         raise NlromInputError(f"--positions = {positions}: allowed: at least 2")

@@ -51,7 +51,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from nlrom.case import Case, NlromInputError
+from nlrom.case import Case, NlromInputError, study_torques
 from nlrom.lumped import kernels as K
 from nlrom.stiffness.series import MeshStiffness
 from nlrom.lumped.stiffness import mesh_stiffness_from_case
@@ -227,11 +227,7 @@ def helical_pair_model(case: Case, torque: float | None = None, half_backlash: f
         if not torque > 0:
             raise NlromInputError(f"{case.path}: [lumped] mean_load_ratio with a zero half backlash gives no "
                                   "torque; allowed: half_backlash_um > 0 or [manoeuvre] torques_Nm")
-    if torque is None:
-        if not case.manoeuvre.torques:
-            raise NlromInputError(f"{case.path}: [manoeuvre] torques_Nm: missing; the lumped models need "
-                                  "the pinion torque; allowed: a list of numbers > 0")
-        torque = case.manoeuvre.torques[0]
+    torque, = study_torques(case, torque, purpose="run")
     model = HelicalPairModel(
         pinion_mass=m_p, gear_mass=m_g, pinion_inertia=i_p, gear_inertia=i_g,
         pinion_base_radius=pair.pinion.base_radius, gear_base_radius=pair.gear.base_radius,

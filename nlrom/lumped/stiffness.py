@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlrom.case import SCHEMA, Case, NlromInputError
+from nlrom.case import SCHEMA, Case, NlromInputError, study_torques
 from nlrom.stiffness.iso6336 import iso6336_gvsb_stiffness
 from nlrom.stiffness.series import DEFAULT_HARMONICS, MeshStiffness, from_samples, from_sine_series, reversed_and_shifted
 
@@ -65,18 +65,14 @@ def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, Mesh
 def fe_ltca_stiffness(case: Case, torque: float | None = None,
                       harmonics: int = DEFAULT_HARMONICS) -> tuple[MeshStiffness, MeshStiffness]:
     """(k1, k2) from the FE LTCA (:func:`nlrom.contact.ltca.mesh_stiffness_study`) at the run
-    torque (default: the first of ``[manoeuvre] torques_Nm``, else ``[contact]``), secant F / STE
+    torque (default: :func:`nlrom.case.study_torques` for a run), secant F / STE
     of the drive and coast flanks over one mesh cycle (tau = phi / 2 pi, tau = 0 where drive pair
     0 enters contact), turned from the transverse line of action to the tooth normal by
     1 / cos^2(beta_b) as for ISO 6336 above."""
     from nlrom.contact.ltca import mesh_stiffness_study
     from nlrom.geometry import pair_geometry
 
-    torques = case.manoeuvre.torques or case.contact.torques
-    torque = torque or (torques[0] if torques else None)
-    if torque is None:
-        raise NlromInputError(f"{case.path}: [manoeuvre] torques_Nm: missing; stiffness_source = 'fe_ltca' "
-                              "needs the torque of the LTCA")
+    torque, = study_torques(case, torque, purpose="run")
     study = mesh_stiffness_study(case, [torque], FE_LTCA_POSITIONS)
     to_normal = 1.0 / math.cos(pair_geometry(case).pinion.base_helix_angle) ** 2
     drive = from_samples(study.drive.secant_stiffness[0] * to_normal, harmonics, f"FE LTCA drive, {torque:g} N m")
@@ -97,15 +93,16 @@ class LoadFit:
 
 
 def ltca_load_fit(case: Case, positions: int = FE_LTCA_POSITIONS) -> LoadFit:
-    """Fit Z_j(P) (seed 001) by least squares to the FE LTCA at the ``[contact] torques_Nm``
-    (at least three loads) for the drive and the coast flanks."""
+    """Fit Z_j(P) (seed 001) by least squares to the FE LTCA at the stiffness-table torques
+    (:func:`nlrom.case.study_torques`; at least three loads) for the drive and the coast flanks."""
     from nlrom.contact.ltca import mesh_stiffness_study
     from nlrom.geometry import pair_geometry
 
-    torques = sorted(case.contact.torques)
+    torques = sorted(study_torques(case, purpose="table"))
     if len(torques) < 3:
-        raise NlromInputError(f"{case.path}: [contact] torques_Nm = {list(torques)}: stiffness_source = 'ltca_fit' "
-                              "needs at least three LTCA loads for the fit c1 + c2 P + c3 P^(2/3)")
+        raise NlromInputError(f"{case.path}: LTCA torques {torques} N m: stiffness_source = 'ltca_fit' needs at "
+                              "least three loads for the fit c1 + c2 P + c3 P^(2/3); allowed: three or more "
+                              "[contact] torques_Nm")
     study = mesh_stiffness_study(case, torques, positions)
     loads = np.array(torques) / pair_geometry(case).pinion.base_radius
     basis = np.column_stack([np.ones_like(loads), loads, loads ** (2.0 / 3.0)])
@@ -121,11 +118,7 @@ def ltca_fit_stiffness(case: Case, torque: float | None = None,
     from nlrom.geometry import pair_geometry
 
     pair = pair_geometry(case)
-    torques = case.manoeuvre.torques or case.contact.torques
-    torque = torque or (torques[0] if torques else None)
-    if torque is None:
-        raise NlromInputError(f"{case.path}: [manoeuvre] torques_Nm: missing; stiffness_source = 'ltca_fit' needs the "
-                              "run torque")
+    torque, = study_torques(case, torque, purpose="run")
     load = torque / pair.pinion.base_radius
     drive_ste, coast_ste = ltca_load_fit(case).ste(load)
     to_normal = 1.0 / math.cos(pair.pinion.base_helix_angle) ** 2

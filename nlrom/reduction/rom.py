@@ -36,7 +36,7 @@ import h5py
 import numpy as np
 import scipy.linalg
 
-from nlrom.case import Case, NlromInputError, content_hash
+from nlrom.case import Case, NlromInputError, content_hash, study_torques
 from nlrom.contact.compliance import contact_weight_vectors
 from nlrom.contact.local import LocalLaw, local_approach
 from nlrom.contact.ltca import contact_setup, ltca
@@ -122,19 +122,11 @@ class CoupledROM:
 
 # ----------------------------------------------------------------------------- building
 
-def rom_torques(case: Case) -> tuple[float, ...]:
-    """Torques of the ROM's stiffness table: [contact] torques_Nm, else the manoeuvre's torques,
-    else the ends of its torque table, else 1 N m."""
-    table = case.manoeuvre.torque_table
-    return tuple(case.contact.torques or case.manoeuvre.torques
-                 or (sorted({min(table), max(table)}) if table else (1.0,)))
-
-
 def rom_inputs_hash(case: Case, positions: int) -> str:
     pair = pair_geometry(case)
     return content_hash({"meshes": [mesh_inputs_hash(case, pair, b, 2) for b in ("pinion", "gear")],
                          "material": dataclasses.asdict(case.material), "rom": dataclasses.asdict(case.rom),
-                         "contact": dataclasses.asdict(case.contact), "table_torques": rom_torques(case),
+                         "contact": dataclasses.asdict(case.contact), "table_torques": study_torques(case, purpose="table"),
                          "bearings": [case.lumped.pinion_radial_bearing_stiffness,
                                       case.lumped.gear_radial_bearing_stiffness] if case.rom.hub == "bearing" else None,
                          "positions": positions, "version": ROM_FORMAT_VERSION})
@@ -342,7 +334,7 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
     slots, per_flank = contact_slots(pair, tau)
     setup = dataclasses.replace(contact_setup(case, meshes), pair=pair)  # the LTCA on the ROM's slots
     strip = setup.law.strip_half_width
-    torques = np.array(rom_torques(case))
+    torques = np.array(study_torques(case, purpose="table"))
     shifts = dict(zip(("pinion", "gear"), _tooth_shift(pair)))
     bodies = {}
     for name in ("pinion", "gear"):
