@@ -66,8 +66,8 @@ def _cartesian_first_contact(r_bp, r_bg, r_ag, a, aw, xi_e, deflection):
 def test_engagement_geometry_matches_cartesian_construction():
     case = load_case(CASES / "ev_helical.toml")
     pair = pair_geometry(case)
-    impact = mesh_in_impact(case, torque=100.0, pair=pair)
     model = helical_pair_model(case, torque=100.0, pair=pair)
+    impact = mesh_in_impact(model, case, pair)
     theta_d, point, v_s, normal_angle = _cartesian_first_contact(
         model.pinion_base_radius, model.gear_base_radius, pair.gear.tip_radius, pair.centre_distance,
         pair.working_pressure_angle, pair.active_start, impact.deflection)
@@ -85,11 +85,12 @@ def test_engagement_geometry_matches_cartesian_construction():
 def test_impact_duration_grows_with_load_at_a_diminishing_rate():
     """Seed 001: Delta t rises with the load, the rise slowing down (Delta tau ~ sqrt(delta))."""
     case = load_case(CASES / "ev_helical.toml")
-    fractions = [mesh_in_impact(case, torque=t).duration_fraction for t in (40.0, 80.0, 120.0, 160.0)]
+    fractions = [mesh_in_impact(helical_pair_model(case, torque=t), case).duration_fraction
+                 for t in (40.0, 80.0, 120.0, 160.0)]
     steps = np.diff(fractions)
     assert np.all(steps > 0) and np.all(np.diff(steps) < 0)
     # the force scales with the pinion speed
-    impact = mesh_in_impact(case, torque=100.0)
+    impact = mesh_in_impact(helical_pair_model(case, torque=100.0), case)
     assert impact.force(2000.0) == pytest.approx(2 * impact.force(1000.0), rel=1e-12)
 
 
@@ -148,11 +149,12 @@ def test_excitation_switch(tmp_path):
     assert case.lumped.excitation == "stiffness"
     base = helical_pair_model(case, torque=100.0)
     assert base.impact_force_per_speed == 0
+    impact = mesh_in_impact(base, case)
     text = (CASES / "ev_helical.toml").read_text()
     for name in ("impact", "combined"):
         (tmp_path / f"{name}.toml").write_text(text.replace('excitation = "stiffness"', f'excitation = "{name}"'))
         model = helical_pair_model(load_case(tmp_path / f"{name}.toml"), torque=100.0)
-        assert model.impact_force_per_speed == pytest.approx(mesh_in_impact(case, torque=100.0).force_per_speed)
+        assert model.impact_force_per_speed == pytest.approx(impact.force_per_speed)
         assert (model.drive_stiffness.harmonics == 0) == (name == "impact")
     (tmp_path / "bad.toml").write_text(text.replace('excitation = "stiffness"', 'excitation = "both"'))
     from nlrom.case import NlromInputError

@@ -50,7 +50,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from nlrom.case import NlromInputError
+from nlrom.geometry import pair_geometry
 from nlrom.geometry.involute import flank_invariant
+from nlrom.stiffness.iso6336 import iso6336_mesh_stiffness
 
 
 @dataclass(frozen=True)
@@ -136,15 +139,11 @@ def engagement_geometry(r_bp: float, r_bg: float, r_ag: float, centre_distance: 
             "normal_angle": normal_angle, "gear_arm": arm_g, "velocity_per_speed": r_bp - u * arm_g}
 
 
-def mesh_in_impact(case, torque: float | None = None, pair=None, model=None) -> MeshInImpact:
-    """Mesh-in impact of a case at the pinion torque (default: the model's)."""
-    from nlrom.geometry import pair_geometry
-    from nlrom.lumped.model import helical_pair_model
-    from nlrom.stiffness.iso6336 import iso6336_mesh_stiffness
-
+def mesh_in_impact(model, case, pair=None) -> MeshInImpact:
+    """Mesh-in impact of a model of ``case`` at its pinion torque; ``model`` carries the
+    stiffness-varying k1 (the transverse stiffness before mesh-in is its cycle minimum)."""
     pair = pair or pair_geometry(case)
-    model = model or helical_pair_model(case, torque=torque, pair=pair)
-    torque = model.pinion_torque if torque is None else torque
+    torque = model.pinion_torque
     cos2 = math.cos(model.base_helix_angle) ** 2
     k_r = float(model.drive_stiffness.one_cycle(2048)[1].min()) * cos2  # transverse, before mesh-in
     deflection = torque / model.pinion_base_radius / k_r
@@ -174,14 +173,12 @@ def with_excitation(model, case, excitation: str, pair=None):
     """The model with seed 001's excitation switch applied: ``stiffness`` k1(phi) only,
     ``impact`` the mean stiffness on both flanks plus the impact pulse, ``combined`` both.
     The impact is computed on the stiffness-varying model (k_r from k1)."""
-    from nlrom.case import NlromInputError
-
     if excitation not in EXCITATIONS:
         raise NlromInputError(f"excitation {excitation!r}: allowed: one of {', '.join(EXCITATIONS)}")
     base = model.with_changes(impact_force_per_speed=0.0, impact_fraction=0.0)
     if excitation == "stiffness":
         return base
-    impact = mesh_in_impact(case, pair=pair, model=base)
+    impact = mesh_in_impact(base, case, pair)
     out = base.with_changes(impact_force_per_speed=impact.force_per_speed, impact_fraction=impact.duration_fraction)
     if excitation == "impact":
         out = out.with_changes(drive_stiffness=base.drive_stiffness.constant(),

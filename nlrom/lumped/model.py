@@ -52,9 +52,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from nlrom.case import Case, NlromInputError, study_torques
+from nlrom.geometry import pair_geometry
 from nlrom.lumped import kernels as K
-from nlrom.stiffness.series import MeshStiffness
+from nlrom.lumped.friction import with_friction
+from nlrom.lumped.impact import with_excitation
 from nlrom.lumped.stiffness import mesh_stiffness_from_case
+from nlrom.stiffness.series import MeshStiffness
 
 
 @dataclass(frozen=True)
@@ -199,15 +202,29 @@ class HelicalPairModel:
 def helical_pair_model(case: Case, torque: float | None = None, half_backlash: float | None = None,
                        drive: MeshStiffness | None = None, back: MeshStiffness | None = None,
                        pair=None) -> HelicalPairModel:
-    """Build the model of a case (see the module docstring for every default)."""
-    from nlrom.geometry import pair_geometry
-
+    """The lumped pair of a case, composed here and nowhere else: stiffness (the case's
+    ``stiffness_source`` unless ``drive`` is given; ``back`` defaults to the source's back side,
+    or to ``drive``) -> base model (masses, backlash, torque: see the module docstring for every
+    default) -> tooth friction and STE (:func:`nlrom.lumped.friction.with_friction`) -> the
+    excitation switch with the mesh-in impact (:func:`nlrom.lumped.impact.with_excitation`)."""
     pair = pair or pair_geometry(case)
-    lumped = case.lumped
     if drive is None:
         drive, default_back = mesh_stiffness_from_case(case, pair)
         back = back or default_back
-    back = back or drive
+    model = _base_model(case, pair, drive, back or drive, torque, half_backlash)
+    lumped = case.lumped
+    if lumped.static_error_amplitude_ratio or lumped.tooth_friction != "none":
+        model = with_friction(model, pair, friction_scale=1.0 if lumped.tooth_friction == "buckingham" else 0.0,
+                              static_error_amplitude=lumped.static_error_amplitude_ratio * model.half_backlash)
+    if lumped.excitation != "stiffness":
+        model = with_excitation(model, case, lumped.excitation, pair)
+    return model
+
+
+def _base_model(case: Case, pair, drive: MeshStiffness, back: MeshStiffness, torque: float | None,
+                half_backlash: float | None) -> HelicalPairModel:
+    """The pair without friction, STE or impact."""
+    lumped = case.lumped
     rho = case.material.density
 
     def cylinder(gear, mass, inertia):
@@ -228,7 +245,7 @@ def helical_pair_model(case: Case, torque: float | None = None, half_backlash: f
             raise NlromInputError(f"{case.path}: [lumped] mean_load_ratio with a zero half backlash gives no "
                                   "torque; allowed: half_backlash_um > 0 or [manoeuvre] torques_Nm")
     torque, = study_torques(case, torque, purpose="run")
-    model = HelicalPairModel(
+    return HelicalPairModel(
         pinion_mass=m_p, gear_mass=m_g, pinion_inertia=i_p, gear_inertia=i_g,
         pinion_base_radius=pair.pinion.base_radius, gear_base_radius=pair.gear.base_radius,
         base_helix_angle=beta_b, half_backlash=half_backlash, pinion_teeth=case.pinion.teeth,
@@ -238,16 +255,6 @@ def helical_pair_model(case: Case, torque: float | None = None, half_backlash: f
         gear_axial_stiffness=lumped.gear_axial_bearing_stiffness,
         bearing_damping_ratio=lumped.bearing_damping_ratio, mesh_damping_ratio=lumped.mesh_damping_ratio,
         drive_stiffness=drive, back_stiffness=back, pinion_torque=torque, name=case.name)
-    if lumped.static_error_amplitude_ratio or lumped.tooth_friction != "none":
-        from nlrom.lumped.friction import with_friction
-
-        model = with_friction(model, pair, friction_scale=1.0 if lumped.tooth_friction == "buckingham" else 0.0,
-                              static_error_amplitude=lumped.static_error_amplitude_ratio * half_backlash)
-    if lumped.excitation != "stiffness":
-        from nlrom.lumped.impact import with_excitation
-
-        model = with_excitation(model, case, lumped.excitation, pair)
-    return model
 
 
 @dataclass
