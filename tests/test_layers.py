@@ -8,8 +8,8 @@ ROOT = Path(__file__).resolve().parents[1] / "nlrom"
 
 #: rank along the data flow, one per package (a strict order: no cycle between packages); a
 #: module may import its own package and any of lower rank
-RANK = {"geometry": 1, "stiffness": 2, "mesh": 3, "fe": 4, "contact": 5, "lumped": 6, "reduction": 7, "dynamics": 8,
-        "post": 9, "sweep": 10}
+RANK = {"geometry": 1, "stiffness": 2, "mesh": 3, "fe": 4, "contact": 5, "post": 6, "lumped": 7, "reduction": 8,
+        "dynamics": 9, "sweep": 10}
 BASE = {"nlrom", "nlrom.case", "nlrom.units", "nlrom.bracketing"}  #: imported by every layer
 CLI = {"nlrom.cli", "nlrom.lumped.cli", "nlrom.post.encoder_cli"}  #: the verbs: on top of everything
 

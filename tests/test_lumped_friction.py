@@ -145,7 +145,7 @@ def test_five_dof_sweep_chaotic_and_periodic_with_lyapunov_sign(friction_case):
     (every Poincare sample distinct, exponent > 0; the seed reports chaos from 1.415) and
     period-1 at 2.0 (one point, exponent < 0). Measured: +283 1/s, 40 points; -9.7 1/s, 1
     point."""
-    from nlrom.post.nonlinear import PairSystem, lyapunov_sweep
+    from nlrom.lumped.nonlinear import PairSystem, lyapunov_sweep
 
     system = PairSystem.of(helical_pair_model(friction_case))
     out = lyapunov_sweep(system, [1.5, 2.0], intervals=300, sample_periods=40, workers=2)

@@ -17,7 +17,7 @@ from conftest import CASES
 from nlrom.case import load_case
 from nlrom.lumped.clearance import clearance_parameters, integrate_clearance, simulate_clearance
 from nlrom.lumped.model import helical_pair_model
-from nlrom.post.lyapunov import gear_pair_advance, gear_pair_weights, largest_lyapunov_exponent
+from nlrom.lumped.lyapunov import gear_pair_advance, gear_pair_weights, largest_lyapunov_exponent
 
 
 @njit

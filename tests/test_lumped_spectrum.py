@@ -18,7 +18,7 @@ from nlrom.case import load_case
 from nlrom.cli import main
 from nlrom.lumped.impact import with_excitation
 from nlrom.lumped.model import helical_pair_model
-from nlrom.post.spectrum import steady_spectrum
+from nlrom.lumped.spectrum import steady_spectrum
 
 
 def _dissipation(model, summary, result):

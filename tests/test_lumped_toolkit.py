@@ -14,8 +14,8 @@ from conftest import CASES
 from nlrom.case import load_case
 from nlrom.cli import main
 from nlrom.lumped.model import helical_pair_model
-from nlrom.post.nonlinear import ClearanceSystem, amplitude_cloud, bifurcation, lyapunov_sweep
-from nlrom.post.rms_map import mesh_mode_shares, rms_map
+from nlrom.lumped.nonlinear import ClearanceSystem, amplitude_cloud, bifurcation, lyapunov_sweep
+from nlrom.lumped.rms_map import mesh_mode_shares, rms_map
 
 
 def test_rms_map_peak_at_primary_resonance_of_the_mesh_coupled_mode():

@@ -177,7 +177,7 @@ def run_lumped(args) -> int:
 
 def _rms_map(args, case) -> dict:
     from nlrom.case import NlromInputError
-    from nlrom.post.rms_map import rms_map
+    from nlrom.lumped.rms_map import rms_map
 
     speeds = None if args.speeds_rpm is None else parse_grid(args.speeds_rpm, "--speeds-rpm")
     torques = None
@@ -197,7 +197,7 @@ def _rms_map(args, case) -> dict:
 def _spectrum(args, case) -> dict:
     from nlrom.case import NlromInputError
     from nlrom.lumped.model import helical_pair_model
-    from nlrom.post.spectrum import steady_spectrum
+    from nlrom.lumped.spectrum import steady_spectrum
 
     speed = args.speed_rpm if args.speed_rpm is not None else case.manoeuvre.speed_end * 30 / 3.141592653589793
     if not speed > 0:
@@ -209,7 +209,7 @@ def _spectrum(args, case) -> dict:
 
 
 def _nonlinear_sweep(args, case) -> dict:
-    from nlrom.post import nonlinear
+    from nlrom.lumped import nonlinear
 
     omegas = parse_grid(args.omega or DEFAULT_OMEGA[args.study], "--omega")
     if args.model == "torsional":
@@ -242,7 +242,7 @@ def _nonlinear_sweep(args, case) -> dict:
 
 
 def _system_parameters(system) -> dict:
-    from nlrom.post.nonlinear import ClearanceSystem
+    from nlrom.lumped.nonlinear import ClearanceSystem
 
     if isinstance(system, ClearanceSystem):
         return {"zeta": system.zeta, "mean_load_ratio": system.mean_force,
@@ -283,7 +283,7 @@ def _sweep_line(study, case, summary) -> str:
 
 
 def _write_figures(study, case, runup, folder: Path) -> list[str]:
-    from nlrom.post import lumped_figures
+    from nlrom.lumped import figures as lumped_figures
 
     folder.mkdir(parents=True, exist_ok=True)
     if study == "stiffness":

@@ -1,1 +1,2 @@
-"""Post-processing toolkit of the lumped models (figures, Lyapunov exponents)."""
+"""Post-processing of both model families: DTE metrics and peaks of NL-ROM runs, spectrograms,
+encoder measurements, figures."""

@@ -215,7 +215,7 @@ def encoder_figures(analysis: EncoderAnalysis, stem, overlay: dict | None = None
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from nlrom.post.lumped_figures import order_spectrogram
+    from nlrom.post.spectrogram import order_spectrogram
 
     written = []
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)

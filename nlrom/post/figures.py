@@ -5,6 +5,16 @@ import os
 from pathlib import Path
 
 
+def pyplot():
+    """``matplotlib.pyplot`` on the Agg backend (files only, no display)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def save_figure(fig, path: Path | str, dpi: int = 110) -> Path:
     """Write ``fig`` to ``path`` atomically (a ``.partial.png`` renamed when written) and close it."""
     import matplotlib.pyplot as plt

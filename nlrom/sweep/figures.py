@@ -104,7 +104,7 @@ def _layout(rows: list[dict], parameters: list[str]) -> tuple[int, int, list[tup
 
 def spectrogram_grid(rows: list[dict], attrs: dict, sweep_folder: Path, folder: Path, name: str) -> list[Path]:
     """Grid of the points' mesh-harmonic spectrograms against speed (pages of 36 points)."""
-    from nlrom.sweep.runners import spectrogram
+    from nlrom.post.spectrogram import spectrogram
 
     plt = _pyplot()
     parameters = attrs["parameters"]

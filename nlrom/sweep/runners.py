@@ -13,8 +13,8 @@ process; the results are bit-identical.
   ``<result>.failed.json`` with its message and returns a failed record; it never raises, so
   the other points go on.
 
-The headline results and spectrograms that the catalogue and ``nlrom sweep-report`` read from
-the result files are here too.
+The headline results that the catalogue and ``nlrom sweep-report`` read from the result files
+are here too (their spectrograms: :func:`nlrom.post.spectrogram.spectrogram`).
 """
 from __future__ import annotations
 
@@ -28,13 +28,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import h5py
-import numpy as np
 
 from nlrom import __version__
 from nlrom.case import NlromInputError, load_case
+from nlrom.post.spectrogram import order_tracked_harmonics
 
 LUMPED_FORMAT_VERSION = 1
-SPECTRUM_HARMONICS = 10
 #: headline columns of the catalogue, per study, and the units of each
 HEADLINES = {
     "run": ("peak_mean_dte_um", "speed_at_peak_rpm", "peak_p2p_dte_um", "impacts", "contact_loss_steps",
@@ -168,28 +167,6 @@ def _run_nlrom(case, task: PointTask) -> None:
     simulate(case, rom, task.torque, output, resume=True, force=True, progress=False)  # the point is to be (re)run
 
 
-def order_tracked_harmonics(signal, mesh_phase, speed, harmonics: int = SPECTRUM_HARMONICS, windows: int = 60):
-    """Amplitudes of mesh harmonics 1..H of ``signal`` in windows of whole mesh cycles.
-
-    A_h = 2 |mean_window(x e^{-i h phi})| with phi(t) the mesh phase: exact for an integer number
-    of cycles per window (order tracking, no leakage while the speed rises). Returns the mean
-    ``speed`` of each window (W,) and the (W, H) amplitudes; the incomplete last window is dropped."""
-    mesh_phase = np.asarray(mesh_phase, dtype=float)
-    cycles = int(mesh_phase[-1] // (2 * math.pi)) if mesh_phase.size else 0
-    per_window = max(1, cycles // windows)
-    count = cycles // per_window
-    window = (mesh_phase // (2 * math.pi * per_window)).astype(np.int64)
-    keep = (window >= 0) & (window < count)
-    window, x, phi = window[keep], np.asarray(signal, dtype=float)[keep], mesh_phase[keep]
-    samples = np.maximum(np.bincount(window, minlength=count).astype(float), 1)
-    amplitude = np.zeros((count, harmonics))
-    for h in range(1, harmonics + 1):
-        z = x * np.exp(-1j * h * phi)
-        amplitude[:, h - 1] = 2 * np.hypot(np.bincount(window, z.real, minlength=count),
-                                           np.bincount(window, z.imag, minlength=count)) / samples
-    return np.bincount(window, np.asarray(speed, dtype=float)[keep], minlength=count) / samples, amplitude
-
-
 def write_lumped_result(path: Path, case, runup, wall_s: float) -> Path:
     """The run-up of a lumped point as HDF5: the summary's scalars as attributes, the envelope
     and an order-tracked spectrogram of d2 lambda/dt2; written as ``.partial`` and renamed."""
@@ -281,14 +258,3 @@ def headline(path, study: str) -> dict:
         out = {k: f.attrs[k].item() if hasattr(f.attrs[k], "item") else f.attrs[k] for k in HEADLINES[study]}
         out["wall_s"] = float(f.attrs["wall_s"])
     return out
-
-
-def spectrogram(path, study: str) -> tuple[np.ndarray, np.ndarray, str]:
-    """(speed_rpm (R,), mesh-harmonic amplitudes (R, H), unit) of a finished point."""
-    if study == "run":
-        from nlrom.post.dte import report
-
-        rep = report(path, harmonic_count=SPECTRUM_HARMONICS)
-        return rep.speed_rpm, rep.harmonics_um, "DTE [um]"
-    with h5py.File(path, "r") as f:
-        return f["spectrogram/speed_rpm"][()], f["spectrogram/harmonics_m_s2"][()], "d2 lambda/dt2 [m/s2]"

@@ -2,7 +2,7 @@
 PSD with super-harmonics and combination frequencies at a fixed post-resonance speed;
 force-displacement loops over one mesh cycle).
 
-The run is :func:`nlrom.post.rms_map.steady_run` (settled, then ``measure_periods`` whole mesh
+The run is :func:`nlrom.lumped.rms_map.steady_run` (settled, then ``measure_periods`` whole mesh
 periods on a grid with an integer number of steps per period), so for a periodic response
 the mesh harmonics n f_m fall exactly on FFT bins (rectangular window, no leakage):
 
@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from nlrom.post.rms_map import SteadyRun, slowest_decay_rate, steady_run
+from nlrom.lumped.rms_map import SteadyRun, slowest_decay_rate, steady_run
 
 RPM = 30.0 / math.pi
 

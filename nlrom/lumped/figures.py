@@ -1,21 +1,17 @@
-"""Matplotlib figures (Agg) of the lumped studies: run-up envelope and mesh stiffness."""
+"""Matplotlib figures (Agg) of the lumped studies: run-up envelope and order spectrogram, mesh
+stiffness, RMS map, bifurcation, Lyapunov sweep, amplitude cloud and spectrum."""
 from __future__ import annotations
 
 import numpy as np
 
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from nlrom.lumped.stiffness import mesh_stiffness_from_case
+from nlrom.post.figures import pyplot
+from nlrom.post.spectrogram import order_spectrogram
 
 
 def runup_figure(runup, path) -> None:
     """Dynamic DTE vs speed with its per-bin envelope, and the RMS DTE acceleration."""
-    plt = _pyplot()
+    plt = pyplot()
     result = runup.result
     speed = result.pinion_speed * 30 / np.pi
     peak = runup.peak()
@@ -44,9 +40,7 @@ def runup_figure(runup, path) -> None:
 
 def stiffness_figure(case, path) -> None:
     """k1 and k2 over one mesh cycle."""
-    from nlrom.lumped.stiffness import mesh_stiffness_from_case
-
-    plt = _pyplot()
+    plt = pyplot()
     drive, back = mesh_stiffness_from_case(case)
     fig, ax = plt.subplots(figsize=(7, 4))
     for label, stiffness in (("drive k1", drive), ("back k2", back)):
@@ -70,7 +64,7 @@ def _save(plt, fig, path) -> None:
 def rms_map_figure(summary: dict, path) -> None:
     """RMS of d2 lambda/dt2 vs speed per torque, with the primary and super-harmonic speeds
     of the mode with the largest mesh-energy share."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for torque, values in summary["rms"].items():
         ax.plot(summary["speeds_rpm"], values, marker=".", label=f"{torque} N m")
@@ -92,7 +86,7 @@ def rms_map_figure(summary: dict, path) -> None:
 
 def bifurcation_figure(summary: dict, path) -> None:
     """Poincare samples (once per mesh period) vs Omega_h."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for omega, samples in zip(summary["omega"], summary["samples"]):
         ax.plot(np.full(len(samples), omega), samples, ",k", ms=1)
@@ -103,7 +97,7 @@ def bifurcation_figure(summary: dict, path) -> None:
 
 
 def lyapunov_figure(summary: dict, path) -> None:
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(summary["omega"], summary["largest_exponent"], ".-")
     ax.axhline(0.0, color="0.5", lw=0.8)
@@ -114,7 +108,7 @@ def lyapunov_figure(summary: dict, path) -> None:
 
 def cloud_figure(summary: dict, path) -> None:
     """Amplitude over (Omega_h, stiffness fluctuation)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     omega, k = np.asarray(summary["omega"]), np.asarray(summary["stiffness_fluctuation"])
     mesh = ax.pcolormesh(omega, k, np.asarray(summary["amplitude"]), shading="nearest", cmap="viridis")
@@ -128,7 +122,7 @@ def cloud_figure(summary: dict, path) -> None:
 def spectrum_figure(summary: dict, path) -> None:
     """PSD of d2 lambda/dt2 with the mesh harmonics marked, and the mesh force vs DTE loop
     over one mesh cycle."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [2, 1]})
     f = np.asarray(summary["frequencies_Hz"])
     psd = np.asarray(summary["psd_m2_s4_per_Hz"])
@@ -146,42 +140,9 @@ def spectrum_figure(summary: dict, path) -> None:
     _save(plt, fig, path)
 
 
-def order_spectrogram(time, signal, pinion_speed, pinion_teeth, title):
-    """Figure: STFT magnitude of ``signal`` (uniform ``time``) against pinion speed (or time
-    when the speed does not rise) and order = f / (Omega_p / 2 pi); mesh orders k z_p dotted.
-    Shared by simulated run-ups and encoder measurements, so the two read alike."""
-    import math
-
-    from scipy.signal import spectrogram
-
-    plt = _pyplot()
-    rate = 1.0 / float(np.mean(np.diff(time)))
-    nperseg = int(min(len(time) // 8, max(256, 2 ** int(math.log2(rate / 50.0)))))
-    nperseg = max(nperseg, 16)
-    f, t, power = spectrogram(signal, fs=rate, nperseg=nperseg, noverlap=nperseg // 2, scaling="spectrum",
-                              mode="magnitude")
-    fig, ax = plt.subplots(figsize=(9, 4.5))
-    shaft = np.interp(t + time[0], time, pinion_speed) / (2 * math.pi)
-    orders = f[None, :] / np.maximum(shaft[:, None], 1e-9)
-    by_speed = len(shaft) > 1 and bool(np.all(np.diff(shaft) > 0))
-    axis = shaft * 60 if by_speed else t + time[0]
-    x = np.repeat(axis[:, None], len(f), axis=1)
-    mesh = ax.pcolormesh(x, orders, 20 * np.log10(power.T + 1e-30), shading="gouraud", cmap="viridis")
-    ax.set_ylim(0, 4 * pinion_teeth if pinion_teeth else float(np.nanmax(orders)))
-    if pinion_teeth:
-        for k in (1, 2, 3):
-            ax.axhline(k * pinion_teeth, color="w", lw=0.6, ls=":")
-    fig.colorbar(mesh, ax=ax, label="acceleration (dB re 1 m/s2)")
-    ax.set_xlabel("pinion speed (rpm)" if by_speed else "time (s)")
-    ax.set_ylabel("order (per pinion revolution)")
-    ax.set_title(title)
-    fig.tight_layout()
-    return fig
-
-
 def runup_spectrogram_figure(runup, path) -> None:
     """Order spectrogram of the simulated d2 lambda/dt2 of a run-up (seed 000's STFT)."""
-    plt = _pyplot()
+    plt = pyplot()
     result = runup.result
     _, acceleration = result.force_and_acceleration()
     fig = order_spectrogram(result.time, acceleration, result.pinion_speed, result.model.pinion_teeth,

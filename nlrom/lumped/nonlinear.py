@@ -6,7 +6,7 @@ A *periodic system* is anything with the small interface of :class:`ClearanceSys
 omega)`` and ``trace(state, t0, periods, omega)``, the last returning the observable at every
 step and the state at each period start. Each sweep point is an independent run that starts
 from ``initial_state()`` (seed 003 integrates from fixed initial conditions at every Omega_h),
-so the sweeps go to :func:`nlrom.post.sweeps.parallel_map`.
+so the sweeps go to :func:`nlrom.lumped.parallel.parallel_map`.
 
 * **Poincare section**: the observable (DTE) sampled once per excitation (mesh) period,
   t_k = t_0 + k T, after ``transient_periods``. A period-n motion gives n distinct points;
@@ -17,7 +17,7 @@ so the sweeps go to :func:`nlrom.post.sweeps.parallel_map`.
   step (seed 003's "maximum amplitude" of the torsional displacement; nlrom takes the
   oscillation amplitude so that the static deflection does not dominate the colour scale).
 * **Largest Lyapunov exponent** by Benettin's renormalisation
-  (:func:`nlrom.post.lyapunov.largest_lyapunov_exponent`), one interval per period.
+  (:func:`nlrom.lumped.lyapunov.largest_lyapunov_exponent`), one interval per period.
 """
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from nlrom.post.sweeps import DEFAULT_WORKERS, parallel_map
+from nlrom.lumped.parallel import DEFAULT_WORKERS, parallel_map
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,7 @@ class PairSystem:
     """The lumped pair of :mod:`nlrom.lumped.model` at constant speed, with whatever the case
     switches on (seed 003's friction and STE make it the 5-DOF model). Omega_h = f_mesh / f_ref,
     f_ref the natural frequency of the mode with the largest mesh strain-energy share
-    (:func:`nlrom.post.rms_map.mesh_mode_shares`); the pinion speed is 2 pi f_ref Omega_h / z_p.
+    (:func:`nlrom.lumped.rms_map.mesh_mode_shares`); the pinion speed is 2 pi f_ref Omega_h / z_p.
     Observable: lambda (m). Exponents in 1/s."""
 
     model: object
@@ -110,7 +110,7 @@ class PairSystem:
     def of(cls, model, steps_per_period: int = 64, omega_max: float = 2.5) -> "PairSystem":
         """Reference frequency from the model; steps per mesh period such that the highest
         natural frequency gets at least 16 steps at ``omega_max`` (and ``steps_per_period``)."""
-        from nlrom.post.rms_map import mesh_mode_shares, slowest_decay_rate
+        from nlrom.lumped.rms_map import mesh_mode_shares, slowest_decay_rate
 
         frequencies, shares = mesh_mode_shares(model)
         f_ref = float(frequencies[int(np.argmax(shares))])
@@ -142,7 +142,7 @@ class PairSystem:
         return self.model.static_state()
 
     def weights(self, omega: float) -> np.ndarray:
-        from nlrom.post.lyapunov import gear_pair_weights
+        from nlrom.lumped.lyapunov import gear_pair_weights
 
         return gear_pair_weights(self.model, self.speed(omega))
 
@@ -182,7 +182,7 @@ class SweepPoint:
 
 def sweep_point(point: SweepPoint) -> dict:
     """Poincare section, amplitude and (optionally) largest Lyapunov exponent at one Omega_h."""
-    from nlrom.post.lyapunov import largest_lyapunov_exponent
+    from nlrom.lumped.lyapunov import largest_lyapunov_exponent
 
     system, omega = point.system, point.omega
     period = system.period(omega)

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nlrom.post.sweeps import DEFAULT_WORKERS, parallel_map
+from nlrom.lumped.parallel import DEFAULT_WORKERS, parallel_map
 
 RPM = 30.0 / math.pi
 
