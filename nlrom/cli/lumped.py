@@ -135,7 +135,7 @@ def run_lumped(args) -> int:
 
 
 def _rms_map(args, case) -> dict:
-    from nlrom.post.rms_map import rms_map
+    from nlrom.lumped.rms_map import rms_map
 
     torques = args.torques_nm if args.torques_nm is not None else None if args.torque is None else (args.torque,)
     result = rms_map(case, args.speeds_rpm, torques, workers=args.workers)
@@ -144,7 +144,7 @@ def _rms_map(args, case) -> dict:
 
 def _spectrum(args, case) -> dict:
     from nlrom.lumped.model import helical_pair_model
-    from nlrom.post.spectrum import steady_spectrum
+    from nlrom.lumped.spectrum import steady_spectrum
 
     speed = args.speed_rpm * RPM if args.speed_rpm is not None else case.manoeuvre.speed_end
     if not speed > 0:
@@ -157,7 +157,7 @@ def _spectrum(args, case) -> dict:
 
 
 def _nonlinear_sweep(args, case) -> dict:
-    from nlrom.post import nonlinear
+    from nlrom.lumped import nonlinear
 
     omegas = args.omega if args.omega is not None else OMEGA_GRID(DEFAULT_OMEGA[args.study])
     if args.model == "torsional":
@@ -185,7 +185,7 @@ def _nonlinear_sweep(args, case) -> dict:
 
 
 def _system_parameters(system) -> dict:
-    from nlrom.post.nonlinear import ClearanceSystem
+    from nlrom.lumped.nonlinear import ClearanceSystem
 
     if isinstance(system, ClearanceSystem):
         return {"zeta": system.zeta, "mean_load_ratio": system.mean_force,
@@ -211,7 +211,7 @@ def _sweep_line(study, case, summary) -> str:
 
 
 def _write_figures(study, case, result, folder: Path) -> list[str]:
-    from nlrom.post import lumped_figures
+    from nlrom.lumped import figures as lumped_figures
 
     if study == "stiffness":
         jobs = [(f"{case.name}_{study}.png", lambda path: lumped_figures.stiffness_figure(case, path))]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from nlrom.case import NlromInputError, load_case
+from nlrom.case import NlromInputError, load_case, study_torques
 from nlrom.cli.bodies import with_rom_hub
 from nlrom.cli.common import CASE, JSON, MESH_DIR, PNG, TORQUE, bounded, print_json, progress_printer
 
@@ -117,9 +117,7 @@ def cmd_campbell(args) -> int:
     from nlrom.reduction.rom import reduced_model
 
     case = load_case(args.case)
-    torque = args.torque if args.torque is not None else (case.manoeuvre.torques or case.contact.torques or (None,))[0]
-    if torque is None or not torque > 0:
-        raise NlromInputError(f"--torque = {torque}: allowed: positive values (N m); the case gives none")
+    torque, = study_torques(case, args.torque, purpose="run")
     rom, _ = reduced_model(case, None, args.mesh_dir, progress_printer(args.json))
     diagram = run_campbell(case, rom, torque, args.harmonics)
     summary = diagram.summary()
