@@ -31,9 +31,20 @@ _PUBLIC = {
 __all__ = sorted(_PUBLIC) + ["lumped"]
 
 
+def lazy_exports(package: str, public: dict[str, str]):
+    """The module ``__getattr__`` (PEP 562) of a package whose public names (name -> module)
+    are imported on first use, so that importing one of its modules stays light."""
+    def __getattr__(name: str):
+        if name in public:
+            return getattr(importlib.import_module(public[name]), name)
+        raise AttributeError(f"module {package!r} has no attribute {name!r}")
+    return __getattr__
+
+
 def __getattr__(name: str):
     if name == "lumped":
         return importlib.import_module("nlrom.lumped")
-    if name in _PUBLIC:
-        return getattr(importlib.import_module(_PUBLIC[name]), name)
-    raise AttributeError(f"module 'nlrom' has no attribute {name!r}")
+    return _exports(name)
+
+
+_exports = lazy_exports("nlrom", _PUBLIC)

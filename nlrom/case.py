@@ -184,7 +184,7 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("steps_per_position", int, 1, 100000, default=None,
             doc="time steps per mesh position; default from resolved_frequency_Hz and steps_per_period"),
         Key("pinion_drive", str, choices=("torque", "speed"), default="torque",
-            doc="torque: both central rotations free, pinion driven by the torque (seed 004); speed: the pinion "
+            doc="torque: both central rotations free, pinion driven by the torque ([Bruzzone-NLROM]); speed: the pinion "
                 "hub follows the manoeuvre (a stiff speed-controlled motor)"),
         Key("samples_per_mesh_cycle", int, 8, 100000, default=64,
             doc="recorded samples per mesh cycle (at least this many; the spectrogram's orders need > 2 per harmonic)"),
@@ -221,13 +221,13 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("half_backlash_um", float, 0, 5000, default=None,
             doc="half backlash b along the tooth normal (default: j_bt cos(beta_b) / 2)"),
         Key("mean_load_ratio", float, 0, 100, lo_open=True, default=None,
-            doc="seed 003 f_m = F / (k_m b): gives the pinion torque when [manoeuvre] torques_Nm is empty"),
+            doc="[Friction-5DOF] f_m = F / (k_m b): gives the pinion torque when [manoeuvre] torques_Nm is empty"),
         Key("static_error_amplitude_ratio", float, 0, 100, default=0.0,
-            doc="seed 003 f_aT: amplitude of the static transmission error excitation over b"),
+            doc="[Friction-5DOF] f_aT: amplitude of the static transmission error excitation over b"),
         Key("tooth_friction", str, choices=("none", "buckingham"), default="none",
-            doc="seed 003 tooth friction: none, or Buckingham's mu(V) with pitch-point reversal"),
+            doc="[Friction-5DOF] tooth friction: none, or Buckingham's mu(V) with pitch-point reversal"),
         Key("excitation", str, choices=("stiffness", "impact", "combined"), default="stiffness",
-            doc="seed 001 excitation: time-varying stiffness only, mesh-in impact only (mean stiffness), or both"),
+            doc="[Du2020] excitation: time-varying stiffness only, mesh-in impact only (mean stiffness), or both"),
     ),
 }
 
@@ -390,7 +390,7 @@ def study_torques(case: Case, given=None, *, purpose: str) -> tuple[float, ...]:
     ``given`` (a torque or a list of torques, e.g. ``--torque``) wins; otherwise the case gives them:
 
     * ``purpose='table'``: the torques a stiffness table spans (the LTCA, the ROM's contact
-      table, seed 001's load fit): ``[contact] torques_Nm``, else ``[manoeuvre] torques_Nm``,
+      table, [Du2020]'s load fit): ``[contact] torques_Nm``, else ``[manoeuvre] torques_Nm``,
       else the two ends of ``[manoeuvre] torque_table_Nm`` (the range the run's table passes through);
     * ``purpose='run'``: the one torque a run uses (the lumped models and their FE LTCA
       stiffness, the Campbell diagram): the first of ``[manoeuvre] torques_Nm``, else the first of

@@ -30,7 +30,7 @@ def test_nlrom_speed_up_example(tmp_path):
 
 
 def test_lumped_run_up_example():
-    """Seed 000's run-up: the mesh mode lies above 10000 rpm, so the peak is its second-order
+    """[Backside-6DOF]'s run-up: the mesh mode lies above 10000 rpm, so the peak is its second-order
     super-harmonic resonance at half its speed (3 %)."""
     out = _example("lumped_run_up").main()
     mesh_mode_rpm = max(out["model"].natural_frequencies()) * 60 / out["model"].pinion_teeth

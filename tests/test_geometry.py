@@ -201,7 +201,7 @@ def test_tip_corner_separation_and_load_point_match_the_rigid_tooth_outlines(cas
 
 @pytest.mark.parametrize("deflection_um", [1.0, 5.0, 20.0])
 def test_corner_separation_agrees_with_the_mesh_in_impact_first_contact(hcr_pair, deflection_um):
-    """Second method: the lumped model's mesh-in impact (seed 001, nlrom.lumped.impact) finds the
+    """Second method: the lumped model's mesh-in impact ([Du2020], nlrom.lumped.impact) finds the
     first off-line contact theta_D of a gear lagging by delta / r_bg by a root search on the
     pinion flank invariant; a lag delta puts the corner where the rigid pair would have it at
     roll xi - delta, so the tip-corner separation there equals delta: g(xi_A + r_bp theta_D -

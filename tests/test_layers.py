@@ -43,3 +43,16 @@ def test_every_package_and_top_module_has_a_rank():
     packages = {p.name for p in ROOT.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
     modules = {p.stem for p in ROOT.glob("*.py") if f"nlrom.{p.stem}" not in BASE and p.stem != "__init__"}
     assert packages | modules == set(RANK)
+
+
+def test_every_package_exports_its_public_names():
+    """Each package's ``__init__`` lists its public names in ``__all__``; each resolves, and
+    none is shadowed by a module of the same name."""
+    import importlib
+
+    for package in sorted(p.name for p in ROOT.iterdir() if p.is_dir() and (p / "__init__.py").exists()):
+        module = importlib.import_module(f"nlrom.{package}")
+        assert module.__all__, package
+        modules = {p.stem for p in (ROOT / package).glob("*.py")}
+        for name in module.__all__:
+            assert getattr(module, name) is not None and name not in modules, (package, name)

@@ -1,4 +1,4 @@
-"""Seed 000 backlash study (b = 4, 8, 10, 12 um) and Model A (distinct k2) vs Model B (k2 = k1)."""
+"""[Backside-6DOF] backlash study (b = 4, 8, 10, 12 um) and Model A (distinct k2) vs Model B (k2 = k1)."""
 
 import math
 
@@ -35,7 +35,7 @@ def study():
 
 
 def test_seed_000_backlash_study(study):
-    """Masses scaled (one factor, 3.07) so that the mesh mode sits at the seed's 7500 rpm;
+    """Masses scaled (one factor, 3.07) so that the mesh mode sits at the paper's 7500 rpm;
     808.5 N m, ISO 6336 + GVSB k1, zeta_m 0.03, 0 -> 10000 rpm at 500 rad/s^2.
 
     Measured (peak rpm, -3 dB band, peak half p-p dynamic DTE um), Model B / Model A:
@@ -45,7 +45,7 @@ def test_seed_000_backlash_study(study):
     What holds (asserted): contact is lost at every b; the resonance is a softening one, its
     peak below the linear 7500 rpm and moving down with backlash (4 -> 12 um); back-side
     impacts fall as b grows; Model A gives the larger peak where the back flank is hit often
-    (b = 4 and 8 um: +15 % and +17 %), as seed 000 argues, and the two models agree once
+    (b = 4 and 8 um: +15 % and +17 %), as [Backside-6DOF] argues, and the two models agree once
     back contact is rare (b >= 10 um). The -3 dB band does not widen monotonically with b
     (550, 200, 250, 350 rpm for Model B); the contact-loss band is the test below."""
     out = study
@@ -83,7 +83,7 @@ def _linear_separation(study, direction):
 
 
 def test_contact_loss_band_widens_with_backlash_on_the_run_down_only(study):
-    """Seed 000's resonance region read as the speed range of the nonlinear (contact-loss)
+    """[Backside-6DOF]'s resonance region read as the speed range of the nonlinear (contact-loss)
     regime. Physics: lambda -> lambda - b maps the drive-side equations onto themselves, so
     every backlash follows the same trajectory until the teeth first separate; separation
     starts where the linear response reaches the static deflection (the same speeds for all b)
@@ -95,10 +95,10 @@ def test_contact_loss_band_widens_with_backlash_on_the_run_down_only(study):
     Run-up contact-loss band, b = 4/8/10/12 um, Models A and B: 6717.9-8141.3 every time.
     Run-down: 6412.4, 6031.8, 5864.5 (B 5862.4), 5710.9 to 8138.0, widths 1726, 2106, 2274,
     2427 rpm, i.e. 0.855, 0.804, 0.782, 0.761 to 1.085 omega_0 (seed: 0.91-1.10, 0.79-1.28,
-    0.75-1.38 for 8/10/12 um: the lower edges move as the seed's, the upper edge stays at the
+    0.75-1.38 for 8/10/12 um: the lower edges move as the paper's, the upper edge stays at the
     linear threshold); the run-down peak falls 7125 (A) / 7025 (B), 6625/6575, 6425/6375,
     6175/6175. Model A and B share the band edges (the back flank neither starts nor ends the
-    regime), against the seed's broader Model A."""
+    regime), against the paper's broader Model A."""
     up_lo, up_hi, law = _linear_separation(study, "up")
     down_lo, down_hi, _ = _linear_separation(study, "down")
     # tolerance: three mesh periods of sweep at the band's top speed

@@ -1,4 +1,4 @@
-"""``nlrom lumped``: JSON contract and physics of the seed 000 run-up; bad input exits 2."""
+"""``nlrom lumped``: JSON contract and physics of the [Backside-6DOF] run-up; bad input exits 2."""
 import json
 
 import pytest
@@ -13,7 +13,7 @@ def _run_json(capsys, *argv):
 
 
 def test_runup_json_and_superharmonic_peak(capsys, tmp_path):
-    """Seed 000 run-up 0 -> 10000 rpm at 500 rad/s^2: the mesh mode (4161 Hz with the
+    """[Backside-6DOF] run-up 0 -> 10000 rpm at 500 rad/s^2: the mesh mode (4161 Hz with the
     geometry's masses) lies above 10000 rpm, so the largest response is its second-order
     super-harmonic resonance at half its speed, 13140 / 2 = 6570 rpm."""
     out = _run_json(capsys, str(CASES / "helical_backside.toml"), "--study", "runup", "--png", str(tmp_path))
@@ -49,10 +49,10 @@ def test_stiffness_json(capsys):
 
 
 def test_backlash_study_json(capsys):
-    """Seed 000's backlash study from the CLI, one b (8 um): the masses scaled so that the mesh
-    mode sits at the seed's 7500 rpm; contact is lost; the softening resonance peaks below it;
+    """[Backside-6DOF]'s backlash study from the CLI, one b (8 um): the masses scaled so that the mesh
+    mode sits at the paper's 7500 rpm; contact is lost; the softening resonance peaks below it;
     Model A (a distinct back-side stiffness) gives the larger peak where the back flank is hit
-    often, as seed 000 argues (the whole study: tests/test_lumped_backlash.py)."""
+    often, as [Backside-6DOF] argues (the whole study: tests/test_lumped_backlash.py)."""
     out = _run_json(capsys, str(CASES / "helical_backside.toml"), "--study", "backlash", "--half-backlash-um", "8")
     assert out["half_backlash_um"] == [8.0] and out["mesh_mode_rpm"] == pytest.approx(7500, rel=1e-9)
     a, b = out["models"]["A"][0], out["models"]["B"][0]

@@ -1,9 +1,9 @@
-"""Mesh-in impact (seed 001): engagement geometry against an independent Cartesian
+"""Mesh-in impact ([Du2020]): engagement geometry against an independent Cartesian
 construction, the pulse's mesh harmonics against the frequency response of the linearised
 6-DOF system, and the excitation switch.
 
 Measured (ev_helical, 100 N m): first contact 1.355 deg of pinion rotation before the rigid
-engagement point, impact 1.372 deg = 8.38 % of the mesh period (seed 001: 3 to 8.4 %), v_s /
+engagement point, impact 1.372 deg = 8.38 % of the mesh period ([Du2020]: 3 to 8.4 %), v_s /
 omega_p = 0.593 mm; the explicit-curve construction agrees to 1e-9 relative. Impact-only run
 at 7000 rpm (no contact loss): DTE harmonics 1..20 of the mesh frequency within 0.46 % (complex
 error) of H(n omega_m) F_n.
@@ -83,7 +83,7 @@ def test_engagement_geometry_matches_cartesian_construction():
 
 
 def test_impact_duration_grows_with_load_at_a_diminishing_rate():
-    """Seed 001: Delta t rises with the load, the rise slowing down (Delta tau ~ sqrt(delta))."""
+    """[Du2020]: Delta t rises with the load, the rise slowing down (Delta tau ~ sqrt(delta))."""
     case = load_case(CASES / "ev_helical.toml")
     fractions = [mesh_in_impact(helical_pair_model(case, torque=t), case).duration_fraction
                  for t in (40.0, 80.0, 120.0, 160.0)]
@@ -109,7 +109,7 @@ def test_impact_only_harmonics_match_linear_frequency_response():
     coefficient c_n = 1/(i w) + (1 - exp(-i w Dtau)) / (Dtau w^2), w = 2 pi n, and H the
     frequency response of lambda = a.q to the transverse tooth force f = [-1, 0, -R_p, 1, 0,
     R_g] from (K - w^2 M + i w C). Stiffness only gives (almost) nothing above 3 f_m in
-    comparison (seed 001 Fig. 8): acceleration energy in 10..20 f_m vs 1..3 f_m."""
+    comparison ([Du2020] Fig. 8): acceleration energy in 10..20 f_m vs 1..3 f_m."""
     case = load_case(CASES / "ev_helical.toml")
     base = helical_pair_model(case, torque=100.0)
     model = with_excitation(base, case, "impact")

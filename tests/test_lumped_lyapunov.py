@@ -1,6 +1,6 @@
 """Largest Lyapunov exponent (Benettin) on Lorenz, a periodic gear regime and a chaotic one.
 
-Measured: Lorenz 0.899 (T = 1000, dt = 0.005; Sprott 0.9056); seed 000 pair at 5000 rpm
+Measured: Lorenz 0.899 (T = 1000, dt = 0.005; Sprott 0.9056); [Backside-6DOF] pair at 5000 rpm
 -27.9 1/s against the least-damped linearised eigenvalue -28.14 1/s; clearance oscillator in
 permanent contact -0.0500 (= -zeta exactly, the motion is linear); chaotic clearance regime
 (zeta 0.05, F_m 0.1, F_a 0.4, Omega 0.9) +0.096 (+0.097 at half the step), 298 distinct
@@ -44,7 +44,7 @@ def test_lorenz_exponent():
 
 
 def test_periodic_gear_regime_is_negative_and_matches_least_damped_mode():
-    """Seed 000 pair at 5000 rpm stays in contact: a linear time-periodic system whose largest
+    """[Backside-6DOF] pair at 5000 rpm stays in contact: a linear time-periodic system whose largest
     exponent is close to the largest real part of the linearised damped eigenvalues."""
     model = helical_pair_model(load_case(CASES / "helical_backside.toml"))
     mass, stiffness, damping = model.matrices_6dof()

@@ -62,7 +62,7 @@ def test_linear_limit_free_vibration_matches_6dof_eigenvalues(backside_model):
 
 
 def test_kernel_matches_solve_ivp_with_contact_loss(backside_model):
-    """Seed 000 pair at 12000 rpm rising at 500 rad/s^2, near the softened mesh resonance:
+    """[Backside-6DOF] pair at 12000 rpm rising at 500 rad/s^2, near the softened mesh resonance:
     repeated contact loss and back-side impacts. The kernel (RK4, dt = 1 us, edge location)
     against the full 6-DOF by DOP853 at rtol 1e-9 with events at lambda = +-b."""
     from nlrom.lumped.reference import solve_ivp_reference

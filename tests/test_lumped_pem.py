@@ -1,4 +1,4 @@
-"""Potential energy method mesh stiffness (nlrom.stiffness.pem): derivation, spur limit, seed 002 trends."""
+"""Potential energy method mesh stiffness (nlrom.stiffness.pem): derivation, spur limit, [Brake-PEM] trends."""
 import dataclasses
 import math
 
@@ -71,7 +71,7 @@ def test_pem_spur_limit_against_published_formulation_and_iso(brake):
     instead, which adds the compliance of the fillet between root and base circle (z = 18:
     root 16.32 mm < base 17.59 mm). Measured: mean 4.642e8 vs 4.915e8 N/m (-5.6 %),
     single-pair 3.091e8 vs 3.143e8 N/m (-1.7 %), double-pair peak -6.2 %; bound 10 %, the
-    agreement seed 002 claims against its literature. Single-pair stiffness per face width
+    agreement [Brake-PEM] claims against its literature. Single-pair stiffness per face width
     12.36 N/(mm um) vs ISO 6336-1 c' = 12.66 (-2.4 %, ISO's c' includes C_M = 0.8 on the
     theoretical 1/q' = 16.2); ISO c_gamma_alpha b = 4.668e8 vs PEM mean (-0.6 %)."""
     spur = _variant(brake, helix_deg=0.0)
@@ -95,7 +95,7 @@ def test_pem_spur_limit_against_published_formulation_and_iso(brake):
 
 def test_pem_contact_length_is_exact(brake):
     """The slices' contact length averages b eps_alpha / cos(beta_b) over a mesh cycle (total
-    length of the contact lines in the plane of action), the quantity seed 002's L(t) writes."""
+    length of the contact lines in the plane of action), the quantity [Brake-PEM]'s L(t) writes."""
     pair = pair_geometry(brake)
     result = pem.pem_mesh_stiffness(brake, pair, positions=256, slices=200)
     expected = pair.face_width * pair.transverse_contact_ratio / math.cos(pair.pinion.base_helix_angle)
@@ -103,14 +103,14 @@ def test_pem_contact_length_is_exact(brake):
 
 
 def test_pem_trends_of_seed_002(brake):
-    """Seed 002's parameter studies (its absolute values are not trusted): the transverse mean
-    stiffness (ISO's and seed 002's direction) falls with the helix angle 11 -> 20 deg
+    """[Brake-PEM]'s parameter studies (its absolute values are not trusted): the transverse mean
+    stiffness (ISO's and [Brake-PEM]'s direction) falls with the helix angle 11 -> 20 deg
     (measured 4.605, 4.579, 4.543, 4.495 e8 N/m at 40 slices; the normal-direction k_n = k_t / cos^2(beta_b)
     used by the 6-DOF model rises, 4.76 -> 5.01 e8), rises almost linearly with face width
     16 -> 28 mm, and rises with tooth number (z_p = z_g = 16, 22, 28, 34, bores scaled with
     the blank so that h_f = r_f / r_int stays put: measured 4.03, 4.42, 4.64, 4.78 e8 N/m).
     With the bores held (12 and 30 mm) Sainsot's body, clamped at the bore, grows with the
-    blank and its compliance wins: 4.56, 4.59, 4.31, 3.91 e8 N/m, so the seed's trend is a
+    blank and its compliance wins: 4.56, 4.59, 4.31, 3.91 e8 N/m, so the paper's trend is a
     tooth-number effect at constant blank proportions, not at a constant bore."""
     def mean(case, direction="transverse"):
         r = pem.pem_mesh_stiffness(case, positions=64, slices=40)

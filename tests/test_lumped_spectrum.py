@@ -1,4 +1,4 @@
-"""Steady spectrum and mesh-force hysteresis (seed 000's PSD and one-cycle loops).
+"""Steady spectrum and mesh-force hysteresis ([Backside-6DOF]'s PSD and one-cycle loops).
 
 Independent values: Parseval (PSD integral = mean square of the acceleration); a period-1
 response has lines only at the mesh harmonics; for constant stiffness the loop area
@@ -46,7 +46,7 @@ def test_hysteresis_loop_area_is_the_mesh_damping_dissipation():
 
 
 def test_period_one_spectrum_has_only_mesh_harmonics_and_obeys_parseval():
-    """Seed 000 pair at 10000 rpm (post-resonance of the super-harmonic, teeth in contact)."""
+    """[Backside-6DOF] pair at 10000 rpm (post-resonance of the super-harmonic, teeth in contact)."""
     model = helical_pair_model(load_case(CASES / "helical_backside.toml"))
     summary, result = steady_spectrum(model, 10000 * math.pi / 30)
     assert summary["gap_edge_crossings"] == 0

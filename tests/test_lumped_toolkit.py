@@ -19,7 +19,7 @@ from nlrom.lumped.rms_map import mesh_mode_shares, rms_map
 
 
 def test_rms_map_peak_at_primary_resonance_of_the_mesh_coupled_mode():
-    """ev_helical (seed 001 pair, k = 1e9 + 0.2e9 cos phi): the mode with the largest
+    """ev_helical ([Du2020] pair, k = 1e9 + 0.2e9 cos phi): the mode with the largest
     mesh-energy share among those whose primary resonance lies in 1500..20000 rpm is mode 3,
     4409 Hz (share 0.13), i.e. 60 f / z_p = 12026 rpm. On a 0.5 % grid around it the RMS
     peak sits there. Measured: -0.75 % (-0.5 % with a 2 % fluctuation: the off-resonant
@@ -39,7 +39,7 @@ def test_rms_map_peak_at_primary_resonance_of_the_mesh_coupled_mode():
 
 
 def test_rms_map_superharmonic_peak_and_parallel_equals_serial():
-    """helical_backside (seed 000): the mesh mode (4161 Hz, share 0.99) resonates at
+    """helical_backside ([Backside-6DOF]): the mesh mode (4161 Hz, share 0.99) resonates at
     13140 rpm, above the grid; the second super-harmonic at 6570 rpm dominates 6180..6960 rpm
     (1 % grid). Measured: peak on the grid point at 6570 rpm (0.0 %). The same map computed
     by 2 processes and serially is bit-identical."""
@@ -72,10 +72,10 @@ def test_bifurcation_periodic_and_chaotic_and_lyapunov_sign_agree():
     assert lb > 0.03
 
 
-def test_seed003_sweep_lyapunov_sign_follows_the_bifurcation_diagram():
-    """Seed 003 torsional equation (k_k 0.2, f_m 0.05, f_aT 0.1, zeta 0.05) over Omega_h 1..2.25:
+def test_friction_5dof_sweep_lyapunov_sign_follows_the_bifurcation_diagram():
+    """[Friction-5DOF] torsional equation (k_k 0.2, f_m 0.05, f_aT 0.1, zeta 0.05) over Omega_h 1..2.25:
     wherever the section is period-1 or period-2 the exponent is negative, wherever every
-    sample is distinct it is positive; both kinds occur (chaos near 1.4, as the seed reports
+    sample is distinct it is positive; both kinds occur (chaos near 1.4, as the paper reports
     near 1.415). The parallel sweep equals the serial one."""
     system = ClearanceSystem(zeta=0.05, mean_force=0.05, force_amplitude=0.0, stiffness_modulation=0.2,
                              error_amplitude=0.1)

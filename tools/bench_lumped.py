@@ -1,6 +1,6 @@
 """Speed of the numba lumped integrator against scipy solve_ivp on the same run.
 
-Run: ``python tools/bench_lumped.py [--repeats N]``. The run is the seed 000 pair at
+Run: ``python tools/bench_lumped.py [--repeats N]``. The run is the [Backside-6DOF] pair at
 12000 rpm rising at 500 rad/s^2 for 5 ms (contact loss and back-side impacts, ~60 gap-edge
 crossings): the kernel with RK4 at dt = 1 us and edge location, against the full 6-DOF by
 DOP853 at rtol 1e-9 with events at the gap edges and max_step 1 us (the step that catches
@@ -60,7 +60,7 @@ def main() -> None:
     free_error = np.max(np.abs(result.dte - free)) / np.max(np.abs(free))
     print(f"machine: {platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores, "
           f"{platform.system()} {platform.release()}, python {platform.python_version()}")
-    print(f"run: seed 000 pair, 12000 rpm + 500 rad/s2, {duration * 1e3:g} ms, {result.events} gap-edge crossings "
+    print(f"run: [Backside-6DOF] pair, 12000 rpm + 500 rad/s2, {duration * 1e3:g} ms, {result.events} gap-edge crossings "
           f"(solve_ivp: {len(events)})")
     print(f"numba RK4 dt = {dt * 1e6:g} us     median {kernel_time * 1e3:9.2f} ms")
     print(f"solve_ivp DOP853 rtol 1e-9  median {reference_time * 1e3:9.2f} ms")

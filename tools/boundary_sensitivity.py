@@ -1,5 +1,5 @@
-"""Sensitivity of the hcr_spur coupled modes to what seed 004 does not give: bearing stiffness,
-the gear's bore and hub, the rims (docs/validation.md, "Seed 004").
+"""Sensitivity of the hcr_spur coupled modes to what [Bruzzone-NLROM] does not give: bearing stiffness,
+the gear's bore and hub, the rims (docs/validation.md, "[Bruzzone-NLROM]").
 
     python tools/boundary_sensitivity.py [--positions 8] [--png DIR] [--mesh-dir DIR]
 
@@ -30,7 +30,7 @@ BEARINGS_N_PER_M = (1e7, 3e7, 1e8, 3e8, 1e9, 3e9, 1e10)
 
 
 def variants(case):
-    """(label, case) of every variant; the seed's model (hubs held) first."""
+    """(label, case) of every variant; the paper's model (hubs held) first."""
     out = [("seed model: hubs held (bores tied to fixed centres)", case)]
     for k in BEARINGS_N_PER_M:
         lumped = dataclasses.replace(case.lumped, pinion_radial_bearing_stiffness=k, gear_radial_bearing_stiffness=k)
@@ -85,7 +85,7 @@ def main() -> None:
             ax.plot(k, modes[:, j], "-", color="0.6", lw=0.8)
             ax.scatter(k, modes[:, j], s=12 + 200 * np.abs(share[:, j]), color="tab:blue", zorder=3)
         ax.set_xscale("log")
-        ax.set_xlabel("radial bearing stiffness of both hubs [N/m] (not given by seed 004)")
+        ax.set_xlabel("radial bearing stiffness of both hubs [N/m] (not given by [Bruzzone-NLROM])")
         ax.set_ylabel("coupled mode [Hz]")
         ax.set_title("hcr_spur, torque-driven pinion, 15 N m: coupled modes vs bearing stiffness\n"
                      "(marker size: share of the static DTE)")

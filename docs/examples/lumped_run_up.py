@@ -1,4 +1,4 @@
-"""A lumped 6-DOF helical pair from Python: seed 000's run-up 0 -> 10000 rpm of
+"""A lumped 6-DOF helical pair from Python: [Backside-6DOF]'s run-up 0 -> 10000 rpm of
 cases/helical_backside.toml, its envelope and the natural frequencies it passes.
 
     python docs/examples/lumped_run_up.py      # a few seconds

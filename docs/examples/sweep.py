@@ -1,4 +1,4 @@
-"""A sweep on Dask from Python: seed 000's run-up of cases/helical_backside.toml at two pinion
+"""A sweep on Dask from Python: [Backside-6DOF]'s run-up of cases/helical_backside.toml at two pinion
 torques, as the `lumped-runup` study of `nlrom sweep` (docs/sweeps.md), and its catalogue.
 
     python docs/examples/sweep.py [OUTPUT_DIR]      # under a minute (a LocalCluster of 2 workers)

@@ -1,4 +1,4 @@
-"""``nlrom encoder FILE.csv``: measured DTE from two encoder records (seed 000 test procedure).
+"""``nlrom encoder FILE.csv``: measured DTE from two encoder records ([Backside-6DOF] test procedure).
 
 Base radii and the pinion tooth count come from ``--case`` or from
 ``--pinion-base-radius-mm``, ``--gear-base-radius-mm``, ``--pinion-teeth``.

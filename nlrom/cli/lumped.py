@@ -32,7 +32,7 @@ def register(verbs) -> None:
                    help="pinion torque (default: the case's first [manoeuvre] torque)")
     p.add_argument("--half-backlash-um", type=bounded(float, 0.0, unit="um"), default=None, metavar="UM",
                    help="half backlash b along the tooth normal (default: from the case; backlash study: "
-                        "the one b to run instead of seed 000's 4, 8, 10, 12)")
+                        "the one b to run instead of [Backside-6DOF]'s 4, 8, 10, 12)")
     p.add_argument("--run-down", action="store_true",
                    help="runup: play the manoeuvre backwards (end speed down to start speed at -alpha)")
     p.add_argument("--steps-per-period", type=bounded(int, 8, 10000), default=50,
@@ -52,9 +52,9 @@ def register(verbs) -> None:
     p.add_argument("--fluctuation", type=grid(0.0, inclusive=True, below=1.0), default=DEFAULT_FLUCTUATION,
                    metavar="LO:HI:N", help=f"cloud stiffness fluctuation grid k_k (default {DEFAULT_FLUCTUATION})")
     p.add_argument("--model", choices=("torsional", "6dof"), default="torsional",
-                   help="bifurcation/lyapunov/cloud model: seed 003's non-dimensional torsional equation "
+                   help="bifurcation/lyapunov/cloud model: [Friction-5DOF]'s non-dimensional torsional equation "
                         "(default) or the lumped pair at constant speed (with the case's tooth friction and "
-                        "STE: seed 003's 5-DOF model)")
+                        "STE: [Friction-5DOF]'s 5-DOF model)")
     p.add_argument("--transient-periods", type=bounded(int, 1, 100000), default=None,
                    help="periods discarded per sweep point")
     p.add_argument("--sample-periods", type=bounded(int, 1, 100000), default=None,

@@ -262,7 +262,7 @@ def ltca(setup: ContactSetup, torques, positions=32, flank: str = "drive") -> Fl
 
 def harmonics(curve: np.ndarray, count: int = 20) -> tuple[np.ndarray, np.ndarray]:
     """Amplitudes A_h and sine phases phi_h of a curve sampled at N equal steps of one mesh
-    cycle, curve(tau) = mean + sum_h A_h sin(2 pi h tau + phi_h) (the form of seed 000's k1, k2);
+    cycle, curve(tau) = mean + sum_h A_h sin(2 pi h tau + phi_h) (the form of [Backside-6DOF]'s k1, k2);
     harmonics up to min(count, N // 2). The series of :mod:`nlrom.stiffness.series`, in its
     sine form."""
     return from_samples(curve, count).sine_form()

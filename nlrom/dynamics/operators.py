@@ -3,7 +3,7 @@ torque-dependent springs, dashpots and STE by :func:`at_torque`).
 
 Boundary conditions (docs/dynamics.md), ``pinion_drive``:
 
-* ``"torque"`` (seed 004, the default): both central rotations are DoFs; the pinion carries the
+* ``"torque"`` ([Bruzzone-NLROM], the default): both central rotations are DoFs; the pinion carries the
   drive torque T_p, the gear the resisting torque T_g = T_p r_bg / r_bp. The coordinates are
   deviations from the manoeuvre's rigid kinematic motion, held M-orthogonal to the pair's rigid
   mode r (pinion turned by 1, gear by -r_bp / r_bg, every contact unstrained): q = Q xi with
@@ -166,7 +166,7 @@ def stepper_operators(rom: CoupledROM, torque: float, rayleigh: tuple[float, flo
     boundary conditions of ``pinion_drive`` (module docstring).
 
     ``rayleigh`` = (a, b): body damping C = a M + b K; ``mesh_damping_ratio`` zeta_m: a mesh
-    dashpot on the DTE rate (as in the lumped models, seeds 000/001) sized at each position so
+    dashpot on the DTE rate (as in the lumped models, [Backside-6DOF] and [Du2020]) sized at each position so
     that zeta_m is the damping ratio of the mesh mode (:func:`_mesh_mode`, the run's boundary conditions):
     c_m = 2 zeta_m omega / (dte . x)^2, x mass-normalised; each pair carries the share
     c_s = c_m k_s / sum_flank k of it while closed. (Dashpots on the contact nodes' own

@@ -1,7 +1,7 @@
 """Exact rigid link of the bore nodes to a central virtual node (master-slave elimination).
 
 Every bore node i follows the central node with small-rotation kinematics
-u_i = u_c + theta x (x_i - x_c) (seed 004; Cook et al., Concepts and Applications of FEA,
+u_i = u_c + theta x (x_i - x_c) ([Bruzzone-NLROM]; Cook et al., Concepts and Applications of FEA,
 sec. 9.4 on constraint elimination). The full mesh DoFs are u = T q, with
 q = [free (non-bore) node DoFs in node order, interleaved..., central DoFs], central DoFs
 2D (u, v, theta_z), 3D (u, v, w, theta_x, theta_y, theta_z). The reduced matrices are
@@ -153,7 +153,7 @@ def reduce_to_central_node(nodes, stiffness, mass, bore_nodes, centre,
     stiffness, mass : sparse (n_nodes dim, n_nodes dim), DoF node * dim + component.
     bore_nodes : node indices tied to the central node.
     centre : (dim,) central node position (on the gear axis z).
-    boundary_condition : 'fixed', 'free-rotation' (default; only theta_z free, seed 004) or
+    boundary_condition : 'fixed', 'free-rotation' (default; only theta_z free, [Bruzzone-NLROM]) or
         'bearing' (see ``kept_central_dofs``).
     bearing_stiffness, tilt_stiffness : springs for 'bearing'.
     """

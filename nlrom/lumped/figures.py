@@ -141,7 +141,7 @@ def spectrum_figure(summary: dict, path) -> None:
 
 
 def runup_spectrogram_figure(runup, path) -> None:
-    """Order spectrogram of the simulated d2 lambda/dt2 of a run-up (seed 000's STFT)."""
+    """Order spectrogram of the simulated d2 lambda/dt2 of a run-up ([Backside-6DOF]'s STFT)."""
     plt = pyplot()
     result = runup.result
     _, acceleration = result.force_and_acceleration()

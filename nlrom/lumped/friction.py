@@ -1,12 +1,12 @@
-"""Tooth friction and static-transmission-error excitation: seed 003's 5-DOF helical model.
+"""Tooth friction and static-transmission-error excitation: [Friction-5DOF]'s 5-DOF helical model.
 
 The lumped pair of :mod:`nlrom.lumped.model` carries five coordinates once the rigid-body
 rotation is removed: y_p, y_g (transverse, along the line of action), z_p, z_g (axial) and
-the relative torsion x = R_bp theta_p - R_bg theta_g. Seed 003 adds tooth friction and an STE
+the relative torsion x = R_bp theta_p - R_bg theta_g. [Friction-5DOF] adds tooth friction and an STE
 excitation to exactly this set; its printed equations are garbled (letters lost, signs and
 arms inconsistent), so they are re-derived here.
 
-Friction (transverse construction, as seed 003):
+Friction (transverse construction, as [Friction-5DOF]):
 
 * Sliding. For parallel axes the relative velocity of the flanks lies in the transverse plane
   and has no component along the tooth normal, so it is perpendicular to the plane of action:
@@ -17,21 +17,21 @@ Friction (transverse construction, as seed 003):
   are micro-radians per second against them.
 * Friction arms. A force F_f perpendicular to the plane of action at C has the moment arm s_p
   about the pinion axis (O_p T1 is perpendicular to the line of action) and s_g about the gear
-  axis (seed 003's s_p(t), s_g(t); its s_g carries a sign slip: s_g = L - s_p is used).
+  axis ([Friction-5DOF]'s s_p(t), s_g(t); its s_g carries a sign slip: s_g = L - s_p is used).
 * Pairs. The mesh cycle tau = frac(phi / 2 pi) starts when a pair enters at s_A (the start of
   active contact). Pair j sits at s_p,j = s_A + p_bt (tau + j) and is in contact while
   tau + j < eps_alpha: two pairs (double contact) for tau < eps_alpha - 1, one afterwards
-  (seed 003's alternating single and double contact; the transverse contact ratio, as in the
+  ([Friction-5DOF]'s alternating single and double contact; the transverse contact ratio, as in the
   seed). The normal force is shared equally between the pairs in contact.
-* Coefficient: Buckingham mu(V) = 0.05 exp(-3.175 |V|) + 0.01 sqrt(|V|), V in m/s (seed 003).
+* Coefficient: Buckingham mu(V) = 0.05 exp(-3.175 |V|) + 0.01 sqrt(|V|), V in m/s ([Friction-5DOF]).
   Note mu(0) = 0.05: the friction force does not vanish at the pitch point, it jumps from
-  -mu N to +mu N (the seed's "mu = 0 at the pitch point" is not what its formula gives).
+  -mu N to +mu N (the paper's "mu = 0 at the pitch point" is not what its formula gives).
 * Equation of x. The moments -mu N eta s_p on the pinion and +mu N eta s_g on the gear (in
   each body's sense of rotation; the friction opposes the pinion flank's sliding) give, with
   x'' = R_bp theta_p'' - R_bg theta_g'' and 1/m_e = R_bp^2/I_p + R_bg^2/I_g,
 
       m_e x'' = F_load - F cos(beta_b) - F sum_j (1/n) mu_j eta_j (g_p s_p,j + g_g s_g,j),
-      g_p = m_e R_bp / I_p,  g_g = m_e R_bg / I_g            (seed 003's friction arms g_p, g_g)
+      g_p = m_e R_bp / I_p,  g_g = m_e R_bg / I_g            ([Friction-5DOF]'s friction arms g_p, g_g)
 
   in drive contact (F > 0); the coast flank's friction is not modelled (back contacts are
   short impacts). Friction perpendicular to the plane of action also loads the bearings in
@@ -40,7 +40,7 @@ Friction (transverse construction, as seed 003):
   prescribed, i.e. the motor supplies it.
 
 STE excitation: e(phi) = e_a cos(phi) along the tooth normal; the mesh spring feels lambda - e,
-F = k f(lambda - e) + c_m (lambda' - e'). In seed 003's non-dimensional form (time
+F = k f(lambda - e) + c_m (lambda' - e'). In [Friction-5DOF]'s non-dimensional form (time
 omega_n t, displacements / b) this is the term f_aT Omega_h^2 cos(Omega_h tau) of the relative
 coordinate, f_aT = e_a / b.
 """
@@ -108,7 +108,7 @@ def friction_moments(model, tau: float, pinion_speed: float, normal_force: float
 
 
 def nondimensional_parameters(model) -> dict:
-    """Seed 003's non-dimensional groups of a model: omega_n = sqrt(k_m / m_e), b, f_m =
+    """[Friction-5DOF]'s non-dimensional groups of a model: omega_n = sqrt(k_m / m_e), b, f_m =
     F / (k_m b) (F the normal load), k_k = |k_1| / k_m, f_aT = e_a / b, zeta_m."""
     k = model.drive_stiffness
     omega_n = math.sqrt(k.mean * math.cos(model.base_helix_angle) ** 2 / model.equivalent_mass)

@@ -1,7 +1,7 @@
-"""Mesh-in impact (seed 001): off-line first contact of the incoming tooth pair, its duration
+"""Mesh-in impact ([Du2020]): off-line first contact of the incoming tooth pair, its duration
 and force amplitude, applied as a sawtooth pulse once per mesh cycle.
 
-Geometry (transverse plane, derived here; seed 001 prints the same triangle construction).
+Geometry (transverse plane, derived here; [Du2020] prints the same triangle construction).
 Pinion centre O_p at the origin, gear centre O_g at (a, 0), pinion turning counter-clockwise
 and driving. The line of action (LOA) leaves the pinion base circle at T1 = r_bp (cos a_w,
 -sin a_w) in the direction d = (sin a_w, cos a_w); the rigid conjugate engagement starts at E,
@@ -14,7 +14,7 @@ where the gear tip circle r_ag cuts it (xi_E = a sin a_w - sqrt(r_ag^2 - r_bg^2)
 * Under the torque the loaded pairs deflect by delta_t = F_t / k_r along the transverse LOA
   (F_t = T_p / r_bp, k_r the transverse stiffness of the pairs carrying the load just before
   mesh-in, i.e. the cycle minimum of k1 cos^2(beta_b)): the gear lags its rigid position by
-  delta_t / r_bg. Seed 001 writes the lag as delta / r_ag; a deflection along the LOA turns a
+  delta_t / r_bg. [Du2020] writes the lag as delta / r_ag; a deflection along the LOA turns a
   gear by delta / r_bg, which nlrom uses.
 * With pinion angle theta_p (0 at rigid engagement) the gear tip corner is E rotated about
   O_g by the gear angle -u theta_p + delta_t / r_bg (u = r_bp / r_bg). First contact D is the
@@ -31,15 +31,15 @@ where the gear tip circle r_ag cuts it (xi_E = a sin a_w - sqrt(r_ag^2 - r_bg^2)
   m_s = I_p I_g / (I_p r'_g^2 + I_g r_bp^2), is stored in the compliances q_s (the incoming
   single pair, ISO 6336 c' b, transverse) in series with q_r cos^2(theta_s) (the loaded pairs,
   1 / k_r, projected on the impact normal): F_s = v_s sqrt(m_s / (q_s + q_r cos^2 theta_s)),
-  seed 001's formula with the base radius as the pinion's arm (the seed prints r_p).
+  [Du2020]'s formula with the base radius as the pinion's arm (the paper prints r_p).
 * Pulse: F_s(t) = F_s (1 - tau / Delta tau) for a mesh-cycle fraction tau in [0, Delta tau)
   after each mesh-in (v_s and hence the force are largest at first contact and vanish on
   the LOA), 0 elsewhere; F_s scales with omega_p. The mesh-in sits at the origin of the mesh
   phase (tau = 0). It is a transverse tooth force along the LOA: nlrom adds it to the
-  transverse mesh force F cos(beta_b) in the y and torsion equations (seed 001 writes it in the
+  transverse mesh force F cos(beta_b) in the y and torsion equations ([Du2020] writes it in the
   torsion equations only; a force between the teeth loads the bearings too).
 
-The construction is transverse: a helical tooth enters across the face gradually; seed 001
+The construction is transverse: a helical tooth enters across the face gradually; [Du2020]
 applies the transverse result to its helical pair, and nlrom does the same.
 """
 from __future__ import annotations
@@ -170,7 +170,7 @@ EXCITATIONS = ("stiffness", "impact", "combined")
 
 
 def with_excitation(model, case, excitation: str, pair=None):
-    """The model with seed 001's excitation switch applied: ``stiffness`` k1(phi) only,
+    """The model with [Du2020]'s excitation switch applied: ``stiffness`` k1(phi) only,
     ``impact`` the mean stiffness on both flanks plus the impact pulse, ``combined`` both.
     The impact is computed on the stiffness-varying model (k_r from k1)."""
     if excitation not in EXCITATIONS:

@@ -1,11 +1,11 @@
 """Bifurcation diagrams, Poincare sections, largest-Lyapunov sweeps and maximum-amplitude
-clouds over the non-dimensional mesh frequency Omega_h (seed 003).
+clouds over the non-dimensional mesh frequency Omega_h ([Friction-5DOF]).
 
 A *periodic system* is anything with the small interface of :class:`ClearanceSystem` and
 :class:`PairSystem`: ``period(omega)``, ``initial_state()``, ``advance(state, t0, duration,
 omega)`` and ``trace(state, t0, periods, omega)``, the last returning the observable at every
 step and the state at each period start. Each sweep point is an independent run that starts
-from ``initial_state()`` (seed 003 integrates from fixed initial conditions at every Omega_h),
+from ``initial_state()`` ([Friction-5DOF] integrates from fixed initial conditions at every Omega_h),
 so the sweeps go to :func:`nlrom.lumped.parallel.parallel_map`.
 
 * **Poincare section**: the observable (DTE) sampled once per excitation (mesh) period,
@@ -14,7 +14,7 @@ so the sweeps go to :func:`nlrom.lumped.parallel.parallel_map`.
   ``distinct_points`` counts clusters with a tolerance of ``1e-4`` of the observable's
   peak-to-peak over the sampled window (plus an absolute floor), i.e. the periodicity.
 * **Amplitude**: half the peak-to-peak of the observable over the sampled window, at every
-  step (seed 003's "maximum amplitude" of the torsional displacement; nlrom takes the
+  step ([Friction-5DOF]'s "maximum amplitude" of the torsional displacement; nlrom takes the
   oscillation amplitude so that the static deflection does not dominate the colour scale).
 * **Largest Lyapunov exponent** by Benettin's renormalisation
   (:func:`nlrom.lumped.lyapunov.largest_lyapunov_exponent`), one interval per period.
@@ -37,9 +37,9 @@ class ClearanceSystem:
     The forcing amplitude is F_a(Omega) = ``force_amplitude`` + ``error_amplitude`` Omega^2:
     a static transmission error e(tau) = e_a cos(Omega tau) in the torsional equation
     m_e x'' + k g(x - e) ... is moved to the right-hand side by the relative coordinate
-    x - e, which leaves -m_e e'' = m_e e_a Omega^2 cos(Omega tau), i.e. seed 003's
-    f_aT Omega_h^2 cos(Omega_h tau) with f_aT = e_a / b. With the seed's k_k, f_m, f_aT and
-    zeta this is the torsional equation of seed 003's 5-DOF model without friction and without
+    x - e, which leaves -m_e e'' = m_e e_a Omega^2 cos(Omega tau), i.e. [Friction-5DOF]'s
+    f_aT Omega_h^2 cos(Omega_h tau) with f_aT = e_a / b. With the paper's k_k, f_m, f_aT and
+    zeta this is the torsional equation of [Friction-5DOF]'s 5-DOF model without friction and without
     the transverse and axial coupling."""
 
     zeta: float = 0.05
@@ -93,7 +93,7 @@ class ClearanceSystem:
 @dataclass(frozen=True)
 class PairSystem:
     """The lumped pair of :mod:`nlrom.lumped.model` at constant speed, with whatever the case
-    switches on (seed 003's friction and STE make it the 5-DOF model). Omega_h = f_mesh / f_ref,
+    switches on ([Friction-5DOF]'s friction and STE make it the 5-DOF model). Omega_h = f_mesh / f_ref,
     f_ref the natural frequency of the mode with the largest mesh strain-energy share
     (:func:`nlrom.lumped.rms_map.mesh_mode_shares`); the pinion speed is 2 pi f_ref Omega_h / z_p.
     Observable: lambda (m). Exponents in 1/s."""
@@ -125,7 +125,7 @@ class PairSystem:
         return int(math.ceil(self.settle_decay / self.decay_rate / self.period(omega)))
 
     def with_fluctuation(self, fluctuation: float) -> "PairSystem":
-        """k(phi) = k_m (1 + k_k cos phi) on both flanks (seed 003's stiffness law)."""
+        """k(phi) = k_m (1 + k_k cos phi) on both flanks ([Friction-5DOF]'s stiffness law)."""
         from nlrom.stiffness.series import MeshStiffness
 
         k = self.model.drive_stiffness.mean
@@ -245,7 +245,7 @@ def amplitude_cloud(system, omegas, fluctuations, transient_periods: int = 150, 
 
 
 def torsional_system_from_case(case, torque: float | None = None) -> ClearanceSystem:
-    """Seed 003's non-dimensional torsional equation for a case (friction and the transverse
+    """[Friction-5DOF]'s non-dimensional torsional equation for a case (friction and the transverse
     and axial coupling left out): zeta = ``mesh_damping_ratio``, k_k = |k_1| / k_m (first
     harmonic of the drive stiffness), f_m = F / (k_m b) (``mean_load_ratio``, else from the
     torque and the normal force F = T_p / (R_bp cos(beta_b))), f_aT =

@@ -1,7 +1,7 @@
-"""RMS of the line-of-action acceleration vs pinion speed, for several torques (seed 001
-Figs. 2-7, seed 002 table).
+"""RMS of the line-of-action acceleration vs pinion speed, for several torques ([Du2020]
+Figs. 2-7, [Brake-PEM] table).
 
-The monitored quantity is seed 001's relative vibration acceleration along the line of action
+The monitored quantity is [Du2020]'s relative vibration acceleration along the line of action
 
     a = cos(beta_b) (y_p'' - y_g'' + q'') + sin(beta_b) (z_p'' - z_g'') = d2 lambda / dt2,
 
@@ -17,7 +17,7 @@ least ``steps_per_period`` per period of the highest natural frequency and of th
 Resonances: the mesh frequency f_m = z_p n / 60 meets a natural frequency f_i at the speed
 60 f_i / z_p; the k-th super-harmonic at 60 f_i / (k z_p). :func:`mesh_mode_shares` gives
 each mode's share of mesh strain energy k_m (a . phi)^2 / (phi^T K phi), which says which
-modes the mesh excites (the "fundamental natural frequency" of seed 001 is the mode with the
+modes the mesh excites (the "fundamental natural frequency" of [Du2020] is the mode with the
 largest share).
 """
 from __future__ import annotations
@@ -129,7 +129,7 @@ class RmsMap:
         key = _torque_key
         out = {"speeds_rpm": [float(s) for s in self.speeds_rpm],
                "rms": {key(t): [float(v) for v in self.rms[t]] for t in self.torques},
-               "rms_quantity": "RMS of d2 lambda/dt2 along the tooth normal (seed 001 a), steady state",
+               "rms_quantity": "RMS of d2 lambda/dt2 along the tooth normal ([Du2020] a), steady state",
                "rms_unit": "m/s^2",
                "peak_speed_rpm": {key(t): float(self.speeds_rpm[int(np.argmax(self.rms[t]))]) for t in self.torques},
                "dte_half_peak_to_peak_um": {key(t): [float(v * 1e6) for v in self.dte_half_peak_to_peak[t]]

@@ -1,6 +1,6 @@
 """Run-up study of the 6-DOF pair: linear speed ramp, DTE envelope vs speed, resonance band.
 
-Seed 000: the pinion speed rises as Omega_0 + alpha t (0 -> 10000 rpm at 500 rad/s^2) and the
+[Backside-6DOF]: the pinion speed rises as Omega_0 + alpha t (0 -> 10000 rpm at 500 rad/s^2) and the
 response is followed through the resonances. nlrom's envelope is taken per speed bin from the
 *dynamic* DTE
 
@@ -8,14 +8,14 @@ response is followed through the resonances. nlrom's envelope is taken per speed
 
 the quasi-static mesh deflection (with constant load the bearings carry the same force, so
 this is the exact static DTE at mesh phase phi). Per bin the amplitude is half the peak-to-peak
-of lambda_dyn (um); the RMS of d2 lambda/dt2 (m/s^2, the seed's monitored quantity) is kept
+of lambda_dyn (um); the RMS of d2 lambda/dt2 (m/s^2, the paper's monitored quantity) is kept
 beside it. The resonance band is the contiguous speed range around the highest bin where the
 envelope stays at or above peak / sqrt(2) (-3 dB).
 
 The **contact-loss band** is the speed range of the nonlinear regime around that peak: the
 contiguous bins around the peak bin that hold at least one record out of drive-side contact
 (gap or back flank), reported from the first to the last such record (rpm, not rounded to a
-bin). Physics (seed 000's backlash study, docs/validation.md): until the teeth first separate
+bin). Physics ([Backside-6DOF]'s backlash study, docs/validation.md): until the teeth first separate
 the trajectory does not depend on b (shifting lambda by b is an exact symmetry of the drive-side
 equations), so separation starts where the *linear* response first reaches the static mesh
 deflection, the same speed for every backlash; the softening nonlinear branch that follows

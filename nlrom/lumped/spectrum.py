@@ -1,4 +1,4 @@
-"""Steady-state spectrum and mesh-force hysteresis of the lumped pair at one speed (seed 000:
+"""Steady-state spectrum and mesh-force hysteresis of the lumped pair at one speed ([Backside-6DOF]:
 PSD with super-harmonics and combination frequencies at a fixed post-resonance speed;
 force-displacement loops over one mesh cycle).
 
@@ -17,7 +17,7 @@ the mesh harmonics n f_m fall exactly on FFT bins (rectangular window, no leakag
   accurate). With a constant stiffness the elastic part is conservative
   (continuous at the gap edges), so W equals the mesh-damping dissipation
   integral c_m lambda'^2 dt over the contact time (a test holds this); with k(phi) the
-  parametric work adds to it. Back-side contact shows as the loop's second branch (seed 000's
+  parametric work adds to it. Back-side contact shows as the loop's second branch ([Backside-6DOF]'s
   "kink").
 """
 from __future__ import annotations

@@ -25,13 +25,13 @@ def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, Mesh
 
     * ``fourier``: k1 from ``mesh_stiffness_mean_N_per_m`` / ``_harmonics_`` / ``_phases_deg``;
       k2 from the ``backside_*`` keys, or k2 = k1 when ``backside_stiffness_mean_N_per_m`` is
-      absent (seed 000's Model B).
+      absent ([Backside-6DOF]'s Model B).
     * ``iso6336``: ISO 6336-1 method B mean with the GVSB shape, k2 = k1.
     * ``pem``: potential energy method by slicing on the real teeth (:mod:`nlrom.stiffness.pem`),
       k2 = k1 (symmetric teeth, back side in phase: Model B).
     * ``fe_ltca``: the FE loaded tooth contact analysis of the same gears (:func:`fe_ltca_stiffness`),
       drive k1 and coast k2 from their own LTCA: the back side with its real phase and shape.
-    * ``ltca_fit``: seed 001's load-dependent fit of the FE LTCA (:func:`ltca_fit_stiffness`).
+    * ``ltca_fit``: [Du2020]'s load-dependent fit of the FE LTCA (:func:`ltca_fit_stiffness`).
     """
     lumped = case.lumped
     source = lumped.stiffness_source
@@ -82,7 +82,7 @@ def fe_ltca_stiffness(case: Case, torque: float | None = None,
 
 @dataclass(frozen=True)
 class LoadFit:
-    """Seed 001's fit Z_j(P) = c1 + c2 P + c3 P^(2/3) of the STE at each mesh position j."""
+    """[Du2020]'s fit Z_j(P) = c1 + c2 P + c3 P^(2/3) of the STE at each mesh position j."""
 
     loads: np.ndarray  #: (L,) transverse mesh loads P = T / r_b1 of the LTCA, N
     coefficients: np.ndarray  #: (2 flanks, N positions, 3)
@@ -93,7 +93,7 @@ class LoadFit:
 
 
 def ltca_load_fit(case: Case, positions: int = FE_LTCA_POSITIONS) -> LoadFit:
-    """Fit Z_j(P) (seed 001) by least squares to the FE LTCA at the stiffness-table torques
+    """Fit Z_j(P) ([Du2020]) by least squares to the FE LTCA at the stiffness-table torques
     (:func:`nlrom.case.study_torques`; at least three loads) for the drive and the coast flanks."""
     from nlrom.contact.ltca import mesh_stiffness_study
     from nlrom.geometry import pair_geometry
@@ -112,7 +112,7 @@ def ltca_load_fit(case: Case, positions: int = FE_LTCA_POSITIONS) -> LoadFit:
 
 def ltca_fit_stiffness(case: Case, torque: float | None = None,
                        harmonics: int = DEFAULT_HARMONICS) -> tuple[MeshStiffness, MeshStiffness]:
-    """(k1, k2) = P / Z(P) at the run torque from seed 001's load fit of the FE LTCA, turned to
+    """(k1, k2) = P / Z(P) at the run torque from [Du2020]'s load fit of the FE LTCA, turned to
     the tooth normal by 1 / cos^2(beta_b); the fit gives the stiffness at any load from a few
     LTCA runs."""
     from nlrom.geometry import pair_geometry
@@ -145,7 +145,7 @@ def coast_phase_offset(pair) -> float:
 def coast_geometry_back_side(drive: MeshStiffness, pair) -> MeshStiffness:
     """Model A back side of symmetric teeth: the drive-side shape run backwards and placed by
     the coast-flank geometry (:func:`coast_phase_offset`). Same mean and harmonic magnitudes
-    as k1, different phases: the distinct k2(t) of seed 000 for gears without flank-specific
+    as k1, different phases: the distinct k2(t) of [Backside-6DOF] for gears without flank-specific
     micro-geometry."""
     delta = coast_phase_offset(pair)
     return reversed_and_shifted(drive, delta, drive.source + f" back side reversed, offset {math.degrees(delta):.1f} deg")

@@ -34,16 +34,16 @@ def stiffness_summary(case: Case, samples: int = 2048) -> dict:
 
 def backlash_study(case: Case, half_backlash_um=(4.0, 8.0, 10.0, 12.0), mesh_mode_rpm: float | None = 7500.0,
                    torque: float | None = None) -> dict:
-    """Seed 000 backlash study: run-ups for each half backlash b, Model A (k2 = the drive shape
+    """[Backside-6DOF] backlash study: run-ups for each half backlash b, Model A (k2 = the drive shape
     run backwards and placed by the coast geometry, :func:`coast_geometry_back_side`) and
     Model B (k2 = k1).
 
-    Seed 000 places its dominant torsional mode at 7500 rpm but gives no masses; with
+    [Backside-6DOF] places its dominant torsional mode at 7500 rpm but gives no masses; with
     ``mesh_mode_rpm`` all masses and inertias are scaled by one factor s so that the highest
     (mesh) mode falls there (all frequencies scale by 1/sqrt(s); the mesh damping ratio is
     kept). ``None`` keeps the case's masses.
 
-    Each b is run up (the seed's manoeuvre) and down (the same ramp backwards): rows in
+    Each b is run up (the paper's manoeuvre) and down (the same ramp backwards): rows in
     ``models`` and ``run_down``, each with the -3 dB ``band_rpm`` and the
     ``contact_loss_band_rpm`` (:meth:`RunUp.contact_loss_band`). ``linear_separation_rpm``
     gives, for both directions, the speed range where the linear pair (b = 0, k2 = k1, the

@@ -4,13 +4,13 @@ Samples are at fixed increments of the pinion angle, so one gear revolution is e
 z_g S samples (S samples per mesh cycle, the file's ``samples_per_mesh_cycle``) and an FFT per
 gear revolution gives orders directly: mesh harmonic h is gear order h z_g.
 
-Mean DTE amplitude (seed 004: "the difference between the mean value of the STE and the mean
+Mean DTE amplitude ([Bruzzone-NLROM]: "the difference between the mean value of the STE and the mean
 value of the DTE, averaged across one full revolution of the gear"): read here as the mean over
 the revolution of |DTE(t) - mean(STE)|, the mean distance of the dynamic from the static
 transmission error (the literal difference of two means vanishes for any oscillation about the
 static curve); the literal mean(STE) - mean(DTE) is reported too (``mean_offset``). Beside it:
 the peak-to-peak and RMS (about the revolution's mean) DTE, and the same as the pinion's angular
-DTE in microradians (DTE / r_bp), since the seed's unit is uncertain.
+DTE in microradians (DTE / r_bp), since the paper's unit is uncertain.
 
 Peaks (:meth:`RunReport.peaks`): the local maxima of the mean DTE amplitude over speed whose
 prominence is at least ``PEAK_PROMINENCE`` of the largest; each is named by its dominant mesh
@@ -151,7 +151,7 @@ def report(path: Path | str, harmonic_count: int = 20) -> RunReport:
 
 
 def plot_report(rep: RunReport, folder: Path | str, name: str) -> list[Path]:
-    """Spectrogram of mesh harmonics vs speed above the mean DTE vs speed (seed 004 Figs 6-8)."""
+    """Spectrogram of mesh harmonics vs speed above the mean DTE vs speed ([Bruzzone-NLROM] Figs 6-8)."""
     import matplotlib
 
     matplotlib.use("Agg")

@@ -1,10 +1,10 @@
-"""Measured DTE from two shaft encoders (seed 000, test procedure).
+"""Measured DTE from two shaft encoders ([Backside-6DOF], test procedure).
 
 Input: a CSV file with a header and three columns, the sample time and the two shaft angles:
 ``time_s, pinion_angle_rad, gear_angle_rad`` (``_deg`` angles are accepted; angles may wrap
 at 2 pi, they are unwrapped). Both angles count positive in the shaft's own sense of rotation.
 
-Processing (seed 000):
+Processing ([Backside-6DOF]):
 
 * DTE lambda_exp(t) = R_p theta_p(t) - R_g theta_g(t) (base radii; transverse, along the line
   of action). It holds the quasi-static transmission error (run-out and errors at low shaft

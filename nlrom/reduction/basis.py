@@ -4,7 +4,7 @@ Coordinates of the full model: the free-node DoFs u_i (hub ``free-rotation``; wi
 bearing springs also the hub's two translations, after them) and the central rotation theta
 (last). Masters ("interface") at position z:
 
-* theta, the central-node rotation (torque acts there, seed 004);
+* theta, the central-node rotation (torque acts there, [Bruzzone-NLROM]);
 * one coordinate per tooth pair in contact at z and flank: the strip-weighted normal
   displacement q_c = w^T u_i of the contact point (the same measure the LTCA uses,
   :mod:`nlrom.contact.compliance`), the DoF the contact spring acts on;

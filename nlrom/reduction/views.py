@@ -1,5 +1,5 @@
 """Pictures of the coupled ROM: the coupled-pair modes expanded to both meshes, and the contact
-connectivity of one mesh position (seed 004 Figs. 1, 4 and 5), rendered off-screen.
+connectivity of one mesh position ([Bruzzone-NLROM] Figs. 1, 4 and 5), rendered off-screen.
 
 Pair frame (:mod:`nlrom.geometry.pair`): pinion centre (0, 0), gear centre (a, 0). At mesh
 position tau the pinion is turned counter-clockwise by phi_p = pinion_angle(tau), so a pinion
@@ -374,7 +374,7 @@ def render_coupled_modes(shapes: CoupledModeShapes, folder: Path | str, window_s
 
 def render_contact_view(view: ContactView, folder: Path | str, window_size=(1600, 1000)) -> list[Path]:
     """Both bodies with the contact strip nodes, the contact springs coloured by their stiffness
-    and the auxiliary nodes (seed 004 Figs. 1 and 5): the whole pair and a zoom on the mesh zone,
+    and the auxiliary nodes ([Bruzzone-NLROM] Figs. 1 and 5): the whole pair and a zoom on the mesh zone,
     ``contact_z<z>.png`` and ``contact_z<z>_zoom.png``."""
     import pyvista as pv
 

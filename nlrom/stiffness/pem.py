@@ -1,6 +1,6 @@
 """Potential energy method (PEM) mesh stiffness of spur and helical pairs by slicing.
 
-Seed 002 and REFERENCES.md (Yang & Lin 1987; Tian 2004; Sainsot, Velex, Duverger 2004),
+[Brake-PEM] and REFERENCES.md (Yang & Lin 1987; Tian 2004; Sainsot, Velex, Duverger 2004),
 re-derived here on nlrom's real tooth geometry (rack-generated fillet and involute of
 :mod:`nlrom.geometry`) instead of the textbook tooth that starts on the base circle.
 
@@ -23,7 +23,7 @@ with A = 2 h L, I = (2 h)^3 L / 12, G = E / (2 (1 + nu)) give, by U = F^2 / (2 k
     1/k_a = int_x0^xc sin^2(a1) / (E A(x)) dx
 
 (with the textbook tooth, x0 on the base circle, these are exactly Tian's (2004) closed forms
-in the involute parameter; seed 002 prints them without the factor 2 of the bending term and
+in the involute parameter; [Brake-PEM] prints them without the factor 2 of the bending term and
 with the slice width multiplying instead of dividing: both are typos, the test
 ``test_pem_tooth_integrals_match_tian_closed_form`` checks the derivation against Tian's form).
 Here x0 = r_f cos(theta_f) is the root-circle chord of the real tooth (theta_f its half angle
@@ -37,7 +37,7 @@ the involute. E is used as in Tian (plane stress; wide faces would take E / (1 -
 
 u_f the distance from the root chord to the point where the force line crosses the centre
 line, S_f = 2 r_f theta_f the root thickness, r_int the bore radius for a solid blank (web as
-wide as the face) or r_f minus the rim thickness otherwise. Seed 002 writes "beta" for the
+wide as the face) or r_f minus the rim thickness otherwise. [Brake-PEM] writes "beta" for the
 load angle in 1/k_f; it is alpha_1 (the force's angle, as in Sainsot's paper).
 
 **Hertz** (Yang & Lin): k_h = pi E L / (4 (1 - nu^2)) for the pair, L the contact length.
@@ -54,9 +54,9 @@ compliance is
     c_n = 4 (1 - nu^2) cos(beta_b) / (pi E dw) + cos^2(beta_b) sum_{p, g} (c_b + c_s + c_a + c_f) / dw,
 
 (c per unit width), and the mesh stiffness k(tau) = sum over slices and tooth pairs in contact
-of 1 / c_n (slices and pairs act in parallel; seed 002's "sum of the series stiffnesses" and its
+of 1 / c_n (slices and pairs act in parallel; [Brake-PEM]'s "sum of the series stiffnesses" and its
 L(t) are the spur-slice sum written for a uniform load per length). ``transverse`` stiffness
-k_t = k_n cos^2(beta_b) is what ISO 6336 and seed 002 tabulate. The seed's closed-form L(t)
+k_t = k_n cos^2(beta_b) is what ISO 6336 and [Brake-PEM] tabulate. The paper's closed-form L(t)
 is not used: the contact length is the sum of the active slices, which is exact for the
 rack-generated teeth (the test checks it against L(t) = total active length).
 

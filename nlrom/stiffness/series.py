@@ -8,7 +8,7 @@ phi being the mesh phase in radians (2 pi per mesh cycle). The stiffness is the 
 *normal* to the teeth in the plane of action (the direction of lambda in
 :mod:`nlrom.lumped.model`), in N/m.
 
-Seed 000 writes the series as ``k_m + sum k_a_n sin(n z_1 omega_m t + phi_n)``; with
+[Backside-6DOF] writes the series as ``k_m + sum k_a_n sin(n z_1 omega_m t + phi_n)``; with
 ``omega_m = z_1 Omega_p`` already the mesh frequency, the factor z_1 would count the teeth
 twice. nlrom reads it as ``sin(n phi + phi_n)`` (n-th mesh harmonic), so
 ``A_n = k_a_n sin(phi_n)`` and ``B_n = k_a_n cos(phi_n)``.
@@ -50,7 +50,7 @@ class MeshStiffness:
         return np.hypot(self.cos_coefficients, self.sin_coefficients)
 
     def sine_form(self) -> tuple[np.ndarray, np.ndarray]:
-        """Seed 000's form, the inverse of :func:`from_sine_series`: amplitudes k_a_n and phases
+        """[Backside-6DOF]'s form, the inverse of :func:`from_sine_series`: amplitudes k_a_n and phases
         phi_n in [-pi, pi) with k = k_m + sum_n k_a_n sin(n phi + phi_n), i.e. A_n = k_a_n
         sin(phi_n), B_n = k_a_n cos(phi_n)."""
         phases = np.arctan2(self.cos_coefficients, self.sin_coefficients)
@@ -93,7 +93,7 @@ class MeshStiffness:
 
 
 def from_sine_series(mean: float, amplitudes, phases, source: str = "fourier") -> MeshStiffness:
-    """Seed 000 form ``k_m + sum_n k_a_n sin(n phi + phi_n)`` -> :class:`MeshStiffness`."""
+    """[Backside-6DOF] form ``k_m + sum_n k_a_n sin(n phi + phi_n)`` -> :class:`MeshStiffness`."""
     amplitudes, phases = np.asarray(amplitudes, float), np.asarray(phases, float)
     if amplitudes.shape != phases.shape:
         raise NlromInputError(f"{len(amplitudes)} stiffness harmonic amplitudes but {len(phases)} phases; "
