@@ -1,10 +1,10 @@
 """Root bracketing shared by the event-locating integrators (NL-ROM impacts, lumped backlash edges)."""
 from __future__ import annotations
 
-from numba import njit
+from nlrom.engine import kernel
 
 
-@njit(cache=True)
+@kernel
 def illinois_step(x, g, lo, g_lo, hi, g_hi, side):
     """One Illinois update of a bracket [lo, hi] with g(lo) g(hi) < 0 by the trial point x,
     g = g(x) (modified regula falsi, Dowell & Jarratt 1971): x replaces the end whose sign it

@@ -43,23 +43,24 @@ def _operators(case, rom, torque=20.0, mesh_damping=0.03, resolved=RESOLVED_HZ, 
                              slot_gaps=slot_profile_gaps(case, rom), pinion_drive=drive)
 
 
-def _constant_speed(ops, rpm, cycles, substeps, twin=False, restitution=0.6):
+def _constant_speed(ops, rpm, cycles, substeps, engine="numba", restitution=0.6):
     """Run ``cycles`` mesh cycles at constant speed from the static state of position 0."""
     u, active = static_state(ops, 0)
-    state = StepperState(u, np.zeros_like(u), np.zeros_like(u), active)
+    state = StepperState.at_rest(u, active)
     steps = cycles * ops.positions * substeps
     dt = np.full(steps, 2 * math.pi / (20 * ops.positions * substeps) / (rpm * math.pi / 30))
-    out, loss = integrate(ops, state, dt, substeps=substeps, restitution=restitution, twin=twin)
+    out, loss = integrate(ops, state, dt, substeps=substeps, restitution=restitution, engine=engine)
     return out, loss, state
 
 
 def test_numba_kernel_equals_the_numpy_twin_through_contact_loss_and_impacts(demo_rom_32):
-    """Tip-corner pairs included: they enter open and close within their window."""
+    """The python engine (the interpreted twin with dense Newmark solves) against the numba
+    kernel (Woodbury solves); tip-corner pairs included: they enter open and close within their window."""
     case, rom = demo_rom_32
     ops = _operators(case, rom, torque=2.0, mesh_damping=0.01)
     rpm = 3 * mesh_mode_frequencies(ops).mean()  # primary resonance: contacts open and close
     fast, loss, _ = _constant_speed(ops, rpm, 12, 8)
-    twin, twin_loss, _ = _constant_speed(ops, rpm, 12, 8, twin=True)
+    twin, twin_loss, _ = _constant_speed(ops, rpm, 12, 8, engine="python")
     assert fast["impacts"].sum() > 0 and loss > 0  # the comparison covers located impacts
     assert np.abs(fast["dte"] - twin["dte"]).max() < 1e-9 * np.abs(twin["dte"]).max()
     assert np.array_equal(fast["closed"], twin["closed"]) and loss == twin_loss
@@ -78,7 +79,7 @@ def test_undamped_linear_fixed_position_conserves_energy(demo, resolved):
     active[ops.slots // 2:] = False  # drive contacts as linear springs (coast ones stand open)
     k = ops.slot_stiffness[0] * active
     a0 = -(ops.eigenvalues[0] * u0 + ops.slot_vectors[0] @ (k * (ops.slot_vectors[0].T @ u0)))
-    state = StepperState(u0, np.zeros(n), ops.dynamic_modes[0] * a0, active)
+    state = StepperState(u0, np.zeros(n), ops.dynamic_modes[0] * a0, active, active.copy())
     dt = np.full(100_001, 2 * math.pi / (20 * POSITIONS) / (1000 * math.pi / 30) / 20)
     energy = lambda: modal_energy(ops.eigenvalues[0], ops.slot_vectors[0], k, state.u, state.v)
     integrate(ops, state, dt[:1], brake_torque=0.0, advance=False, unilateral=False)  # slaves the static modes
@@ -168,7 +169,7 @@ def test_mesh_mode_free_decay_has_the_mesh_damping_ratio(demo, zeta):
     x = vectors[:, np.argmin(np.abs(np.sqrt(np.clip(values, 0, None)) - omega))] * 1e-6
     active = np.zeros(ops.slots, dtype=bool)
     active[drive] = True
-    state = StepperState(x.copy(), np.zeros_like(x), -(stiffness @ x) * ops.dynamic_modes[0], active)
+    state = StepperState(x.copy(), np.zeros_like(x), -(stiffness @ x) * ops.dynamic_modes[0], active, active.copy())
     out, _ = integrate(ops, state, np.full(400, 2 * math.pi / omega / 40), brake_torque=0.0, advance=False,
                        unilateral=False)
     d = np.abs(out["dte"])
@@ -193,7 +194,7 @@ def test_speed_up_through_the_mesh_mode_peaks_where_the_mesh_frequency_meets_it(
     total = int(manoeuvre.total_angle() / angle_step) // per_revolution * per_revolution
     times = manoeuvre.time_at_angle(np.arange(total + 1) * angle_step)
     u, active = static_state(ops, 0)
-    state = StepperState(u, np.zeros_like(u), np.zeros_like(u), active)
+    state = StepperState.at_rest(u, active)
     out, _ = integrate(ops, state, np.diff(times), np.full(total, manoeuvre.acceleration), substeps=substeps,
                        unilateral=False)
     dte = out["dte"].reshape(-1, per_revolution)

@@ -43,7 +43,7 @@ def test_speed_drive_reproduces_the_golden_result(demo_rom):
         rpm = factor * mesh_mode_frequencies(ops).mean()
         assert rpm == pytest.approx(float(golden[f"rpm_{torque:g}"]), rel=1e-12)
         u, active = static_state(ops, 0)
-        state = StepperState(u, np.zeros_like(u), np.zeros_like(u), active)
+        state = StepperState.at_rest(u, active)
         steps = 10 * ops.positions * 8
         dt = np.full(steps, 2 * math.pi / (20 * ops.positions * 8) / (rpm * math.pi / 30))
         out, _ = integrate(ops, state, dt, np.full(steps, 500.0), substeps=8)
@@ -85,7 +85,7 @@ def test_torque_drive_free_vibration_has_the_free_pair_eigenvalues(demo_rom):
     for f_ref in reference[:2]:
         j = int(np.argmin(np.abs(modal - f_ref)))
         x = vectors[:, j] * 1e-6
-        state = StepperState(x.copy(), np.zeros_like(x), -(stiffness @ x), active.copy())
+        state = StepperState(x.copy(), np.zeros_like(x), -(stiffness @ x), active.copy(), active.copy())
         periods, per_period = 40, 100
         h = 1.0 / (f_ref * per_period)
         out, _ = integrate(ops, state, np.full(periods * per_period, h), brake_torque=0.0, advance=False,
@@ -113,7 +113,7 @@ def test_torque_drive_mean_speed_follows_a_ten_second_ramp_without_drift(demo_ro
     per_revolution = case.pinion.teeth * ops.positions * substeps
     revolutions = int(manoeuvre.total_angle() / (2 * math.pi))
     u, active = static_state(ops, 0)
-    state = StepperState(u, np.zeros_like(u), np.zeros_like(u), active)
+    state = StepperState.at_rest(u, active)
     deviation = [ops.pinion_row[0] @ state.u]
     for r in range(revolutions):
         steps = np.arange(r * per_revolution, (r + 1) * per_revolution + 1)
@@ -153,7 +153,7 @@ def test_dte_over_torque_is_homogeneous_without_contact_loss(homogeneous_rom):
         ops = stepper_operators(rom, torque, (0.0, case.dynamics.rayleigh_stiffness), 0.03, 60000.0,
                                 slot_gaps=slot_profile_gaps(case, rom), pinion_drive="torque")
         u, active = static_state(ops, 0)
-        state = StepperState(u, np.zeros_like(u), np.zeros_like(u), active)
+        state = StepperState.at_rest(u, active)
         substeps = 3600 // ops.positions  # 10 steps per period at 60 kHz
         steps = 20 * ops.positions * substeps
         dt = np.full(steps, 2 * math.pi / (case.pinion.teeth * ops.positions * substeps) / (500 * math.pi / 30))

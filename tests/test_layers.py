@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parents[1] / "nlrom"
 #: module may import its own package and any of lower rank
 RANK = {"geometry": 1, "stiffness": 2, "mesh": 3, "fe": 4, "contact": 5, "lumped": 6, "reduction": 7, "dynamics": 8,
         "post": 9, "sweep": 10}
-BASE = {"nlrom", "nlrom.case", "nlrom.units", "nlrom.bracketing"}  #: imported by every layer
+BASE = {"nlrom", "nlrom.case", "nlrom.units", "nlrom.engine", "nlrom.bracketing"}  #: imported by every layer
 CLI = {"nlrom.cli", "nlrom.lumped.cli", "nlrom.post.encoder_cli"}  #: the verbs: on top of everything
 
 #: upward imports still to be taken out (none left; add none)

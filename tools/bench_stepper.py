@@ -4,7 +4,7 @@ Prints, in one process on this machine:
 - steps per second of the numba stepper (Woodbury, modal) at the hcr_spur ROM size, median of
   repeats over one mesh-cycle-rich block at 3000 rpm;
 - the same for the straightforward reference: the dense numpy twin, which assembles the full
-  Newmark matrix of the ROM and solves it with LAPACK every step (run_steps_numpy, dense=True),
+  Newmark matrix of the ROM and solves it with LAPACK every step (integrate(..., engine="python")),
   and the ratio of the two;
 - the wall time of one full hcr_spur speed-up as the case defines it (1000 to 5000 rpm in 20 s)
   at the first torque, unless --no-sweep (or --sweep-torque T).
@@ -36,12 +36,12 @@ from nlrom.post.dte import report  # noqa: E402
 from nlrom.reduction.rom import reduced_model  # noqa: E402
 
 
-def _block(ops, plan, steps, twin=False) -> float:
+def _block(ops, plan, steps, engine="numba") -> float:
     u, active = static_state(ops, 0)
-    state = StepperState(u, np.zeros_like(u), np.zeros_like(u), active)
+    state = StepperState.at_rest(u, active)
     dt = np.full(steps, plan.angle_step / (3000 * math.pi / 30))
     start = time.perf_counter()
-    integrate(ops, state, dt, substeps=plan.substeps, twin=twin)
+    integrate(ops, state, dt, substeps=plan.substeps, engine=engine)
     return steps / (time.perf_counter() - start)
 
 
@@ -68,7 +68,7 @@ def main() -> None:
     block = 4 * plan.steps_per_mesh_cycle
     _block(ops, plan, plan.substeps)  # compile
     fast = [_block(ops, plan, block) for _ in range(5)]
-    dense = [_block(ops, plan, plan.steps_per_mesh_cycle // 4, twin=True) for _ in range(3)]
+    dense = [_block(ops, plan, plan.steps_per_mesh_cycle // 4, engine="python") for _ in range(3)]
     f_med, d_med = statistics.median(fast), statistics.median(dense)
     print(f"numba stepper: {f_med:,.0f} steps/s (median of 5 x {block} steps)")
     print(f"dense numpy reference (full Newmark matrix solved every step): {d_med:,.0f} steps/s (median of 3)")

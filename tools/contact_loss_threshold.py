@@ -42,7 +42,7 @@ def steady_state(case, rom, torque: float, damping: float, rpm: float, cycles: i
     case = dataclasses.replace(case, dynamics=dataclasses.replace(case.dynamics, mesh_damping_ratio=damping))
     ops = run_operators(case, rom, torque)
     u, active = static_state(ops, 0)
-    state = StepperState(u, np.zeros_like(u), np.zeros_like(u), active)
+    state = StepperState.at_rest(u, active)
     steps = cycles * ops.positions * substeps
     dt = np.full(steps, 2 * math.pi / (case.pinion.teeth * ops.positions * substeps) / (rpm * math.pi / 30))
     half = steps // 2

@@ -356,7 +356,7 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
         f.attrs.update(inputs)
         done = 0
         u, active = static_state(ops, 0)
-        state = StepperState(u, np.zeros_like(u), np.zeros_like(u), active)
+        state = StepperState.at_rest(u, active)
         _checkpoint(f, state, 0)
     start_wall = time.perf_counter()
     wall_before = float(f.attrs["wall_s"])

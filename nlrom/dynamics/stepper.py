@@ -35,29 +35,109 @@ position's basis by the modal transfers (the last one of the mesh cycle re-index
 each pair keeps its contact state, and the accelerations are recomputed from the equation of
 motion there (modal mass = identity).
 
-``run_steps`` is compiled with numba; :func:`run_steps_numpy` runs the same source as plain
-Python/numpy (every helper as its ``py_func``) with ``dense=True`` assembling and solving the
-full Newmark matrix every step: the twin the tests compare with.
+``run_steps`` is a numba kernel (:mod:`nlrom.engine`) on four named tuples: the operators
+(:class:`KernelOperators`), the steps and settings (:class:`Steps`), the state
+(:class:`StepperState`, advanced in place) and the records (:class:`Records`).
+``integrate(..., engine="python")`` runs its plain Python/numpy twin with the full Newmark
+matrix assembled and solved every step (:func:`_dense_solve`): the reference the tests compare with.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from nlrom.bracketing import illinois_step
+from nlrom.engine import kernel, select
 
 BETA, GAMMA = 0.25, 0.5
 LOCATE_ITERATIONS = 30  #: Illinois iterations to locate a closing instant
 LOCATE_TOLERANCE = 1e-6  #: relative compression left at the located instant
 
 
-@njit(cache=True)
-def _geometry(z, xi, vectors, vectors_next, stiffness, stiffness_next, damping, damping_next, gaps, gaps_next,
-              out_u, out_k, out_c, out_e):
+class KernelOperators(NamedTuple):
+    """The arrays of :class:`nlrom.dynamics.operators.StepperOperators` that :func:`run_steps`
+    reads (same names and meaning), one row per mesh position."""
+
+    eigenvalues: np.ndarray
+    modal_damping: np.ndarray
+    dynamic_modes: np.ndarray
+    slot_vectors: np.ndarray
+    slot_vectors_next: np.ndarray
+    slot_stiffness: np.ndarray
+    slot_stiffness_next: np.ndarray
+    slot_damping: np.ndarray
+    slot_damping_next: np.ndarray
+    slot_gap: np.ndarray
+    slot_gap_next: np.ndarray
+    slot_exists: np.ndarray
+    slot_next: np.ndarray
+    slot_entering: np.ndarray
+    slot_loaded: np.ndarray
+    brake: np.ndarray
+    inertia_pinion: np.ndarray
+    inertia_gear: np.ndarray
+    transfer: np.ndarray
+    transfer_displacement: np.ndarray
+    dte_row: np.ndarray
+    gear_ratio: float
+
+    @classmethod
+    def of(cls, ops) -> "KernelOperators":
+        return cls(*(getattr(ops, name) for name in cls._fields))
+
+
+class Steps(NamedTuple):
+    """The steps of one :func:`run_steps` call and the run's settings (:func:`integrate`)."""
+
+    first: int  #: global index of the first step
+    dt: np.ndarray  #: (steps,) step lengths (s)
+    alpha_pinion: np.ndarray  #: (steps,) pinion angular acceleration (rad/s^2)
+    brake_torque: np.ndarray  #: (steps,) gear brake torque (N m)
+    substeps: int  #: steps per mesh position
+    stride: int  #: steps per record
+    restitution: float
+    advance: bool  #: False: position 0, fixed geometry, no transfers
+    unilateral: bool  #: False: every drive pair a spring, also in tension
+
+
+class StepperState(NamedTuple):
+    """Modal displacements, velocities, accelerations and the closed flags of the slots; the
+    kernel advances the arrays in place."""
+
+    u: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    active: np.ndarray
+    engaged: np.ndarray  #: pairs that have been in contact since they entered the mesh
+
+    @classmethod
+    def at_rest(cls, u, active) -> "StepperState":
+        """At displacements ``u`` with no velocity and acceleration; the closed pairs engaged."""
+        return cls(u, np.zeros_like(u), np.zeros_like(u), active, active.copy())
+
+    def copy(self) -> "StepperState":
+        return StepperState(*(x.copy() for x in self))
+
+
+class Records(NamedTuple):
+    """Output of :func:`run_steps`, one row per record (``stride`` steps)."""
+
+    dte: np.ndarray  #: (rows,)
+    force: np.ndarray  #: (rows, S2) slot forces (N)
+    closed: np.ndarray  #: (rows, S2) bool
+    impacts: np.ndarray  #: (rows,) impacts since the previous record
+    events: np.ndarray  #: (E, 3) step + fraction, slot, approach velocity of each impact while there is room
+
+
+@kernel
+def _geometry(tables, z, xi, out_u, out_k, out_c, out_e):
     """Slot vectors (rows of ``out_u``), stiffness, damping and initial separation at the
-    fraction xi of position z's angular interval."""
+    fraction xi of position z's angular interval, from ``tables`` = (slot_vectors,
+    slot_vectors_next, slot_stiffness, slot_stiffness_next, slot_damping, slot_damping_next,
+    slot_gap, slot_gap_next) of :class:`KernelOperators` (a tuple of the eight arrays: numba
+    passes its arrays, not the whole operators)."""
+    vectors, vectors_next, stiffness, stiffness_next, damping, damping_next, gaps, gaps_next = tables
     for k in range(vectors.shape[1]):  # (S2, n): contiguous slot rows, no temporaries
         for s in range(vectors.shape[2]):
             out_u[s, k] = (1.0 - xi) * vectors[z, k, s] + xi * vectors_next[z, k, s]
@@ -66,7 +146,7 @@ def _geometry(z, xi, vectors, vectors_next, stiffness, stiffness_next, damping, 
     out_c[:] = (1.0 - xi) * damping[z] + xi * damping_next[z]
 
 
-@njit(cache=True)
+@kernel
 def _flank_dashpots(c, active, exists, out):
     """Mesh dashpot of each flank: the sum of the closed pairs' shares c_s (0 when the flank is open)."""
     half = max(c.shape[0] // 2, 1)
@@ -76,8 +156,37 @@ def _flank_dashpots(c, active, exists, out):
             out[min(s // half, 1)] += c[s]
 
 
-@njit(cache=True)
-def _trial(h, lam, cdamp, dynamic, force, mesh_rate, gap, exists, unilateral, dense, vec, k, c, u, v, a, active,
+@kernel
+def _woodbury_solve(diag, left_vectors, right_vectors, rhs):
+    """w with [diag(d) + L R^T] w = rhs by the Woodbury identity,
+    (D + L R^T)^-1 = D^-1 - D^-1 L (I + R^T D^-1 L)^-1 R^T D^-1, and one step of iterative
+    refinement on its residual, solved the same way."""
+    n, cols = left_vectors.shape
+    y = rhs / diag
+    if cols == 0:
+        return y
+    scaled = left_vectors / diag.reshape(n, 1)
+    small = right_vectors.T @ scaled
+    for j in range(cols):
+        small[j, j] += 1.0
+    w = y - scaled @ np.linalg.solve(small, right_vectors.T @ y)
+    residual = rhs - diag * w - left_vectors @ (right_vectors.T @ w)
+    y = residual / diag
+    w += y - scaled @ np.linalg.solve(small, right_vectors.T @ y)
+    return w
+
+
+def _dense_solve(diag, left_vectors, right_vectors, rhs):
+    """The system of :func:`_woodbury_solve` assembled in full, diag(d) + sum_j L_j R_j^T, and
+    solved by LAPACK: what the python engine of :func:`integrate` runs in its place."""
+    matrix = np.diag(diag)
+    for j in range(left_vectors.shape[1]):
+        matrix += np.outer(left_vectors[:, j], right_vectors[:, j])
+    return np.linalg.solve(matrix, rhs)
+
+
+@kernel
+def _trial(h, lam, cdamp, dynamic, force, mesh_rate, gap, exists, unilateral, vec, k, c, u, v, a, active,
            u_new, v_new, a_new, active_new, removed):
     """One Newmark step of length h from (u, v, a) with the contact-loss iteration (seed 004
     Fig. 2): closed springs that end tensile are opened one at a time (the most tensile first)
@@ -88,12 +197,12 @@ def _trial(h, lam, cdamp, dynamic, force, mesh_rate, gap, exists, unilateral, de
     modes (0: above the resolved band, no inertia, lambda x = f - contact: their static
     flexibility stays in the model, their unresolved ringing does not). With u = u~* + S w
     (S = beta h^2 on dynamic modes, 1 on quasi-static ones, u~* the predictor on the dynamic
-    modes) the step solves
+    modes) the step solves (:func:`_woodbury_solve`)
         [D + sum_A k_s U_s (S o U_s)^T + sum_f c_f gamma h r r^T] w
             = f - d o (c v* + lambda u*) - sum_A k_s U_s (U_s.u~* + e_s) - sum_f c_f r (r.v*),
-    D = d o (1 + gamma h c + beta h^2 lambda) + (1 - d) o lambda, by the Woodbury identity. The
-    mesh dashpot of a flank in contact, c_f, acts on the DTE rate r.v (r = ``mesh_rate``, the
-    DTE row on the dynamic modes), as the lumped models' mesh damping does."""
+    D = d o (1 + gamma h c + beta h^2 lambda) + (1 - d) o lambda. The mesh dashpot of a flank
+    in contact, c_f, acts on the DTE rate r.v (r = ``mesh_rate``, the DTE row on the dynamic
+    modes), as the lumped models' mesh damping does."""
     n = u.shape[0]
     s2 = gap.shape[0]
     quasi = 1.0 - dynamic
@@ -130,25 +239,7 @@ def _trial(h, lam, cdamp, dynamic, force, mesh_rate, gap, exists, unilateral, de
             left_vectors[:, m] = mesh_rate
             right_vectors[:, m] = dashpot * GAMMA * h * mesh_rate
             rhs -= mesh_rate * (dashpot * rate_star)
-        if dense:
-            matrix = np.diag(diag)
-            for j in range(cols):
-                matrix += np.outer(left_vectors[:, j], right_vectors[:, j])
-            w = np.linalg.solve(matrix, rhs)
-        else:
-            y = rhs / diag
-            if cols > 0:
-                scaled = left_vectors / diag.reshape(n, 1)
-                small = right_vectors.T @ scaled
-                for j in range(cols):
-                    small[j, j] += 1.0
-                w = y - scaled @ np.linalg.solve(small, right_vectors.T @ y)
-                # one step of iterative refinement: the Woodbury residual, solved the same way
-                residual = rhs - diag * w - left_vectors @ (right_vectors.T @ w)
-                y = residual / diag
-                w += y - scaled @ np.linalg.solve(small, right_vectors.T @ y)
-            else:
-                w = y
+        w = _woodbury_solve(diag, left_vectors, right_vectors, rhs)
         u_new[:] = u_star + scale * w
         a_new[:] = dynamic * w
         v_new[:] = v_star + GAMMA * h * a_new
@@ -166,7 +257,7 @@ def _trial(h, lam, cdamp, dynamic, force, mesh_rate, gap, exists, unilateral, de
         removed[worst] = True
 
 
-@njit(cache=True)
+@kernel
 def _equilibrium_acceleration(lam, cdamp, dynamic, force, mesh_rate, gap, exists, vec, k, c, u, v, active, a):
     """a = f - c v - lambda u - sum_A k_s U_s (U_s.u + e_s) - sum_f c_f r (r.v) on the dynamic
     modes (mass-normalised modal coordinates), 0 on the quasi-static ones."""
@@ -180,27 +271,32 @@ def _equilibrium_acceleration(lam, cdamp, dynamic, force, mesh_rate, gap, exists
     a *= dynamic
 
 
-@njit(cache=True)
-def run_steps(first, substeps, dt, alpha_pinion, eigenvalues, modal_damping, dynamic_modes, slot_vectors, slot_vectors_next,
-              slot_stiffness, slot_stiffness_next, slot_damping, slot_damping_next, slot_gap, slot_gap_next, slot_exists,
-              slot_next, slot_entering, slot_loaded, brake, inertia_pinion, inertia_gear, transfer, transfer_displacement,
-              dte_row, brake_torque, gear_ratio, restitution, advance, unilateral, dense, stride,
-              u, v, a, active, engaged, out_dte, out_force, out_closed, out_impacts, out_events):
-    """Advance ``len(dt)`` steps in place (state u, v, a, active, engaged), global steps first, first + 1, ...
+@kernel
+def run_steps(ops, steps, state, records):
+    """Advance the ``steps`` (:class:`Steps`) on the operators ``ops`` (:class:`KernelOperators`)
+    in place of ``state`` (:class:`StepperState`), writing ``records`` (:class:`Records`).
 
-    Step g lies in position (g // substeps) mod N at substep g mod substeps (``advance`` False:
-    position 0, fixed geometry, no transfers). Every ``stride`` steps one record is written:
-    DTE, slot forces, closed flags, and the impacts since the previous record. An impact is the
-    re-closing of a pair that has been in contact since it entered the mesh, where the static
-    LTCA loads it (``slot_loaded``): a vibro-impact after contact loss. A pair's first
-    engagement (e.g. at the end of a tip relief) and the grazing of a pair that the static
+    Step g = steps.first + i lies in position (g // substeps) mod N at substep g mod substeps
+    (``advance`` False: position 0, fixed geometry, no transfers). Every ``stride`` steps one
+    record is written: DTE, slot forces, closed flags, and the impacts since the previous record.
+    An impact is the re-closing of a pair that has been in contact since it entered the mesh,
+    where the static LTCA loads it (``slot_loaded``): a vibro-impact after contact loss. A pair's
+    first engagement (e.g. at the end of a tip relief) and the grazing of a pair that the static
     solution has all but unloaded get the same restitution impulse but are not counted. Each
-    impact is logged in ``out_events`` (step + fraction, slot, approach velocity m/s) while there
-    is room. Returns the number of steps in which a loaded drive pair stands open."""
+    impact is logged in ``records.events`` (step + fraction, slot, approach velocity m/s) while
+    there is room. Returns the number of steps in which a loaded drive pair stands open."""
+    u, v, a, active, engaged = state
+    dt, first, substeps, stride = steps.dt, steps.first, steps.substeps, steps.stride
+    alpha_pinion, brake_torque, gear_ratio = steps.alpha_pinion, steps.brake_torque, ops.gear_ratio
+    brake, inertia_pinion, inertia_gear = ops.brake, ops.inertia_pinion, ops.inertia_gear
+    unilateral, advance = steps.unilateral, steps.advance
+    dynamic_modes, dte_row, slot_exists, slot_loaded = ops.dynamic_modes, ops.dte_row, ops.slot_exists, ops.slot_loaded
+    tables = (ops.slot_vectors, ops.slot_vectors_next, ops.slot_stiffness, ops.slot_stiffness_next, ops.slot_damping,
+              ops.slot_damping_next, ops.slot_gap, ops.slot_gap_next)
     n = u.shape[0]
-    s2 = slot_gap.shape[1]
+    s2 = ops.slot_gap.shape[1]
     half = s2 // 2
-    positions = eigenvalues.shape[0]
+    positions = ops.eigenvalues.shape[0]
     loss_steps = 0
     vec = np.empty((s2, n))
     vec_start = np.empty((s2, n))
@@ -225,15 +321,14 @@ def run_steps(first, substeps, dt, alpha_pinion, eigenvalues, modal_damping, dyn
         xi1 = (j + 1) / substeps if advance else 0.0
         force = (brake_torque[i] * brake[z] + alpha_pinion[i] * inertia_pinion[z]
                  + (alpha_pinion[i] / gear_ratio) * inertia_gear[z])
-        lam, cdamp, dynamic = eigenvalues[z], modal_damping[z], dynamic_modes[z]
+        lam, cdamp, dynamic = ops.eigenvalues[z], ops.modal_damping[z], dynamic_modes[z]
         mesh_rate = dynamic * dte_row[z]
         left = 1.0  # fraction of the step still to integrate
         d_high = 0.0
         for event in range(2 * s2 + 2):
             xs = xi1 - left * (xi1 - xi0)
-            _geometry(z, xi1, slot_vectors, slot_vectors_next, slot_stiffness, slot_stiffness_next, slot_damping,
-                      slot_damping_next, slot_gap, slot_gap_next, vec, k, c, e)
-            _trial(left * dt[i], lam, cdamp, dynamic, force, mesh_rate, e, slot_exists[z], unilateral, dense, vec, k, c, u, v, a,
+            _geometry(tables, z, xi1, vec, k, c, e)
+            _trial(left * dt[i], lam, cdamp, dynamic, force, mesh_rate, e, slot_exists[z], unilateral, vec, k, c, u, v, a,
                    active, u_new, v_new, a_new, active_new, removed)
             target, tau = -1, 2.0
             if unilateral and event < 2 * s2 + 1:
@@ -243,9 +338,7 @@ def run_steps(first, substeps, dt, alpha_pinion, eigenvalues, modal_damping, dyn
                         d_end = -(vec[s] @ u_new) - e[s]
                         if d_end > 0.0:
                             if not starts_known:
-                                _geometry(z, xs, slot_vectors, slot_vectors_next, slot_stiffness, slot_stiffness_next,
-                                          slot_damping, slot_damping_next, slot_gap, slot_gap_next, vec_start, k_start,
-                                          c_start, e_start)
+                                _geometry(tables, z, xs, vec_start, k_start, c_start, e_start)
                                 for q in range(s2):
                                     d_start[q] = -(vec_start[q] @ u) - e_start[q]
                                 starts_known = True
@@ -261,9 +354,8 @@ def run_steps(first, substeps, dt, alpha_pinion, eigenvalues, modal_damping, dyn
                 side = 0
                 for _ in range(LOCATE_ITERATIONS):
                     x = xs + tau * left * (xi1 - xi0)
-                    _geometry(z, x, slot_vectors, slot_vectors_next, slot_stiffness, slot_stiffness_next,
-                              slot_damping, slot_damping_next, slot_gap, slot_gap_next, vec, k, c, e)
-                    _trial(tau * left * dt[i], lam, cdamp, dynamic, force, mesh_rate, e, slot_exists[z], unilateral, dense, vec, k,
+                    _geometry(tables, z, x, vec, k, c, e)
+                    _trial(tau * left * dt[i], lam, cdamp, dynamic, force, mesh_rate, e, slot_exists[z], unilateral, vec, k,
                            c, u, v, a, active, u_new, v_new, a_new, active_new, removed)
                     d = -(vec[target] @ u_new) - e[target]
                     if abs(d) <= LOCATE_TOLERANCE * abs(d_start[target]):
@@ -276,20 +368,19 @@ def run_steps(first, substeps, dt, alpha_pinion, eigenvalues, modal_damping, dyn
             us = dynamic * vec[target]  # the impulse acts on the modes with inertia
             approach = -(us @ v)
             if approach > 0.0 and us @ us > 0.0:
-                v += ((1.0 + restitution) * approach / (us @ us)) * us
+                v += ((1.0 + steps.restitution) * approach / (us @ us)) * us
                 if engaged[target] and slot_loaded[z, target]:
                     impacts += 1
-                    if logged < out_events.shape[0]:
-                        out_events[logged, 0] = g + 1.0 - left + tau * left
-                        out_events[logged, 1] = target
-                        out_events[logged, 2] = approach
+                    if logged < records.events.shape[0]:
+                        records.events[logged, 0] = g + 1.0 - left + tau * left
+                        records.events[logged, 1] = target
+                        records.events[logged, 2] = approach
                         logged += 1
             active[target] = True
             left -= tau * left
             if left <= 1e-12:
                 break
-        _geometry(z, xi1, slot_vectors, slot_vectors_next, slot_stiffness, slot_stiffness_next, slot_damping,
-                  slot_damping_next, slot_gap, slot_gap_next, vec, k, c, e)
+        _geometry(tables, z, xi1, vec, k, c, e)
         lost = False
         record = (g + 1) % stride == 0
         row = (i + 1) // stride - 1
@@ -299,25 +390,24 @@ def run_steps(first, substeps, dt, alpha_pinion, eigenvalues, modal_damping, dyn
             if slot_loaded[z, s] and not closed and s < half:
                 lost = True
             if record:
-                out_closed[row, s] = closed
+                records.closed[row, s] = closed
                 rate = mesh_rate @ v if s < half else -(mesh_rate @ v)  # compression rate of the flank
-                out_force[row, s] = k[s] * (-(vec[s] @ u) - e[s]) + c[s] * rate if closed else 0.0
+                records.force[row, s] = k[s] * (-(vec[s] @ u) - e[s]) + c[s] * rate if closed else 0.0
         if lost:
             loss_steps += 1
         if advance and j == substeps - 1:
             nxt = (z + 1) % positions
-            u[:] = transfer_displacement[z] @ u
-            v[:] = dynamic_modes[nxt] * (transfer[z] @ v)
-            _geometry(nxt, 0.0, slot_vectors, slot_vectors_next, slot_stiffness, slot_stiffness_next, slot_damping,
-                      slot_damping_next, slot_gap, slot_gap_next, vec, k, c, e)
+            u[:] = ops.transfer_displacement[z] @ u
+            v[:] = dynamic_modes[nxt] * (ops.transfer[z] @ v)
+            _geometry(tables, nxt, 0.0, vec, k, c, e)
             active_new[:] = False
             engaged_next[:] = False
             for s in range(s2):  # each tooth pair keeps its state; entering pairs close where compressed
-                if slot_next[z, s] >= 0:
-                    active_new[slot_next[z, s]] = active[s]
-                    engaged_next[slot_next[z, s]] = engaged[s]
+                if ops.slot_next[z, s] >= 0:
+                    active_new[ops.slot_next[z, s]] = active[s]
+                    engaged_next[ops.slot_next[z, s]] = engaged[s]
             for s in range(s2):
-                if slot_entering[nxt, s]:
+                if ops.slot_entering[nxt, s]:
                     if unilateral:
                         active_new[s] = (-(vec[s] @ u) - e[s]) >= 0.0
                     else:  # linear: the drive contacts are springs, the coast flanks stay apart
@@ -328,26 +418,13 @@ def run_steps(first, substeps, dt, alpha_pinion, eigenvalues, modal_damping, dyn
             z = nxt
             force = (brake_torque[i] * brake[z] + alpha_pinion[i] * inertia_pinion[z]
                      + (alpha_pinion[i] / gear_ratio) * inertia_gear[z])
-            _equilibrium_acceleration(eigenvalues[z], modal_damping[z], dynamic_modes[z], force,
+            _equilibrium_acceleration(ops.eigenvalues[z], ops.modal_damping[z], dynamic_modes[z], force,
                                       dynamic_modes[z] * dte_row[z], e, slot_exists[z], vec, k, c, u, v, active, a)
         if record:
-            out_dte[row] = dte_row[z] @ u
-            out_impacts[row] = impacts
+            records.dte[row] = dte_row[z] @ u
+            records.impacts[row] = impacts
             impacts = 0
     return loss_steps
-
-
-def run_steps_numpy(*args):
-    """The plain Python/numpy twin of :func:`run_steps`: the same source with every numba
-    helper replaced by its ``py_func`` (pass ``dense=True`` for full-matrix solves)."""
-    names = ("_geometry", "_flank_dashpots", "_trial", "_equilibrium_acceleration", "illinois_step")
-    compiled = {name: globals()[name] for name in names}
-    try:
-        for name in names:
-            globals()[name] = compiled[name].py_func
-        return run_steps.py_func(*args)
-    finally:
-        globals().update(compiled)
 
 
 def modal_energy(eigenvalues, slot_vectors, slot_stiffness, u, v) -> float:
@@ -356,31 +433,15 @@ def modal_energy(eigenvalues, slot_vectors, slot_stiffness, u, v) -> float:
     return float(0.5 * v @ v + 0.5 * (eigenvalues * u) @ u + 0.5 * (slot_stiffness * contact) @ contact)
 
 
-@dataclass
-class StepperState:
-    """Modal displacements, velocities, accelerations and the closed flags of the slots."""
-
-    u: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-    active: np.ndarray
-    engaged: np.ndarray | None = None  #: pairs that have been in contact since they entered the mesh
-
-    def __post_init__(self):
-        if self.engaged is None:
-            self.engaged = self.active.copy()
-
-    def copy(self) -> "StepperState":
-        return StepperState(self.u.copy(), self.v.copy(), self.a.copy(), self.active.copy(), self.engaged.copy())
-
-
 def integrate(ops, state: StepperState, dt, alpha=None, first: int = 0, substeps: int = 1, stride: int = 1,
               restitution: float = 0.6, brake_torque: float | None = None, advance: bool = True,
-              unilateral: bool = True, twin: bool = False) -> tuple[dict, int]:
+              unilateral: bool = True, engine: str = "numba") -> tuple[dict, int]:
     """Advance ``state`` in place by the steps ``dt`` (s) of a run on ``ops``
     (:class:`nlrom.dynamics.operators.StepperOperators`) with the pinion's angular acceleration
     ``alpha`` and the gear brake torque ``brake_torque`` (N m, scalar or per step; default
-    T r_bg / r_bp at the operators' torque); ``twin`` runs the dense numpy twin.
+    T r_bg / r_bp at the operators' torque). ``engine="python"`` runs the plain Python/numpy
+    twin of :func:`run_steps` (:mod:`nlrom.engine`) with the Newmark matrix assembled in full
+    and solved by LAPACK every step (:func:`_dense_solve` in place of :func:`_woodbury_solve`).
     Returns the records (``dte``, ``force``, ``closed``, ``impacts``; one per ``stride`` steps;
     ``events``: (E, 3) global step of each impact (with its fraction), slot, approach velocity)
     and the number of steps with contact loss on a statically loaded drive pair.
@@ -388,24 +449,19 @@ def integrate(ops, state: StepperState, dt, alpha=None, first: int = 0, substeps
     tension, and every pair entering the mesh one; meant for ROMs on the nominal path of contact
     (``[contact] corner_contact_gap_um = 0``), where a tip-corner pair would be a spring across
     its separation."""
+    kernel_run = select(run_steps, engine, {_woodbury_solve: _dense_solve})
     dt = np.ascontiguousarray(dt, dtype=float)
     alpha = np.zeros_like(dt) if alpha is None else np.ascontiguousarray(alpha, dtype=float)
     if first % stride or len(dt) % stride:
         raise ValueError(f"first step {first} and step count {len(dt)} must be multiples of the stride {stride}")
     rows, s2 = len(dt) // stride, ops.slots
-    out = {"dte": np.zeros(rows), "force": np.zeros((rows, s2)), "closed": np.zeros((rows, s2), dtype=np.bool_),
-           "impacts": np.zeros(rows, dtype=np.int64)}
-    events = np.zeros((max(64, 4 * rows), 3))
     if brake_torque is None:
         brake_torque = ops.torque * ops.gear_ratio
     brake_torque = np.ascontiguousarray(np.broadcast_to(np.asarray(brake_torque, dtype=float), dt.shape))
-    kernel = run_steps_numpy if twin else run_steps
-    loss = kernel(first, substeps, dt, alpha, ops.eigenvalues, ops.modal_damping, ops.dynamic_modes, ops.slot_vectors,
-                  ops.slot_vectors_next, ops.slot_stiffness, ops.slot_stiffness_next, ops.slot_damping,
-                  ops.slot_damping_next, ops.slot_gap, ops.slot_gap_next, ops.slot_exists, ops.slot_next, ops.slot_entering, ops.slot_loaded, ops.brake,
-                  ops.inertia_pinion, ops.inertia_gear, ops.transfer, ops.transfer_displacement, ops.dte_row,
-                  brake_torque, ops.gear_ratio, float(restitution), advance, unilateral, twin, stride,
-                  state.u, state.v, state.a, state.active, state.engaged, out["dte"], out["force"], out["closed"],
-                  out["impacts"], events)
-    out["events"] = events[: min(int(out["impacts"].sum()), len(events))]
+    records = Records(np.zeros(rows), np.zeros((rows, s2)), np.zeros((rows, s2), dtype=np.bool_),
+                      np.zeros(rows, dtype=np.int64), np.zeros((max(64, 4 * rows), 3)))
+    loss = kernel_run(KernelOperators.of(ops), Steps(first, dt, alpha, brake_torque, substeps, stride,
+                                                     float(restitution), advance, unilateral), state, records)
+    out = records._asdict()
+    out["events"] = records.events[: min(int(records.impacts.sum()), len(records.events))]
     return out, int(loss)
