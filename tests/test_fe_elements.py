@@ -1,4 +1,5 @@
-"""Element level: quadrature exactness, shape functions, numba kernels against numpy twins."""
+"""Element level: quadrature exactness, shape functions, numba kernels against their python twins and
+an independent einsum evaluation."""
 import itertools
 import math
 
@@ -8,7 +9,7 @@ import pytest
 from nlrom.fe.elements import (TET10, TETRAHEDRON_DEGREE_2, TETRAHEDRON_DEGREE_5, TRI6,
                                TRIANGLE_DEGREE_2, TRIANGLE_DEGREE_5, element_mass_matrices,
                                element_stiffness_matrices, get_element_type, kernel_arguments,
-                               mass_numpy, stiffness_numpy)
+                               mass_einsum, stiffness_einsum)
 from nlrom.fe.material import elasticity_matrix, IsotropicMaterial
 from nlrom.fe.rigid_body import rigid_body_modes
 
@@ -63,24 +64,29 @@ def test_shape_functions_are_nodal_and_complete(element_type):
 
 
 @pytest.mark.parametrize("element_type", [TRI6, TET10])
-def test_numba_kernels_match_numpy_twins_on_distorted_elements(element_type):
+def test_kernels_match_their_python_twins_and_einsum_on_distorted_elements(element_type):
+    """numba and python engines: the same loops, equal to round-off; both equal to the
+    vectorised einsum evaluation (another algorithm: LAPACK inverse and determinant)."""
     element_coordinates = distorted_elements(element_type, count=20)
     thickness = np.linspace(0.005, 0.02, 20) if element_type is TRI6 else np.ones(20)
     elasticity = elasticity_matrix(STEEL, element_type.dimension)
 
-    stiffness = element_stiffness_matrices(element_coordinates, element_type, elasticity,
-                                           thickness)
+    stiffness = [element_stiffness_matrices(element_coordinates, element_type, elasticity, thickness, engine=engine)
+                 for engine in ("numba", "python")]
     _, gradients = kernel_arguments(element_type, element_type.stiffness_rule)
-    reference = stiffness_numpy(element_coordinates, gradients,
-                                element_type.stiffness_rule.weights, elasticity,
-                                element_type.strain_operator, thickness)
-    assert np.abs(stiffness - reference).max() <= 1e-12 * np.abs(reference).max()
+    reference = stiffness_einsum(element_coordinates, gradients,
+                                 element_type.stiffness_rule.weights, elasticity,
+                                 element_type.strain_operator, thickness)
+    assert np.abs(stiffness[0] - stiffness[1]).max() <= 1e-14 * np.abs(reference).max()
+    assert np.abs(stiffness[0] - reference).max() <= 1e-12 * np.abs(reference).max()
 
-    mass = element_mass_matrices(element_coordinates, element_type, STEEL.density * thickness)
+    mass = [element_mass_matrices(element_coordinates, element_type, STEEL.density * thickness, engine=engine)
+            for engine in ("numba", "python")]
     values, gradients = kernel_arguments(element_type, element_type.mass_rule)
-    reference = mass_numpy(element_coordinates, values, gradients,
-                           element_type.mass_rule.weights, STEEL.density * thickness)
-    assert np.abs(mass - reference).max() <= 1e-12 * np.abs(reference).max()
+    reference = mass_einsum(element_coordinates, values, gradients,
+                            element_type.mass_rule.weights, STEEL.density * thickness)
+    assert np.abs(mass[0] - mass[1]).max() <= 1e-14 * np.abs(reference).max()
+    assert np.abs(mass[0] - reference).max() <= 1e-12 * np.abs(reference).max()
 
 
 @pytest.mark.parametrize("element_type", [TRI6, TET10])

@@ -3,9 +3,8 @@ against an independent harmonic-balance continuation; compiled kernel vs its pyt
 import numpy as np
 import pytest
 
-from nlrom.lumped.clearance import clearance_parameters, frequency_sweep, integrate_clearance
+from nlrom.lumped.clearance import clearance_parameters, frequency_sweep, simulate_clearance
 from nlrom.lumped.harmonic_balance import ClearanceHarmonicBalance, fold_frequencies, solutions_at
-from nlrom.lumped.twin import python_kernels
 
 ZETA, MEAN_FORCE, FORCE_AMPLITUDE = 0.05, 0.1, 0.02
 FREQUENCIES = np.round(np.arange(0.60, 1.2001, 0.01), 4)
@@ -93,11 +92,8 @@ def test_frequency_sweeps_show_softening_jump_and_match_harmonic_balance(balance
 def test_clearance_kernel_matches_python_twin():
     """Compiled and interpreted runs of the same source, through gap crossings: bit-identical
     to round-off."""
-    twin = python_kernels("nlrom.lumped.clearance")
     params = clearance_parameters(ZETA, MEAN_FORCE, FORCE_AMPLITUDE, 0.85)
-    period = 2 * np.pi / 0.85
-    compiled, interpreted = np.empty((1201, 2)), np.empty((1201, 2))
-    integrate_clearance(1.3, 0.0, 0.0, period / 200, 1200, params, compiled)
-    twin.integrate_clearance(1.3, 0.0, 0.0, period / 200, 1200, params, interpreted)
+    (_, compiled), (_, interpreted) = (simulate_clearance(params, 6, 200, x0=1.3, engine=engine)
+                                       for engine in ("numba", "python"))
     assert np.any(np.abs(compiled[:, 0]) <= 1.0)  # the run crosses into the gap
     np.testing.assert_allclose(compiled, interpreted, rtol=0, atol=1e-13)

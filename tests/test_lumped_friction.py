@@ -17,12 +17,12 @@ import pytest
 
 from conftest import CASES
 from nlrom.case import load_case
+from nlrom.engine import python_twin
 from nlrom.geometry import pair_geometry
 from nlrom.lumped import kernels as K
 from nlrom.lumped.friction import (buckingham, friction_generalised_force, friction_moments,
                                    nondimensional_parameters, pair_contacts, with_friction)
 from nlrom.lumped.model import helical_pair_model, simulate
-from nlrom.lumped.twin import python_kernels
 
 
 @pytest.fixture(scope="module")
@@ -69,12 +69,12 @@ def test_kernel_friction_matches_numpy_twin(friction_case):
     model = helical_pair_model(friction_case)
     speed = 150.0
     params = model.parameter_vector(speed, 0.0)
-    twin = python_kernels()
+    twin = python_twin(K.friction_factor)
     for tau in np.linspace(0.001, 0.999, 37):
         t = tau * 2 * math.pi / (model.pinion_teeth * speed)
         expected = friction_generalised_force(model, tau, speed, 1.0)
         assert K.friction_factor(t, params) == pytest.approx(expected, rel=1e-9, abs=1e-15)
-        assert twin.friction_factor(t, params) == K.friction_factor(t, params)
+        assert twin(t, params) == K.friction_factor(t, params)
     a = simulate(model, 2e-4, 2e-6, speed_start=speed, engine="numba")
     b = simulate(model, 2e-4, 2e-6, speed_start=speed, engine="python")
     assert np.allclose(a.state, b.state, rtol=1e-12, atol=1e-18)

@@ -5,15 +5,19 @@ order of ``ElementType.edges``. Natural coordinates xi_k = L_k (k = 1..dim) are 
 coordinates, L_0 = 1 - sum_k xi_k. Element DoFs are interleaved per node: (u, v[, w]) node 0,
 then node 1, ...
 
-Each numba kernel (``stiffness_kernel``, ``mass_kernel``) takes plain arrays and writes into a
-preallocated output; its numpy twin (``stiffness_numpy``, ``mass_numpy``) computes the same with
-einsum and is the reference the tests hold the kernel to.
+Each kernel (``stiffness_kernel``, ``mass_kernel``; :func:`nlrom.engine.kernel`) takes plain
+arrays and writes into a preallocated output, element by element; ``engine="python"`` of
+:func:`element_stiffness_matrices` and :func:`element_mass_matrices` runs its plain Python twin.
+``stiffness_einsum`` and ``mass_einsum`` are a second, independent evaluation (einsum over all
+elements at once, LAPACK inverse and determinant of the Jacobians), the reference the tests hold
+both engines to.
 """
 from dataclasses import dataclass
 from itertools import permutations
 
 import numpy as np
-from numba import njit
+
+from nlrom.engine import kernel, select
 
 
 @dataclass(frozen=True)
@@ -152,7 +156,7 @@ def get_element_type(element_type) -> ElementType:
     return ELEMENT_TYPES[element_type]
 
 
-@njit(cache=True)
+@kernel
 def _invert_jacobian(jacobian, inverse):
     """Write J^-1 into ``inverse`` (2x2 or 3x3) and return det J."""
     if jacobian.shape[0] == 2:
@@ -176,7 +180,7 @@ def _invert_jacobian(jacobian, inverse):
     return determinant
 
 
-@njit(cache=True)
+@kernel
 def _jacobian_at_point(coordinates, gradients_at_point, jacobian, inverse):
     """J[i, j] = dx_i / dxi_j = sum_a x_a,i dN_a/dxi_j for one element at one point; writes
     J and J^-1, returns det J."""
@@ -190,7 +194,7 @@ def _jacobian_at_point(coordinates, gradients_at_point, jacobian, inverse):
     return _invert_jacobian(jacobian, inverse)
 
 
-@njit(cache=True)
+@kernel
 def stiffness_kernel(element_coordinates, shape_gradients, weights, elasticity,
                      strain_operator, thickness, stiffness_out):
     """Element stiffness K_e = t sum_q w_q det J_q B_q^T D B_q, written into ``stiffness_out``.
@@ -252,7 +256,7 @@ def stiffness_kernel(element_coordinates, shape_gradients, weights, elasticity,
                     stiffness[m, n] += factor * total
 
 
-@njit(cache=True)
+@kernel
 def mass_kernel(element_coordinates, shape_values, shape_gradients, weights,
                 density_thickness, mass_out):
     """Consistent element mass M_e[a dim + i, b dim + j] = delta_ij rho t sum_q w_q det J_q
@@ -290,9 +294,9 @@ def jacobians(element_coordinates, shape_gradients) -> np.ndarray:
     return np.einsum("eai,qaj->eqij", element_coordinates, shape_gradients)
 
 
-def stiffness_numpy(element_coordinates, shape_gradients, weights, elasticity,
-                    strain_operator, thickness) -> np.ndarray:
-    """Numpy twin of ``stiffness_kernel``; returns (n_elements, n_dof, n_dof)."""
+def stiffness_einsum(element_coordinates, shape_gradients, weights, elasticity,
+                     strain_operator, thickness) -> np.ndarray:
+    """``stiffness_kernel``'s K_e vectorised over the elements (einsum); returns (n_elements, n_dof, n_dof)."""
     element_count, node_count, dimension = element_coordinates.shape
     jacobian = jacobians(element_coordinates, shape_gradients)
     determinant = np.linalg.det(jacobian)
@@ -303,9 +307,9 @@ def stiffness_numpy(element_coordinates, shape_gradients, weights, elasticity,
                      strain_displacement, elasticity, strain_displacement, optimize=True)
 
 
-def mass_numpy(element_coordinates, shape_values, shape_gradients, weights,
-               density_thickness) -> np.ndarray:
-    """Numpy twin of ``mass_kernel``; returns (n_elements, n_dof, n_dof)."""
+def mass_einsum(element_coordinates, shape_values, shape_gradients, weights,
+                density_thickness) -> np.ndarray:
+    """``mass_kernel``'s M_e vectorised over the elements (einsum); returns (n_elements, n_dof, n_dof)."""
     element_count, node_count, dimension = element_coordinates.shape
     determinant = np.linalg.det(jacobians(element_coordinates, shape_gradients))
     scalar_mass = np.einsum("q,eq,e,qa,qb->eab", weights, determinant, density_thickness,
@@ -322,24 +326,27 @@ def kernel_arguments(element_type: ElementType, rule: QuadratureRule):
 
 
 def element_stiffness_matrices(element_coordinates, element_type, elasticity,
-                               thickness) -> np.ndarray:
-    """Stiffness of every element (numba kernel), shape (n_elements, n_dof, n_dof)."""
+                               thickness, engine: str = "numba") -> np.ndarray:
+    """Stiffness of every element (``stiffness_kernel``; ``engine`` ``'numba'`` or ``'python'``),
+    shape (n_elements, n_dof, n_dof)."""
     element_type = get_element_type(element_type)
     _, gradients = kernel_arguments(element_type, element_type.stiffness_rule)
     out = np.empty((len(element_coordinates), element_type.dof_count, element_type.dof_count))
-    stiffness_kernel(np.ascontiguousarray(element_coordinates, dtype=float), gradients,
+    select(stiffness_kernel, engine)(np.ascontiguousarray(element_coordinates, dtype=float), gradients,
                      element_type.stiffness_rule.weights, np.ascontiguousarray(elasticity),
                      element_type.strain_operator, np.ascontiguousarray(thickness, dtype=float),
                      out)
     return out
 
 
-def element_mass_matrices(element_coordinates, element_type, density_thickness) -> np.ndarray:
-    """Consistent mass of every element (numba kernel), shape (n_elements, n_dof, n_dof)."""
+def element_mass_matrices(element_coordinates, element_type, density_thickness,
+                          engine: str = "numba") -> np.ndarray:
+    """Consistent mass of every element (``mass_kernel``; ``engine`` ``'numba'`` or ``'python'``),
+    shape (n_elements, n_dof, n_dof)."""
     element_type = get_element_type(element_type)
     values, gradients = kernel_arguments(element_type, element_type.mass_rule)
     out = np.empty((len(element_coordinates), element_type.dof_count, element_type.dof_count))
-    mass_kernel(np.ascontiguousarray(element_coordinates, dtype=float), values, gradients,
+    select(mass_kernel, engine)(np.ascontiguousarray(element_coordinates, dtype=float), values, gradients,
                 element_type.mass_rule.weights,
                 np.ascontiguousarray(density_thickness, dtype=float), out)
     return out

@@ -17,15 +17,12 @@ import math
 
 import numpy as np
 
-try:  # the python twin (nlrom.lumped.twin.python_kernels) runs this source with an identity decorator
-    _jit = _TWIN_JIT  # noqa: F821
-except NameError:
-    from nlrom.lumped.kernels import _jit
+from nlrom.engine import kernel, select
 
 ZETA, MEAN_FORCE, FORCE_AMPLITUDE, STIFFNESS_MODULATION, FREQUENCY = 0, 1, 2, 3, 4
 
 
-@_jit
+@kernel
 def dead_zone(x):
     if x > 1.0:
         return x - 1.0
@@ -34,7 +31,7 @@ def dead_zone(x):
     return 0.0
 
 
-@_jit
+@kernel
 def _restoring(x, mode):
     """g(x) continued smoothly from the frozen region ``mode`` (1: x > 1, 0: gap, -1: x < -1)."""
     if mode == 1:
@@ -44,14 +41,14 @@ def _restoring(x, mode):
     return 0.0
 
 
-@_jit
+@kernel
 def _derivative(tau, x, v, mode, p):
     c = math.cos(p[FREQUENCY] * tau)
     a = p[MEAN_FORCE] + p[FORCE_AMPLITUDE] * c - 2.0 * p[ZETA] * v - (1.0 + p[STIFFNESS_MODULATION] * c) * _restoring(x, mode)
     return v, a
 
 
-@_jit
+@kernel
 def _rk4(tau, x, v, h, mode, p):
     k1x, k1v = _derivative(tau, x, v, mode, p)
     k2x, k2v = _derivative(tau + 0.5 * h, x + 0.5 * h * k1x, v + 0.5 * h * k1v, mode, p)
@@ -60,12 +57,12 @@ def _rk4(tau, x, v, h, mode, p):
     return x + h / 6.0 * (k1x + 2 * k2x + 2 * k3x + k4x), v + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
 
 
-@_jit
+@kernel
 def _region(x):
     return 1 if x > 1.0 else (-1 if x < -1.0 else 0)
 
 
-@_jit
+@kernel
 def integrate_clearance(x0, v0, tau0, dtau, n_steps, p, out):
     """RK4 with located edge crossings; ``out`` (n_steps + 1, 2) receives (x, v) per step."""
     x, v, tau = x0, v0, tau0
@@ -119,28 +116,29 @@ def clearance_parameters(zeta: float, mean_force: float, force_amplitude: float,
 
 
 def simulate_clearance(params: np.ndarray, periods: float, steps_per_period: int = 200, x0: float = None,
-                       v0: float = 0.0, tau0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+                       v0: float = 0.0, tau0: float = 0.0, engine: str = "numba") -> tuple[np.ndarray, np.ndarray]:
     """(tau, states) over ``periods`` excitation periods 2 pi / Omega; x0 defaults to the
-    static position 1 + F_m."""
+    static position 1 + F_m. ``engine``: ``'numba'`` or ``'python'`` (:mod:`nlrom.engine`)."""
     period = 2 * math.pi / params[FREQUENCY]
     n = int(round(periods * steps_per_period))
     out = np.empty((n + 1, 2))
-    integrate_clearance(1.0 + params[MEAN_FORCE] if x0 is None else x0, v0, tau0, period / steps_per_period, n,
+    select(integrate_clearance, engine)(1.0 + params[MEAN_FORCE] if x0 is None else x0, v0, tau0, period / steps_per_period, n,
                         params, out)
     return tau0 + np.arange(n + 1) * period / steps_per_period, out
 
 
 def frequency_sweep(frequencies, zeta: float = 0.05, mean_force: float = 0.1, force_amplitude: float = 0.1,
                     settle_periods: int = 80, measure_periods: int = 20, steps_per_period: int = 256,
-                    stiffness_modulation: float = 0.0, integrate=None) -> dict:
+                    stiffness_modulation: float = 0.0, engine: str = "numba") -> dict:
     """Quasi-static frequency sweep of the clearance oscillator in the order given.
 
     At each Omega the run starts from the end state of the previous one (phase continued), so
     a sweep up and a sweep down follow different branches where several stable periodic
     motions coexist (the softening jump). After ``settle_periods`` the response is measured
     over ``measure_periods``: amplitude (max - min) / 2 of x, mean, extremes, the fraction
-    of time in the gap and the Poincare spread max |x(t_k) - x(t_k - T)| (0 for period-1)."""
-    integrate = integrate or integrate_clearance
+    of time in the gap and the Poincare spread max |x(t_k) - x(t_k - T)| (0 for period-1).
+    ``engine``: ``'numba'`` or ``'python'`` (:mod:`nlrom.engine`)."""
+    integrate = select(integrate_clearance, engine)
     x, v, tau, omega_prev = 1.0 + mean_force, 0.0, 0.0, 0.0
     rows = {k: [] for k in ("frequency", "amplitude", "mean", "maximum", "minimum", "gap_fraction",
                             "poincare_spread")}

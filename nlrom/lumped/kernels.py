@@ -1,8 +1,8 @@
 """Compiled kernels of the 6-DOF helical pair: right-hand side and an event-aware fixed-step RK4.
 
-Plain arrays and scalars only. The same source also runs without numba as the pure
-numpy/Python twin (:func:`nlrom.lumped.twin.python_kernels` executes this file with an identity
-decorator), which the tests hold against the compiled version to round-off.
+Plain arrays and scalars only. Each is a :func:`nlrom.engine.kernel`; ``engine="python"`` of
+:func:`nlrom.lumped.model.simulate` runs their plain Python twins, which the tests hold against
+the compiled kernels to round-off.
 
 State (10): ``[y_p, z_p, y_g, z_g, x, dy_p, dz_p, dy_g, dz_g, dx]`` with
 x = R_p theta_p - R_g theta_g the relative torsional displacement (m) of the two vibratory
@@ -36,21 +36,8 @@ import math
 
 import numpy as np
 
-try:  # the python twin runs this source with an identity decorator
-    _jit = _TWIN_JIT  # noqa: F821
-except NameError:
-    from numba import njit as _numba_njit
-
-    def _jit(function):
-        return _numba_njit(cache=True)(function)
-
-from nlrom.bracketing import illinois_step  # noqa: E402
-
-try:  # the twin runs the bracket update as plain Python too
-    _TWIN_JIT  # noqa: F821
-    illinois_step = illinois_step.py_func
-except NameError:
-    pass
+from nlrom.bracketing import illinois_step
+from nlrom.engine import kernel
 
 
 # parameter vector layout
@@ -69,13 +56,13 @@ STATE_SIZE = 10
 DRIVE, GAP, BACK = 1, 0, -1
 
 
-@_jit
+@kernel
 def mesh_phase(t, params):
     """phi(t) = phi_0 + z_p (Omega_0 t + alpha t^2 / 2): exact integral of the mesh frequency."""
     return params[PHASE_START] + params[PINION_TEETH] * (params[SPEED_START] * t + 0.5 * params[ACCELERATION] * t * t)
 
 
-@_jit
+@kernel
 def fourier_stiffness(row, phase):
     """k = row[0] + sum_n row[n] cos(n phi) + row[N + n] sin(n phi) (angle-addition recurrence)."""
     harmonics = (row.shape[0] - 1) // 2
@@ -88,20 +75,20 @@ def fourier_stiffness(row, phase):
     return value
 
 
-@_jit
+@kernel
 def transmission_error(state, params):
     """lambda = cos(beta_b) (y_p - y_g + x) + sin(beta_b) (z_p - z_g)."""
     return params[COS_BETA] * (state[0] - state[2] + state[4]) + params[SIN_BETA] * (state[1] - state[3])
 
 
-@_jit
+@kernel
 def mesh_cycle_fraction(t, params):
     """tau = frac(phi / 2 pi): where in the mesh cycle the pair that entered last is."""
     cycles = mesh_phase(t, params) / (2.0 * math.pi)
     return cycles - math.floor(cycles)
 
 
-@_jit
+@kernel
 def static_error(t, params):
     """STE excitation e(phi) = e_a cos(phi) along the tooth normal (seed 003's f_aT b)."""
     if params[STE_AMPLITUDE] == 0.0:
@@ -109,7 +96,7 @@ def static_error(t, params):
     return params[STE_AMPLITUDE] * math.cos(mesh_phase(t, params))
 
 
-@_jit
+@kernel
 def static_error_rate(t, params):
     """de/dt = -e_a sin(phi) z_p Omega_p(t)."""
     if params[STE_AMPLITUDE] == 0.0:
@@ -118,20 +105,20 @@ def static_error_rate(t, params):
     return -params[STE_AMPLITUDE] * math.sin(mesh_phase(t, params)) * params[PINION_TEETH] * speed
 
 
-@_jit
+@kernel
 def mesh_deflection(t, state, params):
     """lambda - e(t): the deflection the mesh spring feels (gap edges at +-b)."""
     return transmission_error(state, params) - static_error(t, params)
 
 
-@_jit
+@kernel
 def buckingham_friction(speed):
     """mu(V) = 0.05 exp(-3.175 |V|) + 0.01 sqrt(|V|), V the sliding speed in m/s (seed 003)."""
     v = abs(speed)
     return 0.05 * math.exp(-3.175 * v) + 0.01 * math.sqrt(v)
 
 
-@_jit
+@kernel
 def friction_factor(t, params):
     """sum over the pairs in contact of share_j mu_j eta_j (g_p s_p,j + g_g s_g,j): the
     friction generalised force on x per unit normal force (:mod:`nlrom.lumped.friction`)."""
@@ -155,7 +142,7 @@ def friction_factor(t, params):
     return scale * total / pairs
 
 
-@_jit
+@kernel
 def contact_mode(lam, half_backlash):
     if lam > half_backlash:
         return DRIVE
@@ -164,7 +151,7 @@ def contact_mode(lam, half_backlash):
     return GAP
 
 
-@_jit
+@kernel
 def mesh_force(t, state, mode, params, stiffness):
     """Normal mesh force F of the frozen contact ``mode`` (seed 000 backlash function)."""
     if mode == GAP:
@@ -179,7 +166,7 @@ def mesh_force(t, state, mode, params, stiffness):
     return fourier_stiffness(stiffness[1], phase) * (lam + b) + params[MESH_DAMPING] * dlam
 
 
-@_jit
+@kernel
 def impact_force(t, params):
     """Mesh-in impact pulse F_s(t) = c_s Omega_p(t) (1 - tau / Delta tau) for the mesh-cycle
     fraction tau = frac(phi / 2 pi) < Delta tau, else 0 (:mod:`nlrom.lumped.impact`)."""
@@ -193,13 +180,13 @@ def impact_force(t, params):
     return coefficient * (params[SPEED_START] + params[ACCELERATION] * t) * (1.0 - tau / fraction)
 
 
-@_jit
+@kernel
 def rhs(t, state, mode, params, stiffness, out):
     """d state / dt with the contact mode frozen; writes into ``out``."""
     rhs_at(t, t, state, mode, params, stiffness, out)
 
 
-@_jit
+@kernel
 def rhs_at(t, t_pulse, state, mode, params, stiffness, out):
     """d state / dt with the impact pulse taken at ``t_pulse``. The impact force F_s is a
     transverse tooth force along the line of action, added to F cos(beta_b). The pulse jumps
@@ -218,7 +205,7 @@ def rhs_at(t, t_pulse, state, mode, params, stiffness, out):
     out[9] = (params[LOAD_FORCE] - fy - friction) / params[EQUIVALENT_MASS]
 
 
-@_jit
+@kernel
 def rk4_step(t, state, h, mode, params, stiffness, work, out):
     """One classical RK4 step of length h in a frozen mode; ``work`` is (5, n) scratch."""
     n = state.shape[0]
@@ -238,7 +225,7 @@ def rk4_step(t, state, h, mode, params, stiffness, work, out):
         out[i] = state[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@_jit
+@kernel
 def crossed_edge(mode, lam, half_backlash):
     """Which gap edge an end-of-step lambda lies across for ``mode``: +1 (lambda = b), -1
     (lambda = -b) or 0 (none)."""
@@ -253,7 +240,7 @@ def crossed_edge(mode, lam, half_backlash):
     return 0
 
 
-@_jit
+@kernel
 def mode_after(mode, edge, half_backlash):
     """Contact mode after crossing ``edge`` out of ``mode`` (no gap when b = 0)."""
     if mode == GAP:
@@ -263,7 +250,7 @@ def mode_after(mode, edge, half_backlash):
     return BACK if mode == DRIVE else DRIVE
 
 
-@_jit
+@kernel
 def integrate(state0, t0, dt, n_steps, record_every, params, stiffness, out_time, out_state, out_mode):
     """Fixed-step RK4 with gap-edge location; records every ``record_every`` steps.
 
@@ -321,7 +308,7 @@ def integrate(state0, t0, dt, n_steps, record_every, params, stiffness, out_time
     return events
 
 
-@_jit
+@kernel
 def record_forces(times, states, modes, params, stiffness, out_force, out_acceleration):
     """Mesh force F and d2 lambda / dt2 at recorded samples (from the equations of motion)."""
     derivative = np.empty(states.shape[1])

@@ -52,6 +52,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from nlrom.case import Case, NlromInputError
+from nlrom.engine import select
 from nlrom.lumped import kernels as K
 from nlrom.stiffness.series import MeshStiffness
 from nlrom.lumped.stiffness import mesh_stiffness_from_case
@@ -282,21 +283,10 @@ class LumpedResult:
 
     def force_and_acceleration(self, engine: str = "numba") -> tuple[np.ndarray, np.ndarray]:
         """Normal mesh force F (N) and d2 lambda/dt2 (m/s^2) at the records."""
-        kernels = _kernels(engine)
         force, acceleration = np.empty(len(self.time)), np.empty(len(self.time))
-        kernels.record_forces(self.time, self.state, self.mode, self.params, self.model.stiffness_rows(),
+        select(K.record_forces, engine)(self.time, self.state, self.mode, self.params, self.model.stiffness_rows(),
                               force, acceleration)
         return force, acceleration
-
-
-def _kernels(engine: str):
-    if engine == "numba":
-        return K
-    if engine == "python":
-        from nlrom.lumped.twin import python_kernels
-
-        return python_kernels()
-    raise ValueError(f"engine must be 'numba' or 'python', not {engine!r}")
 
 
 def simulate(model: HelicalPairModel, duration: float, time_step: float, speed_start: float = 0.0,
@@ -305,7 +295,7 @@ def simulate(model: HelicalPairModel, duration: float, time_step: float, speed_s
     """Integrate the pair for ``duration`` s with fixed steps (pinion speed Omega_0 + alpha t).
 
     ``state0`` defaults to the static equilibrium at k1(phi_0); ``engine`` is ``'numba'`` or ``'python'``
-    (the interpreted twin of the same kernels)."""
+    (the plain Python twin of the same kernels, :mod:`nlrom.engine`)."""
     if time_step <= 0 or duration <= 0:
         raise NlromInputError(f"time step {time_step:g} s and duration {duration:g} s must be > 0")
     n_steps = int(round(duration / time_step))
@@ -314,7 +304,7 @@ def simulate(model: HelicalPairModel, duration: float, time_step: float, speed_s
     state = model.static_state(acceleration, phase_start) if state0 is None else np.asarray(state0, float).copy()
     out_time, out_state = np.empty(n_records), np.empty((n_records, K.STATE_SIZE))
     out_mode = np.empty(n_records, dtype=np.int64)
-    events = _kernels(engine).integrate(state, 0.0, time_step, n_steps, record_every, params,
-                                        model.stiffness_rows(), out_time, out_state, out_mode)
+    events = select(K.integrate, engine)(state, 0.0, time_step, n_steps, record_every, params,
+                                         model.stiffness_rows(), out_time, out_state, out_mode)
     return LumpedResult(model, out_time, out_state, out_mode, int(events), speed_start, acceleration,
                         time_step, params)
