@@ -135,8 +135,8 @@ def _geometry(tables, z, xi, out_u, out_k, out_c, out_e):
     """Slot vectors (rows of ``out_u``), stiffness, damping and initial separation at the
     fraction xi of position z's angular interval, from ``tables`` = (slot_vectors,
     slot_vectors_next, slot_stiffness, slot_stiffness_next, slot_damping, slot_damping_next,
-    slot_gap, slot_gap_next) of :class:`KernelOperators` (a tuple of the eight arrays: numba
-    passes its arrays, not the whole operators)."""
+    slot_gap, slot_gap_next) of :class:`KernelOperators` (only these eight: numba passes every
+    array of a tuple argument, and a call with all the operators cost 3-5 % of the stepper's speed)."""
     vectors, vectors_next, stiffness, stiffness_next, damping, damping_next, gaps, gaps_next = tables
     for k in range(vectors.shape[1]):  # (S2, n): contiguous slot rows, no temporaries
         for s in range(vectors.shape[2]):
