@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parents[1] / "nlrom"
 #: module may import its own package and any of lower rank
 RANK = {"geometry": 1, "stiffness": 2, "mesh": 3, "fe": 4, "contact": 5, "post": 6, "lumped": 7, "reduction": 8,
         "dynamics": 9, "sweep": 10, "pipeline": 11, "cli": 12}
-BASE = {"nlrom", "nlrom.case", "nlrom.units", "nlrom.bracketing"}  #: imported by every layer
+BASE = {"nlrom", "nlrom.case", "nlrom.units", "nlrom.engine", "nlrom.bracketing"}  #: imported by every layer
 
 #: upward imports still to be taken out (none left; add none)
 KNOWN_UPWARD: set = set()
