@@ -1,4 +1,4 @@
-"""Boundary conditions of a run: the torque-driven pinion (seed 004) against the free pair's
+"""Boundary conditions of a run: the torque-driven pinion ([Bruzzone-NLROM]) against the free pair's
 eigenvalues, no drift of the rigid rotation, homogeneity in the torque, DTE bounds without
 contact loss, peaks named by the Campbell diagram; the speed-driven pinion against its golden
 result (tests/data, made before the torque drive existed)."""

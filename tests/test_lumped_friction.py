@@ -1,4 +1,4 @@
-"""Seed 003's 5-DOF model: tooth friction (Buckingham mu(V), friction arms, reversal at the
+"""[Friction-5DOF]'s 5-DOF model: tooth friction (Buckingham mu(V), friction arms, reversal at the
 pitch point, single/double contact) and the STE excitation.
 
 Independent values: the pitch point's distance from T1, r_bp tan(alpha_w); the single-contact
@@ -30,7 +30,7 @@ def friction_case():
     return load_case(CASES / "friction_helical.toml")
 
 
-def test_seed003_case_parameters(friction_case):
+def test_friction_5dof_case_parameters(friction_case):
     model = helical_pair_model(friction_case)
     groups = nondimensional_parameters(model)
     assert groups["mean_load_ratio"] == pytest.approx(0.05, rel=1e-12)
@@ -141,8 +141,8 @@ def _energy_mismatch(model, k, speed, f_mesh, steps):
 
 
 def test_five_dof_sweep_chaotic_and_periodic_with_lyapunov_sign(friction_case):
-    """Seed 003's 5-DOF model (k_k 0.2, f_m 0.05, f_aT 0.1, friction): chaos at Omega_h = 1.5
-    (every Poincare sample distinct, exponent > 0; the seed reports chaos from 1.415) and
+    """[Friction-5DOF]'s 5-DOF model (k_k 0.2, f_m 0.05, f_aT 0.1, friction): chaos at Omega_h = 1.5
+    (every Poincare sample distinct, exponent > 0; the paper reports chaos from 1.415) and
     period-1 at 2.0 (one point, exponent < 0). Measured: +283 1/s, 40 points; -9.7 1/s, 1
     point."""
     from nlrom.lumped.nonlinear import PairSystem, lyapunov_sweep

@@ -84,7 +84,7 @@ def main() -> None:
         wall = time.perf_counter() - start
         summary = report(path).summary()
     print(f"full sweep wall time: {wall:.1f} s ({total_steps / wall:,.0f} steps/s including transfers and file "
-          f"writing); seed 004's NL-ROM: about 4 h")
+          f"writing); [Bruzzone-NLROM]'s NL-ROM: about 4 h")
     print(f"  peak mean DTE {summary['peak_mean_dte_um']:.2f} um at {summary['speed_at_peak_rpm']:.0f} rpm, "
           f"contact loss steps {summary['contact_loss_steps']}, impacts {summary['impacts']}")
 

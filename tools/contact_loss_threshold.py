@@ -1,6 +1,6 @@
 """Where contact loss starts on a resonance of the NL-ROM: the mesh damping ratio (and the torque)
 below which a loaded tooth pair opens in the steady state at a mesh-harmonic crossing
-(docs/validation.md, "Seed 004").
+(docs/validation.md, "[Bruzzone-NLROM]").
 
     python tools/contact_loss_threshold.py [CASE] [--torque 15] [--harmonic 3] [--damping 0.03 0.0005]
                                            [--torques 15 50 100] [--cycles 400] [--body-damping 0.01]

@@ -1,6 +1,6 @@
 """Newmark stepper of the NL-ROM (numba): fixed angular increments, contact loss, vibro-impact.
 
-Average acceleration Newmark (beta = 1/4, gamma = 1/2; Newmark 1959, seed 004 eq. 3) in the
+Average acceleration Newmark (beta = 1/4, gamma = 1/2; Newmark 1959, [Bruzzone-NLROM] eq. 3) in the
 modal coordinates eta of the current mesh position (:mod:`nlrom.dynamics.operators`), with
 the predictors u* = u + h v + (1/2 - beta) h^2 a and v* = v + (1 - gamma) h a. Modes up to
 the resolved frequency keep their inertia; those above are quasi-static (lambda x = f -
@@ -19,8 +19,8 @@ expressed in z's coordinates (U_next = T_z^T U_{z+1}, T_z the displacement trans
 compression of a pair is continuous across the transfer instead of jumping by the
 discretisation of the contact path.
 
-Contact loss (seed 004 Fig. 2): a closed contact whose spring turns tensile (delta_s < 0) is
-opened and the step repeated until only compressed springs remain. Vibro-impact (seed 004 eq.
+Contact loss ([Bruzzone-NLROM] Fig. 2): a closed contact whose spring turns tensile (delta_s < 0) is
+opened and the step repeated until only compressed springs remain. Vibro-impact ([Bruzzone-NLROM] eq.
 5, generalised): an open contact that closes within a step is located in time (regula falsi on
 its compression), the step is split there, and at the closing instant the impulse
 J = (1 + e) v^- / (U_d . U_d) along U_d, the slot vector on the modes with inertia
@@ -188,7 +188,7 @@ def _dense_solve(diag, left_vectors, right_vectors, rhs):
 @kernel
 def _trial(h, lam, cdamp, dynamic, force, mesh_rate, gap, exists, unilateral, vec, k, c, u, v, a, active,
            u_new, v_new, a_new, active_new, removed):
-    """One Newmark step of length h from (u, v, a) with the contact-loss iteration (seed 004
+    """One Newmark step of length h from (u, v, a) with the contact-loss iteration ([Bruzzone-NLROM]
     Fig. 2): closed springs that end tensile are opened one at a time (the most tensile first)
     and the step is repeated. Writes the end state; ``removed`` flags the springs opened.
 

@@ -22,7 +22,7 @@ Friction (transverse construction, as [Friction-5DOF]):
   active contact). Pair j sits at s_p,j = s_A + p_bt (tau + j) and is in contact while
   tau + j < eps_alpha: two pairs (double contact) for tau < eps_alpha - 1, one afterwards
   ([Friction-5DOF]'s alternating single and double contact; the transverse contact ratio, as in the
-  seed). The normal force is shared equally between the pairs in contact.
+  paper). The normal force is shared equally between the pairs in contact.
 * Coefficient: Buckingham mu(V) = 0.05 exp(-3.175 |V|) + 0.01 sqrt(|V|), V in m/s ([Friction-5DOF]).
   Note mu(0) = 0.05: the friction force does not vanish at the pitch point, it jumps from
   -mu N to +mu N (the paper's "mu = 0 at the pitch point" is not what its formula gives).

@@ -8,7 +8,7 @@ State (10): ``[y_p, z_p, y_g, z_g, x, dy_p, dz_p, dy_g, dz_g, dx]`` with
 x = R_p theta_p - R_g theta_g the relative torsional displacement (m) of the two vibratory
 rotations (the rigid-body rotation is removed, see :mod:`nlrom.lumped.model`).
 
-Equations (seed 000/001, re-derived in :mod:`nlrom.lumped.model`)::
+Equations ([Backside-6DOF] and [Du2020], re-derived in :mod:`nlrom.lumped.model`)::
 
     lambda = cos(beta_b) (y_p - y_g + x) + sin(beta_b) (z_p - z_g)
     F      = k1(phi) (lambda - b) + c_m dlambda     lambda >  b   (mode +1, drive flank)
@@ -90,7 +90,7 @@ def mesh_cycle_fraction(t, params):
 
 @kernel
 def static_error(t, params):
-    """STE excitation e(phi) = e_a cos(phi) along the tooth normal (seed 003's f_aT b)."""
+    """STE excitation e(phi) = e_a cos(phi) along the tooth normal ([Friction-5DOF]'s f_aT b)."""
     if params[STE_AMPLITUDE] == 0.0:
         return 0.0
     return params[STE_AMPLITUDE] * math.cos(mesh_phase(t, params))
@@ -113,7 +113,7 @@ def mesh_deflection(t, state, params):
 
 @kernel
 def buckingham_friction(speed):
-    """mu(V) = 0.05 exp(-3.175 |V|) + 0.01 sqrt(|V|), V the sliding speed in m/s (seed 003)."""
+    """mu(V) = 0.05 exp(-3.175 |V|) + 0.01 sqrt(|V|), V the sliding speed in m/s ([Friction-5DOF])."""
     v = abs(speed)
     return 0.05 * math.exp(-3.175 * v) + 0.01 * math.sqrt(v)
 
@@ -153,7 +153,7 @@ def contact_mode(lam, half_backlash):
 
 @kernel
 def mesh_force(t, state, mode, params, stiffness):
-    """Normal mesh force F of the frozen contact ``mode`` (seed 000 backlash function)."""
+    """Normal mesh force F of the frozen contact ``mode`` ([Backside-6DOF] backlash function)."""
     if mode == GAP:
         return 0.0
     b = params[HALF_BACKLASH]

@@ -1,14 +1,14 @@
 """6-DOF bending-torsion-axial helical gear pair with backlash and back-side stiffness.
 
-Coordinates (seed 000): y (along the line of action in the transverse plane), z (axial) and
+Coordinates ([Backside-6DOF]): y (along the line of action in the transverse plane), z (axial) and
 theta (rotation) of the pinion (p) and the gear (g). Derivation (D'Alembert, checked against
-seeds 000/001/002, which print the same system):
+[Backside-6DOF], [Du2020] and [Brake-PEM], which print the same system):
 
 * The normal tooth force F lies in the plane of action, perpendicular to the contact lines,
   which are inclined at the **base** helix angle beta_b in that plane. Its transverse component
   (along y, moment arm R = base radius) is F cos(beta_b), its axial component F sin(beta_b).
-  The seeds write "beta" for the helix angle; the reference helix angle would tilt the force
-  out of the plane of action, so nlrom uses beta_b (9.297 deg instead of 9.9 deg for seed 000).
+  The papers write "beta" for the helix angle; the reference helix angle would tilt the force
+  out of the plane of action, so nlrom uses beta_b (9.297 deg instead of 9.9 deg for [Backside-6DOF]).
 * The relative normal displacement of the flanks (the DTE along the tooth normal) is
   lambda = cos(beta_b)(y_p - y_g + R_p theta_p - R_g theta_g) + sin(beta_b)(z_p - z_g),
   with the axial axis oriented so that the hand of the helix gives the + sign.
@@ -18,14 +18,14 @@ seeds 000/001/002, which print the same system):
       m_p z_p'' + c_pz z_p' + k_pz z_p = -F sin(beta_b)     m_g z_g'' + ... = +F sin(beta_b)
       I_p theta_p'' = T_p - R_p F cos(beta_b)               I_g theta_g'' = R_g F cos(beta_b) - T_g
 
-  with F = k(lambda, phi) f(lambda) + c_m lambda' in contact and F = 0 in the gap (seed 000's
-  backlash function f; seed 000 leaves c_m lambda' active in the gap, which would transmit a
+  with F = k(lambda, phi) f(lambda) + c_m lambda' in contact and F = 0 in the gap ([Backside-6DOF]'s
+  backlash function f; [Backside-6DOF] leaves c_m lambda' active in the gap, which would transmit a
   force through separated teeth: nlrom switches the mesh damping off in the gap).
 * **Rigid-body rotation.** R_g I_p theta_p'' + R_p I_g theta_g'' = R_g T_p - R_p T_g does not
   contain F: the mean rotation decouples exactly. The manoeuvre prescribes it (pinion speed
   Omega_0 + alpha t, so the motor torque is T_p = T_g R_p/R_g + (I_p + I_g R_p^2/R_g^2) alpha);
   the vibratory part is carried by the single relative coordinate x = R_p theta_p - R_g theta_g
-  (seeds 001/002's q), which gives
+  ([Du2020]'s and [Brake-PEM]'s q), which gives
 
       m_e x'' = F_load - F cos(beta_b),   m_e = I_p I_g / (I_p R_g^2 + I_g R_p^2),
       F_load = T_g / R_g + I_g alpha R_p / R_g^2,
@@ -36,11 +36,11 @@ seeds 000/001/002, which print the same system):
 * Mesh phase phi = z_p (Omega_0 t + alpha t^2 / 2), the exact integral of the mesh frequency
   (taken from the prescribed rotation; the vibratory rotation is micro-radians).
 * Damping: bearings c = 2 zeta_b sqrt(k m) per direction; mesh c_m = 2 zeta_m sqrt(k_m m_e) /
-  cos(beta_b), the seed 001 formula with the torsional mode's stiffness k_m cos^2(beta_b), so
+  cos(beta_b), the [Du2020] formula with the torsional mode's stiffness k_m cos^2(beta_b), so
   that the purely torsional mode has exactly the damping ratio zeta_m.
 * Defaults: masses and inertias of solid cylinders of the pitch circle, face width and density
   (m = rho pi r^2 b, I = m r^2 / 2) unless ``[lumped]`` gives them; the bearing stiffness of a
-  body is its total support stiffness in that direction (seed 000's k_y1 + k_y2); the half
+  body is its total support stiffness in that direction ([Backside-6DOF]'s k_y1 + k_y2); the half
   backlash b along the tooth normal is j_bt cos(beta_b) / 2 (j_bt the transverse backlash on
   the line of action from the geometry) unless ``[lumped] half_backlash_um`` is given.
 """
@@ -95,7 +95,7 @@ class HelicalPairModel:
 
     @property
     def equivalent_mass(self) -> float:
-        """m_e = I_p I_g / (I_p R_g^2 + I_g R_p^2) (seed 001)."""
+        """m_e = I_p I_g / (I_p R_g^2 + I_g R_p^2) ([Du2020])."""
         ip, ig, rp, rg = self.pinion_inertia, self.gear_inertia, self.pinion_base_radius, self.gear_base_radius
         return ip * ig / (ip * rg ** 2 + ig * rp ** 2)
 
@@ -240,7 +240,7 @@ def _base_model(case: Case, pair, drive: MeshStiffness, back: MeshStiffness, tor
         half_backlash = (lumped.half_backlash if lumped.half_backlash is not None
                          else pair.backlash_line_of_action * math.cos(beta_b) / 2)
     if torque is None and not case.manoeuvre.torques and lumped.mean_load_ratio is not None:
-        # seed 003: f_m = F / (k_m b) with F the normal mesh force; T_p = F cos(beta_b) R_bp
+        # [Friction-5DOF]: f_m = F / (k_m b) with F the normal mesh force; T_p = F cos(beta_b) R_bp
         torque = lumped.mean_load_ratio * drive.mean * half_backlash * math.cos(beta_b) * pair.pinion.base_radius
         if not torque > 0:
             raise NlromInputError(f"{case.path}: [lumped] mean_load_ratio with a zero half backlash gives no "
