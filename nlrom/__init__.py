@@ -13,6 +13,7 @@ Public API (imported on first use, so ``import nlrom`` stays light)::
 Whole scripts of the Python API (geometry to ROM to a run, a lumped run-up, a sweep) are in
 docs/examples/; the test suite runs them.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -20,12 +21,22 @@ import importlib
 __version__ = "0.1.0"
 
 _PUBLIC = {
-    "load_case": "nlrom.case", "parse_case": "nlrom.case", "Case": "nlrom.case",
-    "NlromInputError": "nlrom.case", "CaseError": "nlrom.case",
-    "pair_geometry": "nlrom.geometry", "geometry_summary": "nlrom.geometry", "PairGeometry": "nlrom.geometry",
-    "GearGeometry": "nlrom.geometry", "GeometryError": "nlrom.geometry", "tooth_profile": "nlrom.geometry",
-    "body_meshes": "nlrom.mesh", "build_body_mesh": "nlrom.mesh", "BodyMesh": "nlrom.mesh",
-    "body_model": "nlrom.fe.body_model", "body_modes": "nlrom.fe.body_model",
+    "load_case": "nlrom.case",
+    "parse_case": "nlrom.case",
+    "Case": "nlrom.case",
+    "NlromInputError": "nlrom.case",
+    "CaseError": "nlrom.case",
+    "pair_geometry": "nlrom.geometry",
+    "geometry_summary": "nlrom.geometry",
+    "PairGeometry": "nlrom.geometry",
+    "GearGeometry": "nlrom.geometry",
+    "GeometryError": "nlrom.geometry",
+    "tooth_profile": "nlrom.geometry",
+    "body_meshes": "nlrom.mesh",
+    "build_body_mesh": "nlrom.mesh",
+    "BodyMesh": "nlrom.mesh",
+    "body_model": "nlrom.fe.body_model",
+    "body_modes": "nlrom.fe.body_model",
     "render_body_modes": "nlrom.fe.body_model",
 }
 __all__ = sorted(_PUBLIC) + ["lumped"]
@@ -34,10 +45,12 @@ __all__ = sorted(_PUBLIC) + ["lumped"]
 def lazy_exports(package: str, public: dict[str, str]):
     """The module ``__getattr__`` (PEP 562) of a package whose public names (name -> module)
     are imported on first use, so that importing one of its modules stays light."""
+
     def __getattr__(name: str):
         if name in public:
             return getattr(importlib.import_module(public[name]), name)
         raise AttributeError(f"module {package!r} has no attribute {name!r}")
+
     return __getattr__
 
 

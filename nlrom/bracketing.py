@@ -1,4 +1,5 @@
 """Root bracketing shared by the event-locating integrators (NL-ROM impacts, lumped backlash edges)."""
+
 from __future__ import annotations
 
 from nlrom.engine import kernel

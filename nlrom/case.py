@@ -8,6 +8,7 @@ A case file has the sections ``[case] [pinion] [gear] [pair] [material] [mesh] [
 rad/s). Unknown keys, missing keys, wrong types and out-of-range values raise
 :class:`CaseError` naming the file, the section, the key, the value and the allowed range.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -75,22 +76,55 @@ def _gear_keys() -> tuple[Key, ...]:
         Key("teeth", int, 5, 2000, doc="number of teeth"),
         Key("module_mm", float, 0, 100, lo_open=True, doc="normal module m_n"),
         Key("pressure_angle_deg", float, 10, 35, doc="normal pressure angle of the basic rack"),
-        Key("helix_angle_deg", float, -45, 45, default=0.0,
-            doc="reference helix angle; its sign is the hand (+ right, - left)"),
+        Key(
+            "helix_angle_deg",
+            float,
+            -45,
+            45,
+            default=0.0,
+            doc="reference helix angle; its sign is the hand (+ right, - left)",
+        ),
         Key("profile_shift", float, -1.0, 1.5, default=0.0, doc="profile shift coefficient x"),
         Key("addendum_factor", float, 0.5, 2.0, default=1.0, doc="tip height h_a / m_n"),
         Key("dedendum_factor", float, 0.5, 2.5, default=1.25, doc="rack addendum h_fP / m_n"),
-        Key("rack_tip_radius_factor", float, 0.01, 0.6, default=0.25,
-            doc="tip radius of the generating rack rho_fP / m_n"),
+        Key(
+            "rack_tip_radius_factor",
+            float,
+            0.01,
+            0.6,
+            default=0.25,
+            doc="tip radius of the generating rack rho_fP / m_n",
+        ),
         Key("face_width_mm", float, 0, 2000, lo_open=True, doc="face width b of teeth and rim"),
         Key("web_thickness_mm", float, 0, 2000, lo_open=True, doc="axial thickness of the web"),
         Key("bore_diameter_mm", float, 0, 5000, lo_open=True, doc="bore diameter"),
-        Key("hub_diameter_mm", float, 0, 5000, lo_open=True, default=None,
-            doc="outer diameter of the hub (default 1.6 x bore)"),
-        Key("hub_width_mm", float, 0, 2000, lo_open=True, default=None,
-            doc="axial width of the hub (default: face width)"),
-        Key("rim_thickness_mm", float, 0, 1000, lo_open=True, default=None,
-            doc="radial rim thickness below the root circle (default 3 m_n)"),
+        Key(
+            "hub_diameter_mm",
+            float,
+            0,
+            5000,
+            lo_open=True,
+            default=None,
+            doc="outer diameter of the hub (default 1.6 x bore)",
+        ),
+        Key(
+            "hub_width_mm",
+            float,
+            0,
+            2000,
+            lo_open=True,
+            default=None,
+            doc="axial width of the hub (default: face width)",
+        ),
+        Key(
+            "rim_thickness_mm",
+            float,
+            0,
+            1000,
+            lo_open=True,
+            default=None,
+            doc="radial rim thickness below the root circle (default 3 m_n)",
+        ),
     )
 
 
@@ -102,12 +136,31 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
     "pinion": _gear_keys(),
     "gear": _gear_keys(),
     "pair": (
-        Key("backlash_um", float, 0, 5000, lo_open=True,
-            doc="total circumferential backlash on the operating pitch circle, j_wt"),
-        Key("centre_distance_mm", float, 0, 1e5, lo_open=True, default=None,
-            doc="operating centre distance (default: zero-backlash distance of the shifts)"),
-        Key("backlash_share_pinion", float, 0, 1, default=0.5,
-            doc="share of the backlash made by thinning the pinion teeth"),
+        Key(
+            "backlash_um",
+            float,
+            0,
+            5000,
+            lo_open=True,
+            doc="total circumferential backlash on the operating pitch circle, j_wt",
+        ),
+        Key(
+            "centre_distance_mm",
+            float,
+            0,
+            1e5,
+            lo_open=True,
+            default=None,
+            doc="operating centre distance (default: zero-backlash distance of the shifts)",
+        ),
+        Key(
+            "backlash_share_pinion",
+            float,
+            0,
+            1,
+            default=0.5,
+            doc="share of the backlash made by thinning the pinion teeth",
+        ),
     ),
     "material": (
         Key("youngs_modulus_GPa", float, 1, 1000, doc="Young's modulus E"),
@@ -116,78 +169,218 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
     ),
     "mesh": (
         Key("dim", int, 2, 3, default=2, doc="2: plane tri6 (see plane_model); 3: tet10"),
-        Key("plane_model", str, choices=("generalised", "stress", "strain"), default="generalised",
-            doc="2D bodies: plane stress, plane strain, or the generalised model between them (nlrom.fe.plane_model)"),
-        Key("flank_element_size_mm", float, 0, 100, lo_open=True, default=None,
-            doc="element size on the flanks and root fillet (default m_n / 4)"),
-        Key("body_element_size_mm", float, 0, 1000, lo_open=True, default=None,
-            doc="element size in rim, web and hub (default 1.5 m_n)"),
-        Key("axial_element_size_mm", float, 0, 1000, lo_open=True, default=None,
-            doc="3D: layer thickness across the face (default: body element size)"),
-        Key("profile_points", int, 8, 2000, default=48,
-            doc="points per involute flank and per fillet handed to gmsh"),
+        Key(
+            "plane_model",
+            str,
+            choices=("generalised", "stress", "strain"),
+            default="generalised",
+            doc="2D bodies: plane stress, plane strain, or the generalised model between them (nlrom.fe.plane_model)",
+        ),
+        Key(
+            "flank_element_size_mm",
+            float,
+            0,
+            100,
+            lo_open=True,
+            default=None,
+            doc="element size on the flanks and root fillet (default m_n / 4)",
+        ),
+        Key(
+            "body_element_size_mm",
+            float,
+            0,
+            1000,
+            lo_open=True,
+            default=None,
+            doc="element size in rim, web and hub (default 1.5 m_n)",
+        ),
+        Key(
+            "axial_element_size_mm",
+            float,
+            0,
+            1000,
+            lo_open=True,
+            default=None,
+            doc="3D: layer thickness across the face (default: body element size)",
+        ),
+        Key("profile_points", int, 8, 2000, default=48, doc="points per involute flank and per fillet handed to gmsh"),
     ),
     "rom": (
         Key("positions_per_mesh", int, 2, 1024, default=32, doc="mesh positions N per mesh cycle"),
         Key("auxiliary_nodes", int, 0, 500, default=8, doc="MoGeSeC auxiliary nodes per body"),
-        Key("cutoff_frequency_Hz", float, 0, 1e6, lo_open=True, default=20000.0,
-            doc="highest fixed-interface mode frequency kept"),
-        Key("hub", str, choices=("free-rotation", "bearing"), default="free-rotation",
-            doc="hub of both bodies: translations held, or on the radial bearing springs of [lumped]"),
+        Key(
+            "cutoff_frequency_Hz",
+            float,
+            0,
+            1e6,
+            lo_open=True,
+            default=20000.0,
+            doc="highest fixed-interface mode frequency kept",
+        ),
+        Key(
+            "hub",
+            str,
+            choices=("free-rotation", "bearing"),
+            default="free-rotation",
+            doc="hub of both bodies: translations held, or on the radial bearing springs of [lumped]",
+        ),
     ),
     "contact": (
         Key("restitution_coefficient", float, 0, 1, default=0.6, doc="coefficient of restitution e"),
-        Key("torques_Nm", float, 0, 1e6, lo_open=True, default=(), is_list=True,
-            doc="pinion torques of the loaded tooth contact analysis"),
+        Key(
+            "torques_Nm",
+            float,
+            0,
+            1e6,
+            lo_open=True,
+            default=(),
+            is_list=True,
+            doc="pinion torques of the loaded tooth contact analysis",
+        ),
         Key("tip_relief_um", float, 0, 1000, default=0.0, doc="linear tip relief depth at the tip"),
         Key("lead_crowning_um", float, 0, 1000, default=0.0, doc="lead crowning depth at the face ends"),
-        Key("tip_relief_length_mm", float, 0, 1000, lo_open=True, default=None,
-            doc="length of the linear tip relief along the line of action (default m_n)"),
-        Key("tip_relief_flanks", str, choices=("both", "drive", "coast"), default="both",
-            doc="flanks that carry the tip relief (one only: asymmetric teeth)"),
-        Key("load_strip_half_width_mm", float, 0, 100, lo_open=True, default=None,
+        Key(
+            "tip_relief_length_mm",
+            float,
+            0,
+            1000,
+            lo_open=True,
+            default=None,
+            doc="length of the linear tip relief along the line of action (default m_n)",
+        ),
+        Key(
+            "tip_relief_flanks",
+            str,
+            choices=("both", "drive", "coast"),
+            default="both",
+            doc="flanks that carry the tip relief (one only: asymmetric teeth)",
+        ),
+        Key(
+            "load_strip_half_width_mm",
+            float,
+            0,
+            100,
+            lo_open=True,
+            default=None,
             doc="half-width c of the flank strip that carries a contact load in the FE model "
-                "(default 0.3 m_n; must span a few flank elements)"),
-        Key("slices", int, 0, 200, default=0,
-            doc="slices across the face for the LTCA (0: 1 for spur, 10 for helical)"),
-        Key("corner_contact_gap_um", float, 0, 1000, default=50.0,
+            "(default 0.3 m_n; must span a few flank elements)",
+        ),
+        Key(
+            "slices", int, 0, 200, default=0, doc="slices across the face for the LTCA (0: 1 for spur, 10 for helical)"
+        ),
+        Key(
+            "corner_contact_gap_um",
+            float,
+            0,
+            1000,
+            default=50.0,
             doc="tip-corner contact before and after the nominal path of contact: a pair is a contact "
-                "while its rigid corner separation is at most this (0: the nominal path only, as ISO 6336)"),
+            "while its rigid corner separation is at most this (0: the nominal path only, as ISO 6336)",
+        ),
     ),
     "manoeuvre": (
-        Key("kind", str, choices=("constant", "ramp", "table"), default="ramp",
-            doc="constant speed, linear speed ramp (speed-up or run-down) or speed table of the pinion"),
+        Key(
+            "kind",
+            str,
+            choices=("constant", "ramp", "table"),
+            default="ramp",
+            doc="constant speed, linear speed ramp (speed-up or run-down) or speed table of the pinion",
+        ),
         Key("speed_start_rpm", float, 0, 1e6, default=1000.0, doc="pinion speed at t = 0"),
         Key("speed_end_rpm", float, 0, 1e6, default=None, doc="pinion speed at the end (ramp)"),
         Key("duration_s", float, 0, 1e5, lo_open=True, default=1.0, doc="duration of the manoeuvre"),
-        Key("torques_Nm", float, 0, 1e6, lo_open=True, default=(), is_list=True,
-            doc="pinion torques to run"),
-        Key("time_table_s", float, 0, 1e5, default=(), is_list=True,
-            doc="times of the speed and torque tables, from 0, increasing"),
-        Key("speed_table_rpm", float, 0, 1e6, lo_open=True, default=(), is_list=True,
-            doc="kind 'table': pinion speed at each time_table_s (linear between)"),
-        Key("torque_table_Nm", float, 0, 1e6, lo_open=True, default=(), is_list=True,
-            doc="pinion torque at each time_table_s (linear between); replaces torques_Nm"),
+        Key("torques_Nm", float, 0, 1e6, lo_open=True, default=(), is_list=True, doc="pinion torques to run"),
+        Key(
+            "time_table_s",
+            float,
+            0,
+            1e5,
+            default=(),
+            is_list=True,
+            doc="times of the speed and torque tables, from 0, increasing",
+        ),
+        Key(
+            "speed_table_rpm",
+            float,
+            0,
+            1e6,
+            lo_open=True,
+            default=(),
+            is_list=True,
+            doc="kind 'table': pinion speed at each time_table_s (linear between)",
+        ),
+        Key(
+            "torque_table_Nm",
+            float,
+            0,
+            1e6,
+            lo_open=True,
+            default=(),
+            is_list=True,
+            doc="pinion torque at each time_table_s (linear between); replaces torques_Nm",
+        ),
     ),
     "dynamics": (
-        Key("mesh_damping_ratio", float, 0, 1, default=0.03,
-            doc="damping ratio of each contact spring with the pair's reduced mass at that contact"),
-        Key("body_damping_ratio", float, 0, 1, default=0.01,
-            doc="stiffness-proportional body damping: this ratio at body_damping_frequency_Hz"),
+        Key(
+            "mesh_damping_ratio",
+            float,
+            0,
+            1,
+            default=0.03,
+            doc="damping ratio of each contact spring with the pair's reduced mass at that contact",
+        ),
+        Key(
+            "body_damping_ratio",
+            float,
+            0,
+            1,
+            default=0.01,
+            doc="stiffness-proportional body damping: this ratio at body_damping_frequency_Hz",
+        ),
         Key("body_damping_frequency_Hz", float, 0, 1e6, lo_open=True, default=5000.0),
         Key("rayleigh_mass_per_s", float, 0, 1e6, default=0.0, doc="mass-proportional body damping a (C = a M + b K)"),
-        Key("resolved_frequency_Hz", float, 0, 1e7, lo_open=True, default=None,
+        Key(
+            "resolved_frequency_Hz",
+            float,
+            0,
+            1e7,
+            lo_open=True,
+            default=None,
             doc="body modes up to this frequency keep their inertia, those above respond quasi-statically "
-                "(default: [rom] cutoff_frequency_Hz)"),
-        Key("steps_per_period", int, 4, 10000, default=10,
-            doc="time steps per period of the resolved frequency at the lowest speed of the run"),
-        Key("steps_per_position", int, 1, 100000, default=None,
-            doc="time steps per mesh position; default from resolved_frequency_Hz and steps_per_period"),
-        Key("pinion_drive", str, choices=("torque", "speed"), default="torque",
+            "(default: [rom] cutoff_frequency_Hz)",
+        ),
+        Key(
+            "steps_per_period",
+            int,
+            4,
+            10000,
+            default=10,
+            doc="time steps per period of the resolved frequency at the lowest speed of the run",
+        ),
+        Key(
+            "steps_per_position",
+            int,
+            1,
+            100000,
+            default=None,
+            doc="time steps per mesh position; default from resolved_frequency_Hz and steps_per_period",
+        ),
+        Key(
+            "pinion_drive",
+            str,
+            choices=("torque", "speed"),
+            default="torque",
             doc="torque: both central rotations free, pinion driven by the torque ([Bruzzone-NLROM]); speed: the pinion "
-                "hub follows the manoeuvre (a stiff speed-controlled motor)"),
-        Key("samples_per_mesh_cycle", int, 8, 100000, default=64,
-            doc="recorded samples per mesh cycle (at least this many; the spectrogram's orders need > 2 per harmonic)"),
+            "hub follows the manoeuvre (a stiff speed-controlled motor)",
+        ),
+        Key(
+            "samples_per_mesh_cycle",
+            int,
+            8,
+            100000,
+            default=64,
+            doc="recorded samples per mesh cycle (at least this many; the spectrogram's orders need > 2 per harmonic)",
+        ),
     ),
     "lumped": (
         Key("mesh_damping_ratio", float, 0, 1, default=0.05, doc="mesh damping ratio zeta_m"),
@@ -196,38 +389,132 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("pinion_axial_bearing_stiffness_N_per_m", float, 0, 1e13, default=5e7),
         Key("gear_axial_bearing_stiffness_N_per_m", float, 0, 1e13, default=5e7),
         Key("bearing_damping_ratio", float, 0, 1, default=0.02, doc="bearing damping ratio"),
-        Key("stiffness_source", str, choices=("fourier", "pem", "iso6336", "ltca_fit", "fe_ltca"),
-            default="pem", doc="where the lumped mesh stiffness comes from"),
-        Key("mesh_stiffness_mean_N_per_m", float, 0, 1e13, default=None,
-            doc="fourier source: mean drive-side stiffness k1m"),
-        Key("mesh_stiffness_harmonics_N_per_m", float, 0, 1e13, default=(), is_list=True,
-            doc="fourier source: harmonic amplitudes k1a_n"),
-        Key("mesh_stiffness_phases_deg", float, -360, 360, default=(), is_list=True,
-            doc="fourier source: harmonic phases phi1_n"),
-        Key("backside_stiffness_mean_N_per_m", float, 0, 1e13, default=None,
-            doc="fourier source: mean back-side stiffness k2m"),
+        Key(
+            "stiffness_source",
+            str,
+            choices=("fourier", "pem", "iso6336", "ltca_fit", "fe_ltca"),
+            default="pem",
+            doc="where the lumped mesh stiffness comes from",
+        ),
+        Key(
+            "mesh_stiffness_mean_N_per_m",
+            float,
+            0,
+            1e13,
+            default=None,
+            doc="fourier source: mean drive-side stiffness k1m",
+        ),
+        Key(
+            "mesh_stiffness_harmonics_N_per_m",
+            float,
+            0,
+            1e13,
+            default=(),
+            is_list=True,
+            doc="fourier source: harmonic amplitudes k1a_n",
+        ),
+        Key(
+            "mesh_stiffness_phases_deg",
+            float,
+            -360,
+            360,
+            default=(),
+            is_list=True,
+            doc="fourier source: harmonic phases phi1_n",
+        ),
+        Key(
+            "backside_stiffness_mean_N_per_m",
+            float,
+            0,
+            1e13,
+            default=None,
+            doc="fourier source: mean back-side stiffness k2m",
+        ),
         Key("backside_stiffness_harmonics_N_per_m", float, 0, 1e13, default=(), is_list=True),
         Key("backside_stiffness_phases_deg", float, -360, 360, default=(), is_list=True),
-        Key("speed_acceleration_rad_s2", float, 0, 1e6, default=None,
-            doc="run-up rate alpha (overrides the manoeuvre duration)"),
-        Key("pinion_mass_kg", float, 0, 1e6, lo_open=True, default=None,
-            doc="pinion mass (default: solid cylinder of the pitch circle)"),
-        Key("gear_mass_kg", float, 0, 1e6, lo_open=True, default=None,
-            doc="gear mass (default: solid cylinder of the pitch circle)"),
-        Key("pinion_inertia_kg_m2", float, 0, 1e6, lo_open=True, default=None,
-            doc="pinion polar inertia (default: solid cylinder of the pitch circle)"),
-        Key("gear_inertia_kg_m2", float, 0, 1e6, lo_open=True, default=None,
-            doc="gear polar inertia (default: solid cylinder of the pitch circle)"),
-        Key("half_backlash_um", float, 0, 5000, default=None,
-            doc="half backlash b along the tooth normal (default: j_bt cos(beta_b) / 2)"),
-        Key("mean_load_ratio", float, 0, 100, lo_open=True, default=None,
-            doc="[Friction-5DOF] f_m = F / (k_m b): gives the pinion torque when [manoeuvre] torques_Nm is empty"),
-        Key("static_error_amplitude_ratio", float, 0, 100, default=0.0,
-            doc="[Friction-5DOF] f_aT: amplitude of the static transmission error excitation over b"),
-        Key("tooth_friction", str, choices=("none", "buckingham"), default="none",
-            doc="[Friction-5DOF] tooth friction: none, or Buckingham's mu(V) with pitch-point reversal"),
-        Key("excitation", str, choices=("stiffness", "impact", "combined"), default="stiffness",
-            doc="[Du2020] excitation: time-varying stiffness only, mesh-in impact only (mean stiffness), or both"),
+        Key(
+            "speed_acceleration_rad_s2",
+            float,
+            0,
+            1e6,
+            default=None,
+            doc="run-up rate alpha (overrides the manoeuvre duration)",
+        ),
+        Key(
+            "pinion_mass_kg",
+            float,
+            0,
+            1e6,
+            lo_open=True,
+            default=None,
+            doc="pinion mass (default: solid cylinder of the pitch circle)",
+        ),
+        Key(
+            "gear_mass_kg",
+            float,
+            0,
+            1e6,
+            lo_open=True,
+            default=None,
+            doc="gear mass (default: solid cylinder of the pitch circle)",
+        ),
+        Key(
+            "pinion_inertia_kg_m2",
+            float,
+            0,
+            1e6,
+            lo_open=True,
+            default=None,
+            doc="pinion polar inertia (default: solid cylinder of the pitch circle)",
+        ),
+        Key(
+            "gear_inertia_kg_m2",
+            float,
+            0,
+            1e6,
+            lo_open=True,
+            default=None,
+            doc="gear polar inertia (default: solid cylinder of the pitch circle)",
+        ),
+        Key(
+            "half_backlash_um",
+            float,
+            0,
+            5000,
+            default=None,
+            doc="half backlash b along the tooth normal (default: j_bt cos(beta_b) / 2)",
+        ),
+        Key(
+            "mean_load_ratio",
+            float,
+            0,
+            100,
+            lo_open=True,
+            default=None,
+            doc="[Friction-5DOF] f_m = F / (k_m b): gives the pinion torque when [manoeuvre] torques_Nm is empty",
+        ),
+        Key(
+            "static_error_amplitude_ratio",
+            float,
+            0,
+            100,
+            default=0.0,
+            doc="[Friction-5DOF] f_aT: amplitude of the static transmission error excitation over b",
+        ),
+        Key(
+            "tooth_friction",
+            str,
+            choices=("none", "buckingham"),
+            default="none",
+            doc="[Friction-5DOF] tooth friction: none, or Buckingham's mu(V) with pitch-point reversal",
+        ),
+        Key(
+            "excitation",
+            str,
+            choices=("stiffness", "impact", "combined"),
+            default="stiffness",
+            doc="[Du2020] excitation: time-varying stiffness only, mesh-in impact only (mean stiffness), or both",
+        ),
     ),
 }
 
@@ -414,8 +701,10 @@ def study_torques(case: Case, given=None, *, purpose: str) -> tuple[float, ...]:
         torques = (man.torques or case.contact.torques)[:1]
         keys = "[manoeuvre] torques_Nm or [contact] torques_Nm"
     if not torques:
-        raise NlromInputError(f"{case.path}: no pinion torque for the {'stiffness table' if purpose == 'table' else 'run'}"
-                              f"; allowed: {keys} (numbers > 0), or --torque")
+        raise NlromInputError(
+            f"{case.path}: no pinion torque for the {'stiffness table' if purpose == 'table' else 'run'}"
+            f"; allowed: {keys} (numbers > 0), or --torque"
+        )
     return tuple(torques)
 
 
@@ -427,6 +716,7 @@ def content_hash(obj: Any) -> str:
 
 def check_value(where: str, key: Key, value: Any) -> Any:
     """Type- and range-check one value in file units; returns it converted to SI."""
+
     def bad(why: str) -> CaseError:
         return CaseError(f"{where} {key.name} = {value!r}: {why}; allowed: {key.allowed()}")
 
@@ -488,19 +778,26 @@ def _gear_from(file: str, name: str, v: dict[str, Any]) -> GearSpec:
     rim_inner = root_radius - v["rim_thickness"]
     mm = 1e3
     if v["web_thickness"] > face:
-        raise CaseError(f"{where} web_thickness_mm = {v['web_thickness'] * mm:g}: "
-                        f"must not exceed face_width_mm = {face * mm:g}")
+        raise CaseError(
+            f"{where} web_thickness_mm = {v['web_thickness'] * mm:g}: must not exceed face_width_mm = {face * mm:g}"
+        )
     if v["hub_width"] < v["web_thickness"]:
-        raise CaseError(f"{where} hub_width_mm = {v['hub_width'] * mm:g}: must be at least "
-                        f"web_thickness_mm = {v['web_thickness'] * mm:g}")
+        raise CaseError(
+            f"{where} hub_width_mm = {v['hub_width'] * mm:g}: must be at least "
+            f"web_thickness_mm = {v['web_thickness'] * mm:g}"
+        )
     if v["hub_diameter"] <= v["bore_diameter"]:
-        raise CaseError(f"{where} hub_diameter_mm = {v['hub_diameter'] * mm:g}: must exceed "
-                        f"bore_diameter_mm = {v['bore_diameter'] * mm:g}")
+        raise CaseError(
+            f"{where} hub_diameter_mm = {v['hub_diameter'] * mm:g}: must exceed "
+            f"bore_diameter_mm = {v['bore_diameter'] * mm:g}"
+        )
     if v["hub_diameter"] / 2 >= rim_inner:
-        raise CaseError(f"{where} hub_diameter_mm = {v['hub_diameter'] * mm:g}: must be below the rim "
-                        f"inner diameter {2 * rim_inner * mm:.3f} mm (root diameter "
-                        f"{2 * root_radius * mm:.3f} mm minus twice rim_thickness_mm = "
-                        f"{v['rim_thickness'] * mm:g})")
+        raise CaseError(
+            f"{where} hub_diameter_mm = {v['hub_diameter'] * mm:g}: must be below the rim "
+            f"inner diameter {2 * rim_inner * mm:.3f} mm (root diameter "
+            f"{2 * root_radius * mm:.3f} mm minus twice rim_thickness_mm = "
+            f"{v['rim_thickness'] * mm:g})"
+        )
     return GearSpec(**v)
 
 
@@ -510,8 +807,10 @@ _CASE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
 def _case_name(file: str, name: str) -> str:
     """The case name names folders (meshes/<name>, results/<name>): one plain path component."""
     if not _CASE_NAME.fullmatch(name) or name in (".", ".."):
-        raise CaseError(f"{file}: [case] name = {name!r}: allowed: letters, digits, '_', '-', '.', starting with a "
-                        "letter or digit, at most 100 characters (it becomes a folder name)")
+        raise CaseError(
+            f"{file}: [case] name = {name!r}: allowed: letters, digits, '_', '-', '.', starting with a "
+            "letter or digit, at most 100 characters (it becomes a folder name)"
+        )
     return name
 
 
@@ -566,14 +865,19 @@ def _check_tables(file: str, man: dict) -> None:
     """Speed and torque tables share time_table_s: same lengths, times from 0 and increasing."""
     times = man["time_table"]
     if man["kind"] == "table" and len(man["speed_table"]) < 2:
-        raise CaseError(f"{file}: [manoeuvre] speed_table_rpm: kind 'table' needs at least two speeds "
-                        "(with time_table_s)")
+        raise CaseError(
+            f"{file}: [manoeuvre] speed_table_rpm: kind 'table' needs at least two speeds (with time_table_s)"
+        )
     for key, table in (("speed_table_rpm", man["speed_table"]), ("torque_table_Nm", man["torque_table"])):
         if table and len(table) != len(times):
-            raise CaseError(f"{file}: [manoeuvre] {key}: {len(table)} values for {len(times)} time_table_s entries; "
-                            "allowed: one per time")
+            raise CaseError(
+                f"{file}: [manoeuvre] {key}: {len(table)} values for {len(times)} time_table_s entries; "
+                "allowed: one per time"
+            )
     if man["speed_table"] and man["kind"] != "table":
-        raise CaseError(f"{file}: [manoeuvre] speed_table_rpm: given for kind '{man['kind']}'; allowed with kind 'table'")
+        raise CaseError(
+            f"{file}: [manoeuvre] speed_table_rpm: given for kind '{man['kind']}'; allowed with kind 'table'"
+        )
     if times:
         if times[0] != 0 or any(b <= a for a, b in zip(times, times[1:])):
             raise CaseError(f"{file}: [manoeuvre] time_table_s = {list(times)}: allowed: from 0, strictly increasing")
@@ -586,15 +890,21 @@ def _check_pair_consistency(file: str, pinion: GearSpec, gear: GearSpec) -> None
     """The two gears of an external pair share module and pressure angle, opposite hands."""
     deg = 180 / math.pi
     if not math.isclose(pinion.module, gear.module, rel_tol=1e-9):
-        raise CaseError(f"{file}: [gear] module_mm = {gear.module * 1e3:g}: must equal the pinion's "
-                        f"module_mm = {pinion.module * 1e3:g}")
+        raise CaseError(
+            f"{file}: [gear] module_mm = {gear.module * 1e3:g}: must equal the pinion's "
+            f"module_mm = {pinion.module * 1e3:g}"
+        )
     if not math.isclose(pinion.pressure_angle, gear.pressure_angle, rel_tol=1e-9):
-        raise CaseError(f"{file}: [gear] pressure_angle_deg = {gear.pressure_angle * deg:g}: must equal "
-                        f"the pinion's pressure_angle_deg = {pinion.pressure_angle * deg:g}")
+        raise CaseError(
+            f"{file}: [gear] pressure_angle_deg = {gear.pressure_angle * deg:g}: must equal "
+            f"the pinion's pressure_angle_deg = {pinion.pressure_angle * deg:g}"
+        )
     if not math.isclose(pinion.helix_angle, -gear.helix_angle, abs_tol=1e-12):
-        raise CaseError(f"{file}: [gear] helix_angle_deg = {gear.helix_angle * deg:g}: an external pair "
-                        f"needs the opposite hand of the pinion's helix_angle_deg = "
-                        f"{pinion.helix_angle * deg:g}, i.e. {-pinion.helix_angle * deg:g}")
+        raise CaseError(
+            f"{file}: [gear] helix_angle_deg = {gear.helix_angle * deg:g}: an external pair "
+            f"needs the opposite hand of the pinion's helix_angle_deg = "
+            f"{pinion.helix_angle * deg:g}, i.e. {-pinion.helix_angle * deg:g}"
+        )
 
 
 def load_case(path: str | Path) -> Case:

@@ -10,6 +10,7 @@ which catches whatever numba's compilation changes (types, integer division, ali
 The public entry points that run kernels take ``engine="numba"`` (the compiled kernels) or
 ``engine="python"`` (their twins) and resolve it with :func:`select`.
 """
+
 from __future__ import annotations
 
 import functools
@@ -76,9 +77,16 @@ def _twin(compiled, replace: tuple):
             function = dispatcher.py_func
             module_globals = namespace(function.__globals__)
             if key not in twins:  # namespace() makes the twins of its module's kernels
-                twins[key] = functools.update_wrapper(types.FunctionType(
-                    function.__code__, module_globals, function.__name__, function.__defaults__,
-                    function.__closure__), function)
+                twins[key] = functools.update_wrapper(
+                    types.FunctionType(
+                        function.__code__,
+                        module_globals,
+                        function.__name__,
+                        function.__defaults__,
+                        function.__closure__,
+                    ),
+                    function,
+                )
         return twins[key]
 
     return twin(compiled)

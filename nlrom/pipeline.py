@@ -6,6 +6,7 @@ analysis with its figures, the Craig-Bampton NL-ROM (cached by its inputs), and 
 at each ``[manoeuvre]`` torque with its DTE report and figures. It yields each stage's result
 as it is done, so that a caller can show progress and keep what was computed.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -32,8 +33,9 @@ class RunStage:
     pictures: list[Path]
 
 
-def chain(case: Case, output: Path | str, mesh_dir: Path | str = "meshes", mode_count: int = 6,
-          mode_progress=None) -> Iterator[tuple[str, object]]:
+def chain(
+    case: Case, output: Path | str, mesh_dir: Path | str = "meshes", mode_count: int = 6, mode_progress=None
+) -> Iterator[tuple[str, object]]:
     """Yield ``(stage, result)``: ``("geometry", summary dict)``, ``("meshes", {body:
     MeshReport})``, ``("modes", ModesStage)`` per body, ``("stiffness", (MeshStiffnessStudy,
     figures))``, ``("rom", (CoupledROM, cached))`` and ``("run", RunStage)`` per torque.

@@ -4,6 +4,7 @@ A case key ends in its unit (``module_mm``, ``torque_Nm``, ``speed_rpm``); the s
 looked up here once, in ``case.py``, and the library sees SI values only (metres, radians,
 pascals, kg/m3, rad/s, seconds, newtons).
 """
+
 from __future__ import annotations
 
 import math

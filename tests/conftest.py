@@ -21,12 +21,14 @@ def work_in_tmp(tmp_path_factory):
 @pytest.fixture(scope="session")
 def hcr_case():
     from nlrom.case import load_case
+
     return load_case(CASES / "hcr_spur.toml")
 
 
 @pytest.fixture(scope="session")
 def hcr_pair(hcr_case):
     from nlrom.geometry import pair_geometry
+
     return pair_geometry(hcr_case)
 
 
@@ -40,9 +42,11 @@ def demo_rom_32(tmp_path_factory):
 
     from nlrom.case import load_case
     from nlrom.reduction.rom import build_rom
+
     case = load_case(CASES / "demo.toml")
-    case = dataclasses.replace(case, name="demo_32", contact=dataclasses.replace(
-        case.contact, torques=(2.0, 5.0, 15.0, 20.0, 60.0, 100.0)))
+    case = dataclasses.replace(
+        case, name="demo_32", contact=dataclasses.replace(case.contact, torques=(2.0, 5.0, 15.0, 20.0, 60.0, 100.0))
+    )
     return case, build_rom(case, 32, tmp_path_factory.mktemp("meshes"))
 
 
@@ -56,6 +60,7 @@ def make_unstable(monkeypatch, run_module, damping: float = -20000.0):
     def unstable(*args, **kwargs):
         ops = real(*args, **kwargs)
         return dataclasses.replace(ops, modal_damping=damping * ops.dynamic_modes)
+
     monkeypatch.setattr(run_module, "stepper_operators", unstable)
 
 
@@ -72,6 +77,7 @@ def killed_run(monkeypatch, run_module, run, kill_at: int):
         calls["n"] += 1
         if calls["n"] == kill_at:
             raise KeyboardInterrupt
+
     monkeypatch.setattr(run_module, "_append", dying_append)
     with pytest.raises(KeyboardInterrupt):
         run()

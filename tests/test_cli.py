@@ -1,4 +1,5 @@
 """CLI verbs print the quantities the issues name, in the shape other tools read."""
+
 import json
 
 import pytest
@@ -17,8 +18,9 @@ def test_geometry_json_shape_and_values(capsys):
     out = run_json(capsys, "geometry", str(CASES / "hcr_spur.toml"), "--json")
     for body in ("pinion", "gear"):
         assert {"base_radius_mm", "pitch_radius_mm", "tip_radius_mm", "root_radius_mm"} <= set(out[body])
-    assert {"centre_distance_mm", "working_pressure_angle_deg", "transverse_contact_ratio",
-            "overlap_ratio"} <= set(out["pair"])
+    assert {"centre_distance_mm", "working_pressure_angle_deg", "transverse_contact_ratio", "overlap_ratio"} <= set(
+        out["pair"]
+    )
     assert out["pinion"]["base_radius_mm"] == pytest.approx(29.60, abs=0.02)
     assert out["gear"]["base_radius_mm"] == pytest.approx(100.07, abs=0.02)
     assert out["pair"]["transverse_contact_ratio"] == pytest.approx(2.12, abs=0.01)

@@ -1,4 +1,5 @@
 """Loaded tooth contact analysis: compliance, local law, LTCA physics, stiffness, CLI."""
+
 import dataclasses
 import json
 import math
@@ -106,8 +107,9 @@ def test_tip_corner_contact_takes_the_load_jump_out_of_engagement(demo_setup, en
     (and after its end): the entering pair's load rises from zero continuously where its corner
     separation meets the deflection, instead of jumping to its share at xi_A as on the nominal
     path alone ([contact] corner_contact_gap_um = 0)."""
-    nominal = dataclasses.replace(demo_setup, pair=dataclasses.replace(demo_setup.pair, corner_window_start=0.0,
-                                                                      corner_window_end=0.0))
+    nominal = dataclasses.replace(
+        demo_setup, pair=dataclasses.replace(demo_setup.pair, corner_window_start=0.0, corner_window_end=0.0)
+    )
     torque = 60.0
     roll, load = _path_end_loads(demo_setup, torque, end)
     _, load_nominal = _path_end_loads(nominal, torque, end)
@@ -143,7 +145,11 @@ def test_coast_equals_drive_at_the_phase_the_geometry_predicts(case_file):
     demo_setup = contact_setup(load_case(CASES / case_file))
     p = demo_setup.pair
     tau = np.arange(16) / 16
-    tau0 = 2 * (p.pinion.base_radius * (p.pinion.base_half_angle + p.working_pressure_angle) - p.active_start) / p.base_pitch
+    tau0 = (
+        2
+        * (p.pinion.base_radius * (p.pinion.base_half_angle + p.working_pressure_angle) - p.active_start)
+        / p.base_pitch
+    )
     coast = ltca(demo_setup, [60.0], tau, "coast")
     drive = ltca(demo_setup, [60.0], (tau0 - tau) % 1.0, "drive")
     assert np.array_equal(coast.loaded_pairs, drive.loaded_pairs)
@@ -162,8 +168,11 @@ def test_tip_relief_on_the_drive_flanks_only_makes_the_flanks_differ():
 
 
 def test_ste_converges_under_mesh_refinement():
-    text = DEMO.replace("flank_element_size_mm = 1.0", "flank_element_size_mm = 0.5").replace(
-        "body_element_size_mm = 4.0", "body_element_size_mm = 2.0").replace('name = "demo"', 'name = "demo_fine"')
+    text = (
+        DEMO.replace("flank_element_size_mm = 1.0", "flank_element_size_mm = 0.5")
+        .replace("body_element_size_mm = 4.0", "body_element_size_mm = 2.0")
+        .replace('name = "demo"', 'name = "demo_fine"')
+    )
     coarse = ltca(contact_setup(load_case(CASES / "demo.toml")), [60.0], 16)
     fine = ltca(contact_setup(parse_case(text)), [60.0], 16)
     assert fine.ste.mean() == pytest.approx(coarse.ste.mean(), rel=0.02)
@@ -172,8 +181,11 @@ def test_ste_converges_under_mesh_refinement():
 
 @pytest.mark.slow
 def test_hcr_ste_converges_under_mesh_refinement(hcr_case, hcr_setup):
-    fine_mesh = dataclasses.replace(hcr_case.mesh, flank_element_size=hcr_case.mesh.flank_element_size / 2,
-                                    body_element_size=hcr_case.mesh.body_element_size / 2)
+    fine_mesh = dataclasses.replace(
+        hcr_case.mesh,
+        flank_element_size=hcr_case.mesh.flank_element_size / 2,
+        body_element_size=hcr_case.mesh.body_element_size / 2,
+    )
     fine = dataclasses.replace(hcr_case, name="hcr_spur_fine", mesh=fine_mesh)
     coarse_ste = ltca(hcr_setup, [50.0], 32).ste.mean()
     fine_ste = ltca(contact_setup(fine), [50.0], 32).ste.mean()
@@ -200,15 +212,30 @@ def test_harmonics_recover_a_known_curve():
 
 
 def test_stiffness_cli_json_and_png(tmp_path, capsys):
-    argv = ["stiffness", str(CASES / "demo.toml"), "--torque", "20", "60", "--positions", "16", "--json",
-            "--png", str(tmp_path)]
+    argv = [
+        "stiffness",
+        str(CASES / "demo.toml"),
+        "--torque",
+        "20",
+        "60",
+        "--positions",
+        "16",
+        "--json",
+        "--png",
+        str(tmp_path),
+    ]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert [e["torque_Nm"] for e in out] == [20.0, 60.0]
     for entry in out:
         for flank in ("drive", "coast"):
-            assert {"mean_N_per_m", "peak_to_peak_N_per_m", "ste_mean_um", "ste_peak_to_peak_um",
-                    "harmonics_N_per_m"} <= set(entry[flank])
+            assert {
+                "mean_N_per_m",
+                "peak_to_peak_N_per_m",
+                "ste_mean_um",
+                "ste_peak_to_peak_um",
+                "harmonics_N_per_m",
+            } <= set(entry[flank])
         assert entry["iso6336_mesh_stiffness_N_per_m"] > 0
     assert len(list(tmp_path.glob("*.png"))) == 3
 

@@ -1,6 +1,7 @@
 """Mesh-stiffness fidelity: the pitch-point compliance breakdown against closed forms and a second
 FE model, solid standard pairs against ISO 6336-1 and the PEM, the plane model against 3D tet10,
 and mesh convergence of the flank compliance."""
+
 import dataclasses
 
 import numpy as np
@@ -44,13 +45,15 @@ def test_breakdown_parts_agree_with_closed_forms_and_sum_to_the_ltca(standard_pa
             ref = summary["references_m_per_N"]
             parts = {k: summary[f"{k}_m_per_N"] for k in ("tooth", "foundation", "body", "contact", "total")}
             assert parts["total"] == pytest.approx(summary["ltca_total_m_per_N"], rel=1e-6)
-            assert parts["total"] == pytest.approx(parts["tooth"] + parts["foundation"] + parts["body"]
-                                                   + parts["contact"], rel=1e-12)
+            assert parts["total"] == pytest.approx(
+                parts["tooth"] + parts["foundation"] + parts["body"] + parts["contact"], rel=1e-12
+            )
             # the bodies' torsion is the stepped-disc closed form (exact for the 2D bodies)
             assert parts["body"] == pytest.approx(ref["body_stepped_disc"], rel=1e-3), name
             # Sainsot's foundation was fitted on bodies clamped at the bore: it holds foundation + body
-            assert parts["foundation"] + parts["body"] == pytest.approx(ref["foundation_plus_body_sainsot"],
-                                                                        rel=0.15), name
+            assert parts["foundation"] + parts["body"] == pytest.approx(
+                ref["foundation_plus_body_sainsot"], rel=0.15
+            ), name
             assert parts["contact"] == pytest.approx(ref["contact_weber"], rel=0.15), name
             # the tooth part against a second FE model: the tooth alone, clamped on its root chord
             assert parts["tooth"] == pytest.approx(ref["tooth_clamped_fe"], rel=0.15), name
@@ -77,8 +80,9 @@ def test_solid_standard_pairs_against_iso_6336_and_the_pem(standard_pairs):
         # the series term is the bodies' closed-form torsion, c_body = r_b1^2 kappa_p + r_b2^2 kappa_g
         # (the breakdown's reference sums kappa a^2 with the load's lever arm a, within 1 % of r_b)
         breakdown = study.breakdowns["drive", 0]
-        assert breakdown.body_series_compliance == pytest.approx(breakdown.references["body_stepped_disc"],
-                                                                 rel=0.02), name
+        assert breakdown.body_series_compliance == pytest.approx(breakdown.references["body_stepped_disc"], rel=0.02), (
+            name
+        )
 
 
 def test_single_pair_stiffness_is_the_tangent_between_half_and_full_load(standard_pairs):
@@ -108,8 +112,11 @@ def test_flank_compliance_converges_when_element_sizes_halve(tmp_path):
     pair = pair_geometry(case)
     values = []
     for scale in (1.0, 0.5):
-        mesh = dataclasses.replace(case.mesh, flank_element_size=case.mesh.flank_element_size * scale,
-                                   body_element_size=case.mesh.body_element_size * scale)
+        mesh = dataclasses.replace(
+            case.mesh,
+            flank_element_size=case.mesh.flank_element_size * scale,
+            body_element_size=case.mesh.body_element_size * scale,
+        )
         refined = dataclasses.replace(case, mesh=mesh)
         model = body_model(refined, "pinion", "fixed", mesh_dir=tmp_path)
         factor = spla.splu(model.central.stiffness.tocsc())

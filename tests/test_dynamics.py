@@ -1,5 +1,6 @@
 """NL-ROM stepper: twin equality, energy conservation, restitution law and impact location,
 static limit, resonance crossing, contact loss, run file with resume."""
+
 import dataclasses
 import math
 from types import SimpleNamespace
@@ -39,8 +40,15 @@ def demo(mesh_dir):
 
 
 def _operators(case, rom, torque=20.0, mesh_damping=0.03, resolved=RESOLVED_HZ, drive="torque"):
-    return stepper_operators(rom, torque, (0.0, case.dynamics.rayleigh_stiffness), mesh_damping, resolved,
-                             slot_gaps=slot_profile_gaps(case, rom), pinion_drive=drive)
+    return stepper_operators(
+        rom,
+        torque,
+        (0.0, case.dynamics.rayleigh_stiffness),
+        mesh_damping,
+        resolved,
+        slot_gaps=slot_profile_gaps(case, rom),
+        pinion_drive=drive,
+    )
 
 
 def _constant_speed(ops, rpm, cycles, substeps, engine="numba", restitution=0.6):
@@ -76,7 +84,7 @@ def test_undamped_linear_fixed_position_conserves_energy(demo, resolved):
     u0 = np.zeros(n)
     u0[np.argsort(ops.eigenvalues[0])[1:4]] = 1e-6  # a few low modes displaced, no load
     active = ops.slot_exists[0].copy()
-    active[ops.slots // 2:] = False  # drive contacts as linear springs (coast ones stand open)
+    active[ops.slots // 2 :] = False  # drive contacts as linear springs (coast ones stand open)
     k = ops.slot_stiffness[0] * active
     a0 = -(ops.eigenvalues[0] * u0 + ops.slot_vectors[0] @ (k * (ops.slot_vectors[0].T @ u0)))
     state = StepperState(u0, np.zeros(n), ops.dynamic_modes[0] * a0, active, active.copy())
@@ -94,14 +102,31 @@ def _two_masses(m_p, m_g, gap, stiffness=1e3):
     slot = (phi.T @ np.array([1.0, 1.0])).reshape(1, 2, 1)
     zeros = np.zeros((1, 2))
     ops = SimpleNamespace(
-        eigenvalues=zeros, modal_damping=zeros, dynamic_modes=np.ones((1, 2)), slot_vectors=slot,
-        slot_vectors_next=slot, slot_stiffness=np.full((1, 1), stiffness), slot_stiffness_next=np.full((1, 1), stiffness),
-        slot_damping=np.zeros((1, 1)), slot_damping_next=np.zeros((1, 1)), slot_gap=np.full((1, 1), gap),
+        eigenvalues=zeros,
+        modal_damping=zeros,
+        dynamic_modes=np.ones((1, 2)),
+        slot_vectors=slot,
+        slot_vectors_next=slot,
+        slot_stiffness=np.full((1, 1), stiffness),
+        slot_stiffness_next=np.full((1, 1), stiffness),
+        slot_damping=np.zeros((1, 1)),
+        slot_damping_next=np.zeros((1, 1)),
+        slot_gap=np.full((1, 1), gap),
         slot_gap_next=np.full((1, 1), gap),
-        slot_exists=np.ones((1, 1), dtype=bool), slot_next=np.zeros((1, 1), dtype=np.int64),
-        slot_entering=np.zeros((1, 1), dtype=bool), slot_loaded=np.ones((1, 1), dtype=bool), brake=zeros, inertia_pinion=zeros, inertia_gear=zeros,
-        transfer=np.eye(2)[None], transfer_displacement=np.eye(2)[None], dte_row=zeros, torque=0.0, gear_ratio=1.0,
-        slots=1)
+        slot_exists=np.ones((1, 1), dtype=bool),
+        slot_next=np.zeros((1, 1), dtype=np.int64),
+        slot_entering=np.zeros((1, 1), dtype=bool),
+        slot_loaded=np.ones((1, 1), dtype=bool),
+        brake=zeros,
+        inertia_pinion=zeros,
+        inertia_gear=zeros,
+        transfer=np.eye(2)[None],
+        transfer_displacement=np.eye(2)[None],
+        dte_row=zeros,
+        torque=0.0,
+        gear_ratio=1.0,
+        slots=1,
+    )
     return ops, phi
 
 
@@ -113,8 +138,13 @@ def test_two_mass_impact_follows_the_restitution_law(gap, steps):
     m_r (1 - e^2) v^2 / 2 (the spring starts unloaded, so it adds nothing)."""
     m_p, m_g, e, v0 = 2.0, 3.0, 0.56, 0.4
     ops, phi = _two_masses(m_p, m_g, gap)
-    state = StepperState(np.zeros(2), np.linalg.solve(phi, np.array([-v0, 0.0])), np.zeros(2), np.zeros(1, dtype=bool),
-                         engaged=np.ones(1, dtype=bool))  # the pair was in contact before: it closes again
+    state = StepperState(
+        np.zeros(2),
+        np.linalg.solve(phi, np.array([-v0, 0.0])),
+        np.zeros(2),
+        np.zeros(1, dtype=bool),
+        engaged=np.ones(1, dtype=bool),
+    )  # the pair was in contact before: it closes again
     out, _ = integrate(ops, state, np.full(steps, 1e-6), restitution=e, brake_torque=0.0, advance=False)
     assert out["impacts"].sum() == 1
     before, after = np.array([-v0, 0.0]), phi @ state.v
@@ -127,7 +157,7 @@ def test_two_mass_impact_follows_the_restitution_law(gap, steps):
     assert momentum(after) == pytest.approx(momentum(before), rel=1e-12)
     reduced = m_p * m_g / (m_p + m_g)
     lost = 0.5 * (m_p * before[0] ** 2 + m_g * before[1] ** 2) - 0.5 * (m_p * after[0] ** 2 + m_g * after[1] ** 2)
-    assert lost == pytest.approx(0.5 * reduced * (1 - e ** 2) * v0 ** 2, rel=tolerance)
+    assert lost == pytest.approx(0.5 * reduced * (1 - e**2) * v0**2, rel=tolerance)
 
 
 def test_constant_low_speed_mean_dte_equals_the_ltca_ste(demo_rom_32):
@@ -137,7 +167,7 @@ def test_constant_low_speed_mean_dte_equals_the_ltca_ste(demo_rom_32):
     case, rom = demo_rom_32
     ops = _operators(case, rom)
     out, loss, _ = _constant_speed(ops, 500.0, 40, 40)
-    settled = out["dte"][20 * 32 * 40:]
+    settled = out["dte"][20 * 32 * 40 :]
     assert loss == 0 and out["impacts"].sum() == 0
     assert settled.mean() == pytest.approx(ops.ste.mean(), rel=0.01)
 
@@ -170,8 +200,9 @@ def test_mesh_mode_free_decay_has_the_mesh_damping_ratio(demo, zeta):
     active = np.zeros(ops.slots, dtype=bool)
     active[drive] = True
     state = StepperState(x.copy(), np.zeros_like(x), -(stiffness @ x) * ops.dynamic_modes[0], active, active.copy())
-    out, _ = integrate(ops, state, np.full(400, 2 * math.pi / omega / 40), brake_torque=0.0, advance=False,
-                       unilateral=False)
+    out, _ = integrate(
+        ops, state, np.full(400, 2 * math.pi / omega / 40), brake_torque=0.0, advance=False, unilateral=False
+    )
     d = np.abs(out["dte"])
     peaks = d[1:-1][(d[1:-1] >= d[:-2]) & (d[1:-1] >= d[2:])]
     measured = -math.log(peaks[-1] / peaks[0]) / (2 * math.pi * (len(peaks) - 1) / 2)
@@ -195,8 +226,9 @@ def test_speed_up_through_the_mesh_mode_peaks_where_the_mesh_frequency_meets_it(
     times = manoeuvre.time_at_angle(np.arange(total + 1) * angle_step)
     u, active = static_state(ops, 0)
     state = StepperState.at_rest(u, active)
-    out, _ = integrate(ops, state, np.diff(times), np.full(total, manoeuvre.acceleration), substeps=substeps,
-                       unilateral=False)
+    out, _ = integrate(
+        ops, state, np.diff(times), np.full(total, manoeuvre.acceleration), substeps=substeps, unilateral=False
+    )
     dte = out["dte"].reshape(-1, per_revolution)
     first_harmonic = np.abs(np.fft.rfft(dte - dte.mean(axis=1, keepdims=True), axis=1)[:, case.gear.teeth])
     speed = (manoeuvre.speed_start + manoeuvre.acceleration * times[1:]).reshape(dte.shape).mean(axis=1) * 30 / math.pi
@@ -218,7 +250,9 @@ def test_contact_loss_and_impacts_near_resonance_at_small_torque_none_far_from_i
     with h5py.File(near_file) as f:  # every counted impact is logged with its time, pair and speeds
         assert len(f["impact_time_s"]) == near.impacts
         assert np.all(f["impact_approach_m_s"][()] > 0)
-        assert np.allclose(f["impact_rebound_m_s"][()], -case.contact.restitution_coefficient * f["impact_approach_m_s"][()])
+        assert np.allclose(
+            f["impact_rebound_m_s"][()], -case.contact.restitution_coefficient * f["impact_approach_m_s"][()]
+        )
 
 
 def test_run_file_checkpoint_resume_and_report(demo, tmp_path, monkeypatch):
@@ -237,6 +271,7 @@ def test_run_file_checkpoint_resume_and_report(demo, tmp_path, monkeypatch):
         calls["n"] += 1
         if calls["n"] == 3:  # two appends per chunk (records, impact log): the second chunk's records,
             raise KeyboardInterrupt  # then the run dies before its checkpoint
+
     monkeypatch.setattr(run_module, "_append", dying_append)
     target = tmp_path / "resumed.h5"
     with pytest.raises(KeyboardInterrupt):
@@ -278,7 +313,9 @@ def test_speed_table_time_of_angle_is_exact():
     times, rpm = (0.0, 0.2, 0.5, 0.6), (600.0, 1800.0, 1800.0, 900.0)
     manoeuvre = Manoeuvre.from_table(times, tuple(np.array(rpm) * math.pi / 30))
     t = np.linspace(0.0, 0.6, 600_001)
-    angle = np.concatenate([[0.0], np.cumsum(0.5 * (manoeuvre.speed_at(t[1:]) + manoeuvre.speed_at(t[:-1])) * np.diff(t))])
+    angle = np.concatenate(
+        [[0.0], np.cumsum(0.5 * (manoeuvre.speed_at(t[1:]) + manoeuvre.speed_at(t[:-1])) * np.diff(t))]
+    )
     assert manoeuvre.total_angle() == pytest.approx(angle[-1], rel=1e-10)  # round-off of 6e5 sums
     probe = np.linspace(0.0, angle[-1], 97)
     assert np.abs(manoeuvre.time_at_angle(probe) - np.interp(probe, angle, t)).max() < 1e-9
@@ -312,13 +349,17 @@ def test_bearing_hubs_add_the_bearings_deflection_to_the_quasi_static_dte(demo, 
     test_constant_low_speed_mean_dte_equals_the_ltca_ste.)"""
     case = dataclasses.replace(demo[0], rom=dataclasses.replace(demo[0].rom, hub="bearing"))
     rom = build_rom(case, POSITIONS, mesh_dir)
-    path = simulate(case, rom, 20.0, tmp_path / "bearing.h5",
-                    Manoeuvre(500 * math.pi / 30, 500 * math.pi / 30, 0.1), progress=False)
+    path = simulate(
+        case, rom, 20.0, tmp_path / "bearing.h5", Manoeuvre(500 * math.pi / 30, 500 * math.pi / 30, 0.1), progress=False
+    )
     with h5py.File(path) as f:
         half = len(f["dte_m"]) // 2
         dte, model_ste = f["dte_m"][half:].mean(), f["ste_m"][half:].mean()
     ltca_ste = _operators(case, rom).ste.mean()  # the LTCA's (bores held), stored in the ROM
-    bearings = 20.0 / rom.base_radius_pinion * (1 / case.lumped.pinion_radial_bearing_stiffness
-                                                + 1 / case.lumped.gear_radial_bearing_stiffness)
+    bearings = (
+        20.0
+        / rom.base_radius_pinion
+        * (1 / case.lumped.pinion_radial_bearing_stiffness + 1 / case.lumped.gear_radial_bearing_stiffness)
+    )
     assert dte - ltca_ste == pytest.approx(bearings, rel=0.01)
     assert dte == pytest.approx(model_ste, rel=0.01)

@@ -2,6 +2,7 @@
 eigenvalues, no drift of the rigid rotation, homogeneity in the torque, DTE bounds without
 contact loss, peaks named by the Campbell diagram; the speed-driven pinion against its golden
 result (tests/data, made before the torque drive existed)."""
+
 import dataclasses
 import math
 from pathlib import Path
@@ -38,8 +39,15 @@ def test_speed_drive_reproduces_the_golden_result(demo_rom):
     case, rom = demo_rom
     golden = np.load(DATA / "speed_drive_golden.npz")
     for torque, factor in ((20.0, 0.5), (60.0, 3.0)):
-        ops = stepper_operators(rom, torque, (0.0, case.dynamics.rayleigh_stiffness), 0.03, 20000.0,
-                                slot_gaps=slot_profile_gaps(case, rom), pinion_drive="speed")
+        ops = stepper_operators(
+            rom,
+            torque,
+            (0.0, case.dynamics.rayleigh_stiffness),
+            0.03,
+            20000.0,
+            slot_gaps=slot_profile_gaps(case, rom),
+            pinion_drive="speed",
+        )
         rpm = factor * mesh_mode_frequencies(ops).mean()
         assert rpm == pytest.approx(float(golden[f"rpm_{torque:g}"]), rel=1e-12)
         u, active = static_state(ops, 0)
@@ -88,8 +96,9 @@ def test_torque_drive_free_vibration_has_the_free_pair_eigenvalues(demo_rom):
         state = StepperState(x.copy(), np.zeros_like(x), -(stiffness @ x), active.copy(), active.copy())
         periods, per_period = 40, 100
         h = 1.0 / (f_ref * per_period)
-        out, _ = integrate(ops, state, np.full(periods * per_period, h), brake_torque=0.0, advance=False,
-                           unilateral=False)
+        out, _ = integrate(
+            ops, state, np.full(periods * per_period, h), brake_torque=0.0, advance=False, unilateral=False
+        )
         signal = out["dte"] if abs(ops.dte_row[z] @ x) > 1e-12 else None
         if signal is None:
             continue
@@ -105,8 +114,15 @@ def test_torque_drive_mean_speed_follows_a_ten_second_ramp_without_drift(demo_ro
     by its static twist and its (bounded) vibration, so the mean speed of the run follows the
     manoeuvre within 1e-6 relative and the deviation does not grow."""
     case, rom = demo_rom
-    ops = stepper_operators(rom, 20.0, (0.0, case.dynamics.rayleigh_stiffness), 0.03, 20000.0,
-                            slot_gaps=slot_profile_gaps(case, rom), pinion_drive="torque")
+    ops = stepper_operators(
+        rom,
+        20.0,
+        (0.0, case.dynamics.rayleigh_stiffness),
+        0.03,
+        20000.0,
+        slot_gaps=slot_profile_gaps(case, rom),
+        pinion_drive="torque",
+    )
     manoeuvre = Manoeuvre(1000 * math.pi / 30, 1100 * math.pi / 30, 10.0)
     substeps = 8
     angle_step = 2 * math.pi / (case.pinion.teeth * ops.positions * substeps)
@@ -118,8 +134,14 @@ def test_torque_drive_mean_speed_follows_a_ten_second_ramp_without_drift(demo_ro
     for r in range(revolutions):
         steps = np.arange(r * per_revolution, (r + 1) * per_revolution + 1)
         times = manoeuvre.time_at_angle(steps * angle_step)
-        integrate(ops, state, np.diff(times), np.full(per_revolution, manoeuvre.acceleration), first=steps[0],
-                  substeps=substeps)
+        integrate(
+            ops,
+            state,
+            np.diff(times),
+            np.full(per_revolution, manoeuvre.acceleration),
+            first=steps[0],
+            substeps=substeps,
+        )
         deviation.append(ops.pinion_row[0] @ state.u)  # back at position 0 after each revolution
     deviation = np.array(deviation)
     assert abs(deviation[-1] - deviation[0]) / (2 * math.pi * revolutions) < 1e-6
@@ -150,8 +172,15 @@ def test_dte_over_torque_is_homogeneous_without_contact_loss(homogeneous_rom):
     case, rom = homogeneous_rom
     per_torque = {}
     for torque in (15.0, 100.0):
-        ops = stepper_operators(rom, torque, (0.0, case.dynamics.rayleigh_stiffness), 0.03, 60000.0,
-                                slot_gaps=slot_profile_gaps(case, rom), pinion_drive="torque")
+        ops = stepper_operators(
+            rom,
+            torque,
+            (0.0, case.dynamics.rayleigh_stiffness),
+            0.03,
+            60000.0,
+            slot_gaps=slot_profile_gaps(case, rom),
+            pinion_drive="torque",
+        )
         u, active = static_state(ops, 0)
         state = StepperState.at_rest(u, active)
         substeps = 3600 // ops.positions  # 10 steps per period at 60 kHz
@@ -159,7 +188,7 @@ def test_dte_over_torque_is_homogeneous_without_contact_loss(homogeneous_rom):
         dt = np.full(steps, 2 * math.pi / (case.pinion.teeth * ops.positions * substeps) / (500 * math.pi / 30))
         out, loss = integrate(ops, state, dt, substeps=substeps)
         assert loss == 0
-        per_torque[torque] = out["dte"][steps // 2:] / torque
+        per_torque[torque] = out["dte"][steps // 2 :] / torque
     # the change of the LTCA mean mesh stiffness T / STE between the two loads
     ste = {t: rom.ste[list(rom.torques).index(t), :, 0] for t in (15.0, 100.0)}
     change = abs((ste[100.0].mean() / 100.0) / (ste[15.0].mean() / 15.0) - 1)
@@ -221,10 +250,10 @@ def test_without_contact_loss_the_dte_keeps_its_bounds(primary_speed_up):
     ste_max = ops.ste.max() * 1e6
     checked = 0
     for r in np.flatnonzero(~rep.revolution_contact_loss):
-        d = dte[r * per_rev:(r + 1) * per_rev]
+        d = dte[r * per_rev : (r + 1) * per_rev]
         assert d.min() >= -windup
         energy = np.abs(np.fft.rfft(d - d.mean())[1:]) ** 2
-        mesh_lines = energy[case.gear.teeth - 1::case.gear.teeth]  # gear orders h z_g
+        mesh_lines = energy[case.gear.teeth - 1 :: case.gear.teeth]  # gear orders h z_g
         if mesh_lines.max() >= 0.9 * energy.sum():
             assert np.ptp(d) <= 2 * ste_max + windup
             checked += 1

@@ -1,6 +1,7 @@
 """The kernel mechanism (nlrom.engine): a twin runs no compiled code, and a bad engine names the
 key, the value and the choices at every entry point. The twins' equality with the kernels is held
 where each kernel is tested (test_dynamics, test_lumped_*, test_fe_elements)."""
+
 import types
 
 import numpy as np
@@ -31,11 +32,15 @@ def test_a_twin_reaches_only_twins_across_modules():
     assert reached["_woodbury_solve"] is _dense_solve
 
 
-@pytest.mark.parametrize("run", [
-    lambda engine: integrate(None, None, np.zeros(1), engine=engine),
-    lambda engine: element_mass_matrices(np.zeros((0, 6, 2)), "tri6", np.zeros(0), engine=engine),
-    lambda engine: simulate_clearance(clearance_parameters(0.05, 0.1, 0.1, 0.85), 1, engine=engine),
-], ids=["stepper", "fe", "clearance"])
+@pytest.mark.parametrize(
+    "run",
+    [
+        lambda engine: integrate(None, None, np.zeros(1), engine=engine),
+        lambda engine: element_mass_matrices(np.zeros((0, 6, 2)), "tri6", np.zeros(0), engine=engine),
+        lambda engine: simulate_clearance(clearance_parameters(0.05, 0.1, 0.1, 0.85), 1, engine=engine),
+    ],
+    ids=["stepper", "fe", "clearance"],
+)
 def test_bad_engine_names_the_key_the_value_and_the_choices(run):
     with pytest.raises(NlromInputError, match=r"^engine = 'fast': must be one of 'numba', 'python'$"):
         run("fast")

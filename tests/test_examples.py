@@ -1,5 +1,6 @@
 """docs/examples/*.py, the Python API's short scripts, run as a user runs them; each result is
 checked against what the physics says it must be."""
+
 import importlib.util
 from pathlib import Path
 

@@ -1,6 +1,7 @@
 """Fault injection: bad input and damaged files give their exit code and one line, never a
 traceback; a good result that existed before is byte-identical afterwards; damage to a result,
 ROM or mesh cache is detected."""
+
 import dataclasses
 import math
 import shutil
@@ -90,18 +91,21 @@ def test_a_3d_case_is_refused_where_only_2d_is_built(tmp_path, capsys):
     case = tmp_path / "demo3d.toml"
     case.write_text((CASES / "demo.toml").read_text().replace("dim = 2", "dim = 3"))
     for verb in (("reduce",), ("run", "--quiet"), ("campbell",), ("stiffness",)):
-        code, err = run_cli(capsys, verb[0], case, *verb[1:], *(("--mesh-dir", tmp_path) if verb[0] != "stiffness"
-                                                                 else ()))
+        code, err = run_cli(
+            capsys, verb[0], case, *verb[1:], *(("--mesh-dir", tmp_path) if verb[0] != "stiffness" else ())
+        )
         assert code == 2 and one_line(err) and "dim = 3" in err, (verb, err)
     assert not list(tmp_path.glob("demo/rom_*.h5"))
 
 
 def test_bad_values_are_refused(tmp_path, capsys):
     demo = CASES / "demo.toml"
-    for argv, needle in ((("stiffness", demo, "--torque", "nan"), "--torque"),
-                         (("stiffness", demo, "--positions", "0"), "--positions"),
-                         (("modes", demo, "--body", "gear", "--count", "100000", "--mesh-dir", tmp_path), "--count"),
-                         (("mesh", demo, "--format", "xyz", "--mesh-dir", tmp_path / "xyz"), "--format")):
+    for argv, needle in (
+        (("stiffness", demo, "--torque", "nan"), "--torque"),
+        (("stiffness", demo, "--positions", "0"), "--positions"),
+        (("modes", demo, "--body", "gear", "--count", "100000", "--mesh-dir", tmp_path), "--count"),
+        (("mesh", demo, "--format", "xyz", "--mesh-dir", tmp_path / "xyz"), "--format"),
+    ):
         code, err = run_cli(capsys, *argv)
         assert code == 2 and one_line(err) and needle in err, (argv, err)
     assert not (tmp_path / "xyz" / "demo").exists() or not list((tmp_path / "xyz" / "demo").iterdir())
@@ -135,6 +139,7 @@ def test_a_good_result_is_never_destroyed(demo_rom, good_result, tmp_path, monke
 
     def dying(*args, **kwargs):
         raise KeyboardInterrupt
+
     monkeypatch.setattr(run_module, "integrate", dying)  # --force whose rerun dies: the good file stays
     with pytest.raises(KeyboardInterrupt):
         simulate(case, rom, 20.0, target, manoeuvre, force=True, progress=False)
@@ -157,8 +162,11 @@ def test_resume_refuses_a_partial_of_another_run(demo_rom, tmp_path, monkeypatch
     killed_run(monkeypatch, run_module, lambda: simulate(case, rom, 20.0, target, manoeuvre, progress=False), 4)
     longer = Manoeuvre(900 * math.pi / 30, 1000 * math.pi / 30, 0.5)
     other = dataclasses.replace(case, dynamics=dataclasses.replace(case.dynamics, mesh_damping_ratio=0.05))
-    for kwargs, needle in (({"torque": 60.0}, "torque"), ({"manoeuvre": longer}, "manoeuvre"),
-                           ({"case": other}, "case_hash")):
+    for kwargs, needle in (
+        ({"torque": 60.0}, "torque"),
+        ({"manoeuvre": longer}, "manoeuvre"),
+        ({"case": other}, "case_hash"),
+    ):
         args = {"case": case, "torque": 20.0, "manoeuvre": manoeuvre} | kwargs
         with pytest.raises(NlromInputError, match=needle):
             simulate(args["case"], rom, args["torque"], target, args["manoeuvre"], resume=True, progress=False)
@@ -223,8 +231,9 @@ def test_damaged_result_files_are_refused_with_one_line(good_result, tmp_path, c
 
 def test_a_run_shorter_than_a_gear_revolution_is_refused(demo_rom, tmp_path, capsys):
     case, rom = demo_rom
-    path = simulate(case, rom, 20.0, tmp_path / "short.h5", Manoeuvre(900 * math.pi / 30, 900 * math.pi / 30, 0.01),
-                    progress=False)
+    path = simulate(
+        case, rom, 20.0, tmp_path / "short.h5", Manoeuvre(900 * math.pi / 30, 900 * math.pi / 30, 0.01), progress=False
+    )
     code, err = run_cli(capsys, "report", path, "--json")
     assert code == 2 and one_line(err) and "gear revolution" in err
 
@@ -275,6 +284,7 @@ def test_an_internal_error_is_one_line_without_debug(tmp_path, capsys, monkeypat
 
     def broken(args):
         raise ZeroDivisionError("boom")
+
     parser = cli.build_parser()
     parser._subparsers._group_actions[0].choices["geometry"].set_defaults(run=broken)
     monkeypatch.setattr(cli, "build_parser", lambda: parser)

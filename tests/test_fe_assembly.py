@@ -1,4 +1,5 @@
 """Global assembly: symmetry, mass, input checks, and the Timoshenko cantilever."""
+
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
@@ -22,39 +23,37 @@ def perturbed_box_mesh(lengths, divisions, element_type, seed=0):
     lengths = np.asarray(lengths, float)
     spacing = lengths / np.asarray(divisions)
     corner_nodes = np.unique(elements[:, : dimension + 1])
-    interior = corner_nodes[np.all((nodes[corner_nodes] > 1e-12)
-                                   & (nodes[corner_nodes] < lengths - 1e-12), axis=1)]
+    interior = corner_nodes[np.all((nodes[corner_nodes] > 1e-12) & (nodes[corner_nodes] < lengths - 1e-12), axis=1)]
     rng = np.random.default_rng(seed)
     nodes = nodes.copy()
     nodes[interior] += 0.2 * spacing * rng.uniform(-1, 1, (len(interior), dimension))
     first, second = np.array(get_element_type(element_type).edges).T
-    mids = elements[:, dimension + 1:]
+    mids = elements[:, dimension + 1 :]
     nodes[mids] = (nodes[elements[:, first]] + nodes[elements[:, second]]) / 2.0
     return nodes, elements
 
 
-@pytest.mark.parametrize("element_type, lengths, divisions, thickness", [
-    ("tri6", (0.3, 0.2), (5, 4), 0.012),
-    ("tet10", (0.3, 0.2, 0.1), (3, 2, 2), None)])
-def test_assembled_matrices_are_symmetric_and_mass_is_rho_volume(element_type, lengths,
-                                                                   divisions, thickness):
+@pytest.mark.parametrize(
+    "element_type, lengths, divisions, thickness",
+    [("tri6", (0.3, 0.2), (5, 4), 0.012), ("tet10", (0.3, 0.2, 0.1), (3, 2, 2), None)],
+)
+def test_assembled_matrices_are_symmetric_and_mass_is_rho_volume(element_type, lengths, divisions, thickness):
     nodes, elements = perturbed_box_mesh(lengths, divisions, element_type)
-    stiffness, mass = assemble_stiffness_and_mass(nodes, elements, element_type, STEEL,
-                                                  thickness)
+    stiffness, mass = assemble_stiffness_and_mass(nodes, elements, element_type, STEEL, thickness)
     for matrix in (stiffness, mass):
         assert abs(matrix - matrix.T).max() <= 1e-14 * abs(matrix).max()
     volume = np.prod(lengths) * (thickness or 1.0)
     dimension = len(lengths)
     for component in range(dimension):
         assert mass[component::dimension, component::dimension].sum() == pytest.approx(
-            STEEL.density * volume, rel=1e-13)
+            STEEL.density * volume, rel=1e-13
+        )
     # no mass couples different components
     assert abs(mass[0::dimension, 1::dimension]).max() == 0.0
 
 
 def test_element_dofs_are_node_times_dim_plus_component():
-    np.testing.assert_array_equal(element_dofs(np.array([[4, 0, 7]]), 3),
-                                  [[12, 13, 14, 0, 1, 2, 21, 22, 23]])
+    np.testing.assert_array_equal(element_dofs(np.array([[4, 0, 7]]), 3), [[12, 13, 14, 0, 1, 2, 21, 22, 23]])
 
 
 def test_assembly_refuses_bad_input():
@@ -69,8 +68,7 @@ def test_assembly_refuses_bad_input():
     with pytest.raises(ValueError, match="Jacobian determinant <= 0"):
         assemble_stiffness_and_mass(nodes, flipped, "tri6", STEEL, 0.01)
     with pytest.raises(ValueError, match="used by no element"):
-        assemble_stiffness_and_mass(np.vstack([nodes, [5.0, 5.0]]), elements, "tri6", STEEL,
-                                    0.01)
+        assemble_stiffness_and_mass(np.vstack([nodes, [5.0, 5.0]]), elements, "tri6", STEEL, 0.01)
     with pytest.raises(ValueError, match="node indices must lie"):
         assemble_stiffness_and_mass(nodes, elements + 1, "tri6", STEEL, 0.01)
     with pytest.raises(ValueError, match="shape"):
@@ -95,10 +93,8 @@ def tip_load_weights_3d(nodes, elements, length, section_area):
     tip_faces = faces[np.all(np.isclose(nodes[faces, 0], length), axis=1)]
     tip_nodes, face_elements = np.unique(tip_faces, return_inverse=True)
     face_nodes = nodes[tip_nodes][:, 1:]
-    face_elements = orient_positively(face_nodes, face_elements.reshape(tip_faces.shape),
-                                      "tri6")
-    _, face_mass = assemble_stiffness_and_mass(face_nodes, face_elements, "tri6",
-                                               UNIT_MATERIAL, 1.0)
+    face_elements = orient_positively(face_nodes, face_elements.reshape(tip_faces.shape), "tri6")
+    _, face_mass = assemble_stiffness_and_mass(face_nodes, face_elements, "tri6", UNIT_MATERIAL, 1.0)
     return tip_nodes, np.asarray(face_mass[0::2, 0::2].sum(axis=1)).ravel() / section_area
 
 
@@ -140,6 +136,5 @@ def test_cantilever_tip_deflection_matches_timoshenko(element_type):
     displacement[free] = spla.spsolve(stiffness[free][:, free].tocsc(), force[free])
 
     deflection = force @ displacement / load
-    timoshenko = (load * length**3 / (3 * youngs * second_moment)
-                  + load * length / (kappa * shear * area))
+    timoshenko = load * length**3 / (3 * youngs * second_moment) + load * length / (kappa * shear * area)
     assert deflection == pytest.approx(timoshenko, rel=0.01)

@@ -1,4 +1,5 @@
 """FE models of the gear bodies: mass and inertia vs the geometry, hub conditions, convergence."""
+
 import dataclasses
 import json
 import math
@@ -28,16 +29,23 @@ def geometric_mass_and_inertia(case, pair, name):
     theta_flank = gear.half_angle_at(r_flank)
 
     def tooth(power):  # int over the tooth above the root circle of r^power dA
-        return (np.trapezoid(2 * theta_fillet * r_fillet ** (power + 1), r_fillet)
-                + np.trapezoid(2 * theta_flank * r_flank ** (power + 1), r_flank))
+        return np.trapezoid(2 * theta_fillet * r_fillet ** (power + 1), r_fillet) + np.trapezoid(
+            2 * theta_flank * r_flank ** (power + 1), r_flank
+        )
 
     def ring(r_in, r_out, power):
         return 2 * math.pi * (r_out ** (power + 2) - r_in ** (power + 2)) / (power + 2)
 
-    mass = rho * (spec.hub_width * ring(r_bore, r_hub, 0) + spec.web_thickness * ring(r_hub, r_rim, 0)
-                  + spec.face_width * (ring(r_rim, gear.root_radius, 0) + gear.teeth * tooth(0)))
-    inertia = rho * (spec.hub_width * ring(r_bore, r_hub, 2) + spec.web_thickness * ring(r_hub, r_rim, 2)
-                     + spec.face_width * (ring(r_rim, gear.root_radius, 2) + gear.teeth * tooth(2)))
+    mass = rho * (
+        spec.hub_width * ring(r_bore, r_hub, 0)
+        + spec.web_thickness * ring(r_hub, r_rim, 0)
+        + spec.face_width * (ring(r_rim, gear.root_radius, 0) + gear.teeth * tooth(0))
+    )
+    inertia = rho * (
+        spec.hub_width * ring(r_bore, r_hub, 2)
+        + spec.web_thickness * ring(r_hub, r_rim, 2)
+        + spec.face_width * (ring(r_rim, gear.root_radius, 2) + gear.teeth * tooth(2))
+    )
     return mass, inertia
 
 
@@ -86,8 +94,19 @@ def test_bearing_springs_give_rigid_translation_modes(hcr_case, hcr_pair):
 
 
 def test_modes_cli_json_and_png(tmp_path, capsys):
-    argv = ["modes", str(CASES / "demo.toml"), "--body", "gear", "--count", "3", "--json",
-            "--mesh-dir", str(tmp_path / "m"), "--png", str(tmp_path / "png")]
+    argv = [
+        "modes",
+        str(CASES / "demo.toml"),
+        "--body",
+        "gear",
+        "--count",
+        "3",
+        "--json",
+        "--mesh-dir",
+        str(tmp_path / "m"),
+        "--png",
+        str(tmp_path / "png"),
+    ]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert {"body", "hub", "dofs", "frequencies_Hz", "mass_kg", "polar_inertia_kg_m2"} <= set(out)
@@ -99,8 +118,11 @@ def test_modes_cli_json_and_png(tmp_path, capsys):
 def test_hcr_gear_flexible_frequencies_converge_under_refinement(hcr_case, hcr_pair):
     """First five flexible in-plane frequencies: default mesh vs flank and body sizes halved."""
     default = body_modes(hcr_case, "gear", count=6, mesh=build_body_mesh(hcr_case, hcr_pair, "gear", 2))
-    fine_mesh_spec = dataclasses.replace(hcr_case.mesh, flank_element_size=hcr_case.mesh.flank_element_size / 2,
-                                         body_element_size=hcr_case.mesh.body_element_size / 2)
+    fine_mesh_spec = dataclasses.replace(
+        hcr_case.mesh,
+        flank_element_size=hcr_case.mesh.flank_element_size / 2,
+        body_element_size=hcr_case.mesh.body_element_size / 2,
+    )
     fine_case = dataclasses.replace(hcr_case, mesh=fine_mesh_spec)
     fine = body_modes(fine_case, "gear", count=6, mesh=build_body_mesh(fine_case, hcr_pair, "gear", 2))
     change = np.abs(default.frequencies_Hz[1:] / fine.frequencies_Hz[1:] - 1)

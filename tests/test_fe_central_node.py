@@ -1,4 +1,5 @@
 """Rigid link of the bore to a central node: exact kinematics and boundary conditions."""
+
 import numpy as np
 import pytest
 
@@ -68,10 +69,8 @@ def test_rigid_motion_of_linked_body_has_zero_strain_energy(body, request):
     reduced_stiffness = transformation.T @ stiffness @ transformation
     rigid = rigid_body_modes(nodes, centre)
     for mode in range(rigid.shape[2]):
-        reduced = np.concatenate([rigid[free_nodes, :, mode].ravel(),
-                                  np.eye(rigid.shape[2])[mode]])
-        np.testing.assert_allclose(transformation @ reduced, rigid[:, :, mode].ravel(),
-                                   atol=1e-15)
+        reduced = np.concatenate([rigid[free_nodes, :, mode].ravel(), np.eye(rigid.shape[2])[mode]])
+        np.testing.assert_allclose(transformation @ reduced, rigid[:, :, mode].ravel(), atol=1e-15)
         energy_scale = abs(reduced_stiffness).max() * (reduced @ reduced)
         assert abs(reduced @ (reduced_stiffness @ reduced)) < 1e-13 * energy_scale
 
@@ -95,21 +94,18 @@ def test_free_rotation_leaves_one_rigid_mode_the_rotation(body, request):
     frequencies = result.frequencies_hz
     assert frequencies[0] < 1e-5 * frequencies[1]
     assert frequencies[1] > 100.0
-    mac = modal_assurance_criterion(result.mode_shapes[:, 0],
-                                    rigid_rotation_reduced(model, nodes))
+    mac = modal_assurance_criterion(result.mode_shapes[:, 0], rigid_rotation_reduced(model, nodes))
     assert mac[0, 0] > 1.0 - 1e-9
     # mapped back to the mesh, the mode is a rigid rotation of every node
     nodal = result.nodal_mode_shapes(model.dimension, model.transformation)[0]
-    assert modal_assurance_criterion(
-        nodal.ravel(), rigid_body_modes(nodes, centre)[:, :, -1].ravel())[0, 0] > 1 - 1e-9
+    assert modal_assurance_criterion(nodal.ravel(), rigid_body_modes(nodes, centre)[:, :, -1].ravel())[0, 0] > 1 - 1e-9
     np.testing.assert_array_equal(model.full_displacements(result.mode_shapes[:, 0]), nodal)
 
 
 @pytest.mark.parametrize("body", ["disk", "block"])
 def test_fixed_central_node_leaves_no_rigid_mode(body, request):
     nodes, stiffness, mass, bore = request.getfixturevalue(body)
-    model = reduce_to_central_node(nodes, stiffness, mass, bore, nodes[bore].mean(axis=0),
-                                   "fixed")
+    model = reduce_to_central_node(nodes, stiffness, mass, bore, nodes[bore].mean(axis=0), "fixed")
     assert model.central_dof_names == ()
     assert model.stiffness.shape[0] == (len(nodes) - len(bore)) * nodes.shape[1]
     result = modal_analysis(model.stiffness, model.mass, mode_count=2)
@@ -121,14 +117,12 @@ def test_soft_bearing_gives_the_rigid_body_on_springs_frequency(disk):
     m the total mass of the disk, plus the free rotation at 0 Hz."""
     nodes, stiffness, mass, bore = disk
     bearing = np.array([1e4, 4e4])
-    model = reduce_to_central_node(nodes, stiffness, mass, bore, np.zeros(2), "bearing",
-                                   bearing_stiffness=bearing)
+    model = reduce_to_central_node(nodes, stiffness, mass, bore, np.zeros(2), "bearing", bearing_stiffness=bearing)
     assert model.central_dof_names == ("u", "v", "theta_z")
     result = modal_analysis(model.stiffness, model.mass, mode_count=4)
     disk_mass = total_mass(mass, nodes)
     assert result.frequencies_hz[0] < 1e-3
-    np.testing.assert_allclose(result.frequencies_hz[1:3],
-                               np.sqrt(bearing / disk_mass) / (2 * np.pi), rtol=1e-5)
+    np.testing.assert_allclose(result.frequencies_hz[1:3], np.sqrt(bearing / disk_mass) / (2 * np.pi), rtol=1e-5)
     assert result.frequencies_hz[3] > 100 * result.frequencies_hz[2]
 
 
@@ -139,7 +133,6 @@ def test_boundary_condition_input_is_checked(disk):
     with pytest.raises(ValueError, match="needs bearing_stiffness"):
         reduce_to_central_node(nodes, stiffness, mass, bore, np.zeros(2), "bearing")
     with pytest.raises(ValueError, match="bearing_stiffness must be 2"):
-        reduce_to_central_node(nodes, stiffness, mass, bore, np.zeros(2), "bearing",
-                               bearing_stiffness=[1e8, -1.0])
+        reduce_to_central_node(nodes, stiffness, mass, bore, np.zeros(2), "bearing", bearing_stiffness=[1e8, -1.0])
     with pytest.raises(ValueError, match="repeated"):
         rigid_link_transformation(nodes, np.concatenate([bore, bore[:1]]), np.zeros(2))

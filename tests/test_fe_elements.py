@@ -1,15 +1,26 @@
 """Element level: quadrature exactness, shape functions, numba kernels against their python twins and
 an independent einsum evaluation."""
+
 import itertools
 import math
 
 import numpy as np
 import pytest
 
-from nlrom.fe.elements import (TET10, TETRAHEDRON_DEGREE_2, TETRAHEDRON_DEGREE_5, TRI6,
-                               TRIANGLE_DEGREE_2, TRIANGLE_DEGREE_5, element_mass_matrices,
-                               element_stiffness_matrices, get_element_type, kernel_arguments,
-                               mass_einsum, stiffness_einsum)
+from nlrom.fe.elements import (
+    TET10,
+    TETRAHEDRON_DEGREE_2,
+    TETRAHEDRON_DEGREE_5,
+    TRI6,
+    TRIANGLE_DEGREE_2,
+    TRIANGLE_DEGREE_5,
+    element_mass_matrices,
+    element_stiffness_matrices,
+    get_element_type,
+    kernel_arguments,
+    mass_einsum,
+    stiffness_einsum,
+)
 from nlrom.fe.material import elasticity_matrix, IsotropicMaterial
 from nlrom.fe.rigid_body import rigid_body_modes
 
@@ -21,14 +32,14 @@ def distorted_elements(element_type, count, seed=0):
     rng = np.random.default_rng(seed)
     reference = element_type.reference_nodes
     stretch = np.eye(element_type.dimension) + 0.2 * rng.standard_normal(
-        (count, element_type.dimension, element_type.dimension))
-    return (np.einsum("eij,aj->eai", stretch, reference)
-            + 0.04 * rng.standard_normal((count, element_type.node_count,
-                                          element_type.dimension)))
+        (count, element_type.dimension, element_type.dimension)
+    )
+    return np.einsum("eij,aj->eai", stretch, reference) + 0.04 * rng.standard_normal(
+        (count, element_type.node_count, element_type.dimension)
+    )
 
 
-@pytest.mark.parametrize("rule", [TRIANGLE_DEGREE_2, TRIANGLE_DEGREE_5, TETRAHEDRON_DEGREE_2,
-                                  TETRAHEDRON_DEGREE_5])
+@pytest.mark.parametrize("rule", [TRIANGLE_DEGREE_2, TRIANGLE_DEGREE_5, TETRAHEDRON_DEGREE_2, TETRAHEDRON_DEGREE_5])
 def test_quadrature_integrates_monomials_to_its_degree(rule):
     """int_simplex prod xi_k^a_k = prod a_k! / (sum a_k + dim)! (Dirichlet integral)."""
     dimension = rule.points.shape[1]
@@ -36,8 +47,7 @@ def test_quadrature_integrates_monomials_to_its_degree(rule):
     for powers in itertools.product(range(rule.degree + 1), repeat=dimension):
         if sum(powers) > rule.degree:
             continue
-        exact = math.prod(math.factorial(p) for p in powers) / math.factorial(
-            sum(powers) + dimension)
+        exact = math.prod(math.factorial(p) for p in powers) / math.factorial(sum(powers) + dimension)
         numeric = rule.weights @ np.prod(rule.points ** np.array(powers), axis=1)
         worst = max(worst, abs(numeric / exact - 1.0))
     assert worst < 1e-14
@@ -48,8 +58,9 @@ def test_quadrature_integrates_monomials_to_its_degree(rule):
 def test_shape_functions_are_nodal_and_complete(element_type):
     """N_a(x_b) = delta_ab; sum N_a = 1; sum N_a x_a = x (linear completeness); gradients
     agree with central differences."""
-    np.testing.assert_allclose(element_type.shape_functions(element_type.reference_nodes),
-                               np.eye(element_type.node_count), atol=1e-15)
+    np.testing.assert_allclose(
+        element_type.shape_functions(element_type.reference_nodes), np.eye(element_type.node_count), atol=1e-15
+    )
     points = TETRAHEDRON_DEGREE_5.points if element_type is TET10 else TRIANGLE_DEGREE_5.points
     values = element_type.shape_functions(points)
     np.testing.assert_allclose(values.sum(axis=1), 1.0, atol=1e-14)
@@ -58,8 +69,9 @@ def test_shape_functions_are_nodal_and_complete(element_type):
     gradients = element_type.shape_gradients(points)
     for k in range(element_type.dimension):
         offset = step * np.eye(element_type.dimension)[k]
-        central = (element_type.shape_functions(points + offset)
-                   - element_type.shape_functions(points - offset)) / (2 * step)
+        central = (element_type.shape_functions(points + offset) - element_type.shape_functions(points - offset)) / (
+            2 * step
+        )
         np.testing.assert_allclose(gradients[:, :, k], central, atol=1e-8)
 
 
@@ -71,20 +83,30 @@ def test_kernels_match_their_python_twins_and_einsum_on_distorted_elements(eleme
     thickness = np.linspace(0.005, 0.02, 20) if element_type is TRI6 else np.ones(20)
     elasticity = elasticity_matrix(STEEL, element_type.dimension)
 
-    stiffness = [element_stiffness_matrices(element_coordinates, element_type, elasticity, thickness, engine=engine)
-                 for engine in ("numba", "python")]
+    stiffness = [
+        element_stiffness_matrices(element_coordinates, element_type, elasticity, thickness, engine=engine)
+        for engine in ("numba", "python")
+    ]
     _, gradients = kernel_arguments(element_type, element_type.stiffness_rule)
-    reference = stiffness_einsum(element_coordinates, gradients,
-                                 element_type.stiffness_rule.weights, elasticity,
-                                 element_type.strain_operator, thickness)
+    reference = stiffness_einsum(
+        element_coordinates,
+        gradients,
+        element_type.stiffness_rule.weights,
+        elasticity,
+        element_type.strain_operator,
+        thickness,
+    )
     assert np.abs(stiffness[0] - stiffness[1]).max() <= 1e-14 * np.abs(reference).max()
     assert np.abs(stiffness[0] - reference).max() <= 1e-12 * np.abs(reference).max()
 
-    mass = [element_mass_matrices(element_coordinates, element_type, STEEL.density * thickness, engine=engine)
-            for engine in ("numba", "python")]
+    mass = [
+        element_mass_matrices(element_coordinates, element_type, STEEL.density * thickness, engine=engine)
+        for engine in ("numba", "python")
+    ]
     values, gradients = kernel_arguments(element_type, element_type.mass_rule)
-    reference = mass_einsum(element_coordinates, values, gradients,
-                            element_type.mass_rule.weights, STEEL.density * thickness)
+    reference = mass_einsum(
+        element_coordinates, values, gradients, element_type.mass_rule.weights, STEEL.density * thickness
+    )
     assert np.abs(mass[0] - mass[1]).max() <= 1e-14 * np.abs(reference).max()
     assert np.abs(mass[0] - reference).max() <= 1e-12 * np.abs(reference).max()
 
@@ -95,8 +117,7 @@ def test_element_stiffness_null_space_is_rigid_motion(element_type):
     eigenvalue (full integration of a single element; no spurious modes)."""
     element_coordinates = distorted_elements(element_type, count=1, seed=3)
     elasticity = elasticity_matrix(STEEL, element_type.dimension)
-    stiffness = element_stiffness_matrices(element_coordinates, element_type, elasticity,
-                                           np.ones(1))[0]
+    stiffness = element_stiffness_matrices(element_coordinates, element_type, elasticity, np.ones(1))[0]
     rigid = rigid_body_modes(element_coordinates[0], np.zeros(element_type.dimension))
     rigid = rigid.reshape(element_type.dof_count, -1)
     assert np.abs(stiffness @ rigid).max() < 1e-12 * np.abs(stiffness).max()
@@ -112,12 +133,10 @@ def test_element_mass_sums_to_density_times_volume(element_type):
     dimension = element_type.dimension
     corners = distorted_elements(element_type, count=10, seed=5)[:, : dimension + 1]
     first, second = np.array(element_type.edges).T
-    element_coordinates = np.concatenate(
-        [corners, (corners[:, first] + corners[:, second]) / 2.0], axis=1)
+    element_coordinates = np.concatenate([corners, (corners[:, first] + corners[:, second]) / 2.0], axis=1)
     volume = np.linalg.det(corners[:, 1:] - corners[:, :1]) / math.factorial(dimension)
     assert np.all(volume > 0)
-    mass = element_mass_matrices(element_coordinates, element_type,
-                                 np.full(10, STEEL.density))
+    mass = element_mass_matrices(element_coordinates, element_type, np.full(10, STEEL.density))
     for component in range(dimension):
         translational = mass[:, component::dimension, component::dimension].sum(axis=(1, 2))
         np.testing.assert_allclose(translational, STEEL.density * volume, rtol=1e-13)

@@ -1,5 +1,6 @@
 """FE on unstructured gmsh meshes read through meshio (VTK node order): tet10 ordering,
 patch tests, and the free thin ring's in-plane frequencies."""
+
 import gmsh
 import meshio
 import numpy as np
@@ -40,8 +41,7 @@ def gmsh_quadratic_mesh(build_geometry, element_type, mesh_size, path):
     mesh = meshio.read(path)
     elements = mesh.cells_dict[element_type.meshio_name]
     used, compact = np.unique(elements, return_inverse=True)
-    nodes = mesh_coordinates(mesh.points[used] if element_type.dimension == 3
-                             else mesh.points[used, :2], element_type)
+    nodes = mesh_coordinates(mesh.points[used] if element_type.dimension == 3 else mesh.points[used, :2], element_type)
     return nodes, compact.reshape(elements.shape), raw.reshape(len(elements), -1, 3)
 
 
@@ -93,20 +93,21 @@ def test_patch_test_linear_field_gives_constant_strain(mesh_name, request):
     interior = np.setdiff1d(np.arange(nodes.size), held)
     assert len(interior) > 0
     displacement = exact.copy()
-    displacement[interior] = spla.spsolve(stiffness[interior][:, interior].tocsc(),
-                                          -stiffness[interior][:, held] @ exact[held])
+    displacement[interior] = spla.spsolve(
+        stiffness[interior][:, interior].tocsc(), -stiffness[interior][:, held] @ exact[held]
+    )
     np.testing.assert_allclose(displacement, exact, rtol=0, atol=1e-11)
 
     _, shape_gradients = kernel_arguments(element_type, element_type.stiffness_rule)
     element_coordinates = nodes[elements]
-    physical_gradients = np.einsum("qak,eqkj->eqaj", shape_gradients,
-                                   np.linalg.inv(jacobians(element_coordinates,
-                                                           shape_gradients)))
+    physical_gradients = np.einsum(
+        "qak,eqkj->eqaj", shape_gradients, np.linalg.inv(jacobians(element_coordinates, shape_gradients))
+    )
     element_displacement = displacement.reshape(-1, dimension)[elements]
-    displacement_gradient = np.einsum("eai,eqaj->eqij", element_displacement,
-                                      physical_gradients)
-    np.testing.assert_allclose(displacement_gradient, np.broadcast_to(
-        gradient, displacement_gradient.shape), rtol=0, atol=1e-11)
+    displacement_gradient = np.einsum("eai,eqaj->eqij", element_displacement, physical_gradients)
+    np.testing.assert_allclose(
+        displacement_gradient, np.broadcast_to(gradient, displacement_gradient.shape), rtol=0, atol=1e-11
+    )
 
     rigid = rigid_body_modes(nodes, nodes.mean(axis=0)).reshape(nodes.size, -1)
     assert np.abs(stiffness @ rigid).max() < 1e-12 * np.abs(stiffness).max()
@@ -120,8 +121,9 @@ def test_free_thin_ring_in_plane_frequencies(tmp_path):
     inner, outer = mean_radius - depth / 2, mean_radius + depth / 2
 
     def annulus():
-        gmsh.model.occ.cut([(2, gmsh.model.occ.addDisk(0, 0, 0, outer, outer))],
-                           [(2, gmsh.model.occ.addDisk(0, 0, 0, inner, inner))])
+        gmsh.model.occ.cut(
+            [(2, gmsh.model.occ.addDisk(0, 0, 0, outer, outer))], [(2, gmsh.model.occ.addDisk(0, 0, 0, inner, inner))]
+        )
 
     nodes, elements, _ = gmsh_quadratic_mesh(annulus, "tri6", depth / 2, tmp_path / "ring.msh")
     radius = np.hypot(*nodes.T)
@@ -132,9 +134,12 @@ def test_free_thin_ring_in_plane_frequencies(tmp_path):
 
     circumferential_order = np.arange(2, 6)
     second_moment, area = face_width * depth**3 / 12.0, face_width * depth
-    theory = (circumferential_order * (circumferential_order**2 - 1)
-              / (2 * np.pi * mean_radius**2 * np.sqrt(circumferential_order**2 + 1))
-              * np.sqrt(STEEL.youngs_modulus * second_moment / (STEEL.density * area)))
+    theory = (
+        circumferential_order
+        * (circumferential_order**2 - 1)
+        / (2 * np.pi * mean_radius**2 * np.sqrt(circumferential_order**2 + 1))
+        * np.sqrt(STEEL.youngs_modulus * second_moment / (STEEL.density * area))
+    )
     assert np.all(result.frequencies_hz[:3] < 1e-4 * theory[0])
     pairs = result.frequencies_hz[3:].reshape(4, 2)
     np.testing.assert_allclose(pairs, np.column_stack([theory, theory]), rtol=0.01)

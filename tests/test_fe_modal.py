@@ -1,11 +1,11 @@
 """Modal analysis: normalisation, MAC, rigid-body mass properties from M, progress."""
+
 import numpy as np
 import pytest
 
 from nlrom.fe.assembly import assemble_stiffness_and_mass
 from nlrom.fe.material import IsotropicMaterial
-from nlrom.fe.modal import (modal_analysis, modal_assurance_criterion,
-                            polar_moment_of_inertia, total_mass)
+from nlrom.fe.modal import modal_analysis, modal_assurance_criterion, polar_moment_of_inertia, total_mass
 from nlrom.fe.structured_mesh import annulus_mesh
 
 STEEL = IsotropicMaterial(youngs_modulus=210e9, poisson_ratio=0.3, density=7850.0)
@@ -30,15 +30,15 @@ def test_annulus_mass_and_polar_inertia_from_mass_matrix(annulus):
     quadratic edges; with 40 cells round the measured errors are ~1e-6 and ~3e-6)."""
     nodes, _, _, mass = annulus
     rho_t = STEEL.density * FACE_WIDTH
-    assert total_mass(mass, nodes) == pytest.approx(
-        rho_t * np.pi * (OUTER_RADIUS**2 - INNER_RADIUS**2), rel=1e-3)
+    assert total_mass(mass, nodes) == pytest.approx(rho_t * np.pi * (OUTER_RADIUS**2 - INNER_RADIUS**2), rel=1e-3)
     assert polar_moment_of_inertia(mass, nodes, np.zeros(2)) == pytest.approx(
-        rho_t * np.pi * (OUTER_RADIUS**4 - INNER_RADIUS**4) / 2, rel=1e-3)
+        rho_t * np.pi * (OUTER_RADIUS**4 - INNER_RADIUS**4) / 2, rel=1e-3
+    )
     # parallel-axis theorem: J about c = J about the centroid + m |c|^2
     offset = np.array([0.01, -0.02])
     assert polar_moment_of_inertia(mass, nodes, offset) == pytest.approx(
-        polar_moment_of_inertia(mass, nodes, np.zeros(2))
-        + total_mass(mass, nodes) * offset @ offset, rel=1e-12)
+        polar_moment_of_inertia(mass, nodes, np.zeros(2)) + total_mass(mass, nodes) * offset @ offset, rel=1e-12
+    )
 
 
 def test_modes_are_mass_normalised_and_stiffness_orthogonal(annulus, free_modes):
@@ -48,12 +48,12 @@ def test_modes_are_mass_normalised_and_stiffness_orthogonal(annulus, free_modes)
     np.testing.assert_allclose(shapes.T @ (mass @ shapes), np.eye(9), atol=1e-10)
     modal_stiffness = shapes.T @ (stiffness @ shapes)
     scale = free_modes.eigenvalues[-1]
-    np.testing.assert_allclose(modal_stiffness, np.diag(free_modes.eigenvalues),
-                               atol=1e-9 * scale)
+    np.testing.assert_allclose(modal_stiffness, np.diag(free_modes.eigenvalues), atol=1e-9 * scale)
     assert np.all(np.diff(free_modes.eigenvalues) >= 0)
     assert np.all(free_modes.frequencies_hz[:3] < 1e-6 * free_modes.frequencies_hz[3])
-    np.testing.assert_allclose(free_modes.frequencies_hz,
-                               np.sqrt(np.clip(free_modes.eigenvalues, 0, None)) / (2 * np.pi))
+    np.testing.assert_allclose(
+        free_modes.frequencies_hz, np.sqrt(np.clip(free_modes.eigenvalues, 0, None)) / (2 * np.pi)
+    )
 
 
 def test_nodal_mode_shapes_are_the_mesh_dofs(annulus, free_modes):
@@ -66,8 +66,7 @@ def test_nodal_mode_shapes_are_the_mesh_dofs(annulus, free_modes):
 def test_mac_is_identity_for_mass_orthogonal_modes_and_scale_invariant(annulus, free_modes):
     mass = annulus[3]
     shapes = free_modes.mode_shapes[:, 3:]
-    np.testing.assert_allclose(modal_assurance_criterion(shapes, shapes, mass), np.eye(6),
-                               atol=1e-12)
+    np.testing.assert_allclose(modal_assurance_criterion(shapes, shapes, mass), np.eye(6), atol=1e-12)
     plain = modal_assurance_criterion(shapes, -3.0 * shapes)
     np.testing.assert_allclose(np.diag(plain), 1.0, rtol=1e-14)
     assert np.all((plain >= 0.0) & (plain <= 1.0 + 1e-14))
@@ -86,10 +85,8 @@ def test_positive_shift_finds_the_same_elastic_modes(annulus, free_modes):
     """The result does not depend on the shift: a shift between the modes sought gives the
     same elastic frequencies (no rigid mode near it)."""
     _, _, stiffness, mass = annulus
-    shifted = modal_analysis(stiffness, mass, mode_count=2,
-                             shift=0.9 * free_modes.eigenvalues[3])
-    np.testing.assert_allclose(shifted.frequencies_hz, free_modes.frequencies_hz[3:5],
-                               rtol=1e-10)
+    shifted = modal_analysis(stiffness, mass, mode_count=2, shift=0.9 * free_modes.eigenvalues[3])
+    np.testing.assert_allclose(shifted.frequencies_hz, free_modes.frequencies_hz[3:5], rtol=1e-10)
 
 
 def test_mode_count_is_checked(annulus):
@@ -108,13 +105,19 @@ def kirchhoff_annular_plate_eigenvalues(radius_ratio: float, poisson_ratio: floa
     from scipy.optimize import brentq
 
     def basis(x, derivative):
-        return np.array([special.jvp(n, x, derivative), special.yvp(n, x, derivative),
-                         special.ivp(n, x, derivative), special.kvp(n, x, derivative)])
+        return np.array(
+            [
+                special.jvp(n, x, derivative),
+                special.yvp(n, x, derivative),
+                special.ivp(n, x, derivative),
+                special.kvp(n, x, derivative),
+            ]
+        )
 
     def determinant(k):
-        w = [k ** d * basis(k, d) for d in range(4)]  # W, W', W'', W''' at r = a = 1
-        moment = w[2] + poisson_ratio * (w[1] - n ** 2 * w[0])
-        shear = w[3] + w[2] - w[1] - n ** 2 * w[1] + 2 * n ** 2 * w[0] - (1 - poisson_ratio) * n ** 2 * (w[1] - w[0])
+        w = [k**d * basis(k, d) for d in range(4)]  # W, W', W'', W''' at r = a = 1
+        moment = w[2] + poisson_ratio * (w[1] - n**2 * w[0])
+        shear = w[3] + w[2] - w[1] - n**2 * w[1] + 2 * n**2 * w[0] - (1 - poisson_ratio) * n**2 * (w[1] - w[0])
         rows = np.array([basis(k * radius_ratio, 0), k * basis(k * radius_ratio, 1), moment, shear])
         return np.linalg.det(rows / np.abs(rows).max(axis=0))
 
@@ -138,8 +141,8 @@ def test_annular_plate_clamped_at_the_bore_out_of_plane_modes_3d():
     clamped = np.isclose(np.hypot(nodes[:, 0], nodes[:, 1]), inner)
     free = np.flatnonzero(~np.repeat(clamped, 3))
     modes = modal_analysis(stiffness[free][:, free].tocsc(), mass[free][:, free].tocsc(), 7, shift=0.0)
-    plate = STEEL.youngs_modulus * thickness ** 3 / (12 * (1 - STEEL.poisson_ratio ** 2))
-    scale = np.sqrt(plate / (STEEL.density * thickness)) / (2 * np.pi * outer ** 2)
+    plate = STEEL.youngs_modulus * thickness**3 / (12 * (1 - STEEL.poisson_ratio**2))
+    scale = np.sqrt(plate / (STEEL.density * thickness)) / (2 * np.pi * outer**2)
     closed_form = [kirchhoff_annular_plate_eigenvalues(inner / outer, STEEL.poisson_ratio, n) for n in range(4)]
     assert closed_form == pytest.approx([13.0, 13.3, 14.7, 18.5], rel=5e-3)
     expected = np.repeat(closed_form, [1, 2, 2, 2]) * scale

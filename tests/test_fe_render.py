@@ -1,4 +1,5 @@
 """Off-screen rendering of a mode shape: a real PNG with a picture in it, no display."""
+
 import matplotlib.image
 import numpy as np
 import pytest
@@ -14,14 +15,25 @@ def bending_field(nodes):
     return displacement
 
 
-@pytest.mark.parametrize("element_type, mesh", [
-    ("tri6", lambda: annulus_mesh(0.03, 0.08, 2, 24)),
-    ("tet10", lambda: box_mesh((0.1, 0.02, 0.01), (5, 2, 1), "tet10"))])
+@pytest.mark.parametrize(
+    "element_type, mesh",
+    [
+        ("tri6", lambda: annulus_mesh(0.03, 0.08, 2, 24)),
+        ("tet10", lambda: box_mesh((0.1, 0.02, 0.01), (5, 2, 1), "tet10")),
+    ],
+)
 def test_render_mode_writes_a_png_with_a_picture(element_type, mesh, tmp_path, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     nodes, elements = mesh()
-    path = render_mode(nodes, elements, element_type, bending_field(nodes),
-                       "mode 4: 1234.5 Hz", tmp_path / "mode.png", window_size=(400, 300))
+    path = render_mode(
+        nodes,
+        elements,
+        element_type,
+        bending_field(nodes),
+        "mode 4: 1234.5 Hz",
+        tmp_path / "mode.png",
+        window_size=(400, 300),
+    )
     assert path.exists() and path.stat().st_size > 5000
     image = matplotlib.image.imread(path)
     assert image.shape[:2] == (300, 400)

@@ -1,4 +1,5 @@
 """Gear geometry against closed-form involute and textbook pair formulas."""
+
 import math
 
 import numpy as np
@@ -69,8 +70,9 @@ def test_profile_shifted_pair_centre_distance_and_contact_ratio():
     eps_a = (sqrt(ra1^2 - rb1^2) + sqrt(ra2^2 - rb2^2) - a sin a_w) / (pi m cos a_t)."""
     shifted_spur = (CASES / "demo.toml").read_text().replace("teeth = 20\n", "teeth = 20\nprofile_shift = 0.4\n")
     shifted_spur = shifted_spur.replace("teeth = 30\n", "teeth = 30\nprofile_shift = 0.1\n")
-    cases = [parse_case(shifted_spur)] + [load_case(CASES / f) for f in
-                                          ("ev_helical.toml", "friction_helical.toml", "helical_backside.toml")]
+    cases = [parse_case(shifted_spur)] + [
+        load_case(CASES / f) for f in ("ev_helical.toml", "friction_helical.toml", "helical_backside.toml")
+    ]
     for case in cases:
         pair = pair_geometry(case)
         p, g = case.pinion, case.gear
@@ -89,7 +91,8 @@ def test_profile_shifted_pair_centre_distance_and_contact_ratio():
         ra2 = m_t * g.teeth / 2 + (g.addendum_factor + g.profile_shift) * g.module
         rb1, rb2 = m_t * p.teeth / 2 * math.cos(alpha_t), m_t * g.teeth / 2 * math.cos(alpha_t)
         eps = (math.sqrt(ra1**2 - rb1**2) + math.sqrt(ra2**2 - rb2**2) - a_op * math.sin(alpha_op)) / (
-            math.pi * m_t * math.cos(alpha_t))
+            math.pi * m_t * math.cos(alpha_t)
+        )
         assert pair.transverse_contact_ratio == pytest.approx(eps, rel=1e-12)
         b = min(p.face_width, g.face_width)
         assert pair.overlap_ratio == pytest.approx(b * math.sin(abs(beta)) / (math.pi * p.module), rel=1e-12)
@@ -177,7 +180,7 @@ def test_tip_corner_separation_and_load_point_match_the_rigid_tooth_outlines(cas
             if xi < pair.active_start:  # the gear's tip corner faces the pinion flank
                 distance, foot = _nearest_on_polyline(gear[-1], pinion)
                 assert np.hypot(*(pair.load_point(xi) - gear[-1])) < 1e-9
-                faced = math.sqrt(foot @ foot - pair.pinion.base_radius ** 2)
+                faced = math.sqrt(foot @ foot - pair.pinion.base_radius**2)
                 assert pinion_roll == pytest.approx(faced, abs=2e-6)
                 assert gear_roll == pytest.approx(length - pair.active_start, rel=1e-12)
                 checked["approach"] += 1
@@ -185,7 +188,7 @@ def test_tip_corner_separation_and_load_point_match_the_rigid_tooth_outlines(cas
                 distance, foot = _nearest_on_polyline(pinion[-1], gear)
                 assert np.hypot(*(pair.load_point(xi) - pinion[-1])) < 1e-9
                 radius = math.hypot(foot[0] - pair.centre_distance, foot[1])
-                assert gear_roll == pytest.approx(math.sqrt(radius ** 2 - pair.gear.base_radius ** 2), abs=2e-6)
+                assert gear_roll == pytest.approx(math.sqrt(radius**2 - pair.gear.base_radius**2), abs=2e-6)
                 assert pinion_roll == pytest.approx(pair.active_end, rel=1e-12)
                 checked["recess"] += 1
             assert separation == pytest.approx(distance, rel=1e-3, abs=1e-9)
@@ -210,8 +213,15 @@ def test_corner_separation_agrees_with_the_mesh_in_impact_first_contact(hcr_pair
 
     pair, delta = hcr_pair, deflection_um * 1e-6
     r_bp = pair.pinion.base_radius
-    theta = engagement_geometry(r_bp, pair.gear.base_radius, pair.gear.tip_radius, pair.centre_distance,
-                                pair.working_pressure_angle, delta, pair.pinion.teeth)["first_contact_angle"]
+    theta = engagement_geometry(
+        r_bp,
+        pair.gear.base_radius,
+        pair.gear.tip_radius,
+        pair.centre_distance,
+        pair.working_pressure_angle,
+        delta,
+        pair.pinion.teeth,
+    )["first_contact_angle"]
     xi = pair.active_start + r_bp * theta
     assert float(pair.corner_separation(xi - delta)) == pytest.approx(delta, rel=1e-6)
 

@@ -8,6 +8,7 @@ in its commit.
 The numbers are bound to the library versions that produced them (gmsh meshes, LAPACK, numba):
 on other versions the test still runs, at a relative 1e-7, and says which versions differ.
 """
+
 import contextlib
 import io
 import json
@@ -37,12 +38,19 @@ def library_versions() -> dict:
     import numba
     import numpy
     import scipy
-    return {"python": platform.python_version(), "numpy": numpy.__version__, "scipy": scipy.__version__,
-            "numba": numba.__version__, "gmsh": gmsh.__version__}
+
+    return {
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "numba": numba.__version__,
+        "gmsh": gmsh.__version__,
+    }
 
 
 def _cli_json(*argv) -> dict | list:
     from nlrom.cli import main
+
     buffer = io.StringIO()
     with contextlib.redirect_stdout(buffer):
         assert main([str(a) for a in argv]) == 0
@@ -53,22 +61,33 @@ def _array_figures(values) -> dict:
     """Sum, sum of squares and the largest magnitude of an array: a change of any entry beyond
     round-off moves at least one of them."""
     import numpy as np
+
     a = np.asarray(values, dtype=float).ravel()
-    return {"sum": float(a.sum()), "sum_sq": float(np.dot(a, a)), "max_abs": float(np.abs(a).max(initial=0.0)),
-            "size": int(a.size)}
+    return {
+        "sum": float(a.sum()),
+        "sum_sq": float(np.dot(a, a)),
+        "max_abs": float(np.abs(a).max(initial=0.0)),
+        "size": int(a.size),
+    }
 
 
 def _hdf5_figures(path: Path) -> dict:
     import h5py
     import numpy as np
+
     figures = {}
     with h5py.File(path, "r") as f:
+
         def visit(name, obj):
             if isinstance(obj, h5py.Dataset) and obj.dtype.kind in "fiu" and obj.size:
                 figures[name] = _array_figures(obj[()])
+
         f.visititems(visit)
-        figures["attrs"] = {k: (v.tolist() if isinstance(v, (np.ndarray, np.generic)) else v)
-                            for k, v in f.attrs.items() if not isinstance(v, (str, bytes)) and k not in NOT_RESULTS}
+        figures["attrs"] = {
+            k: (v.tolist() if isinstance(v, (np.ndarray, np.generic)) else v)
+            for k, v in f.attrs.items()
+            if not isinstance(v, (str, bytes)) and k not in NOT_RESULTS
+        }
     return figures
 
 
@@ -88,8 +107,9 @@ def collect(work: Path) -> tuple[dict, str]:
     run = out / "run_20Nm.h5"
     with h5py.File(run, "r") as f:
         series = {k: f[k][::RUN_DECIMATION].astype(float).tolist() for k in ("dte_m", "ste_m", "speed_rpm")}
-    study = mesh_stiffness_study(demo, setup=contact_setup(
-        demo, {k: r.body for k, r in body_meshes(demo, 2, meshes).items()}))
+    study = mesh_stiffness_study(
+        demo, setup=contact_setup(demo, {k: r.body for k, r in body_meshes(demo, 2, meshes).items()})
+    )
     lumped = CASES / "helical_backside.toml"
     return {
         "versions": library_versions(),
@@ -157,14 +177,18 @@ def test_demo_end_to_end_and_golden_numbers_unchanged(tmp_path):
     differ = {k: (v, now["versions"].get(k)) for k, v in golden["versions"].items() if now["versions"].get(k) != v}
     rtol = RTOL_OTHER_VERSIONS if differ else RTOL
     bad = mismatches(golden, now, rtol)
-    assert not bad, (f"{len(bad)} of {len(flatten(golden))} golden numbers moved beyond rtol {rtol:g}"
-                     + (f" (library versions differ from the golden file's: {differ})" if differ else "")
-                     + ":\n" + "\n".join(bad[:40]))
+    assert not bad, (
+        f"{len(bad)} of {len(flatten(golden))} golden numbers moved beyond rtol {rtol:g}"
+        + (f" (library versions differ from the golden file's: {differ})" if differ else "")
+        + ":\n"
+        + "\n".join(bad[:40])
+    )
     assert len(flatten(golden)) > 1000  # the file holds the whole chain, not a handful of figures
 
 
 if __name__ == "__main__":  # write the golden file (on purpose only: see the module docstring)
     import tempfile
+
     with tempfile.TemporaryDirectory() as work:
         figures, _ = collect(Path(work))
     GOLDEN.parent.mkdir(parents=True, exist_ok=True)

@@ -1,6 +1,7 @@
 """Layer check: the packages import only downward along the data flow (docs/layout.md), every
 import counted, at module level or inside a function, so no import cycle between packages can
 exist. The check fails on any upward import."""
+
 import ast
 from pathlib import Path
 
@@ -8,8 +9,20 @@ ROOT = Path(__file__).resolve().parents[1] / "nlrom"
 
 #: rank along the data flow, one per package (a strict order: no cycle between packages); a
 #: module may import its own package and any of lower rank
-RANK = {"geometry": 1, "stiffness": 2, "mesh": 3, "fe": 4, "contact": 5, "post": 6, "lumped": 7, "reduction": 8,
-        "dynamics": 9, "sweep": 10, "pipeline": 11, "cli": 12}
+RANK = {
+    "geometry": 1,
+    "stiffness": 2,
+    "mesh": 3,
+    "fe": 4,
+    "contact": 5,
+    "post": 6,
+    "lumped": 7,
+    "reduction": 8,
+    "dynamics": 9,
+    "sweep": 10,
+    "pipeline": 11,
+    "cli": 12,
+}
 BASE = {"nlrom", "nlrom.case", "nlrom.units", "nlrom.engine", "nlrom.bracketing"}  #: imported by every layer
 
 #: upward imports still to be taken out (none left; add none)
@@ -26,8 +39,13 @@ def _imports():
     for path in ROOT.rglob("*.py"):
         module = ".".join(path.relative_to(ROOT.parent).with_suffix("").parts).removesuffix(".__init__")
         for node in ast.walk(ast.parse(path.read_text())):
-            names = ([node.module] if isinstance(node, ast.ImportFrom) and node.module
-                     else [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+            names = (
+                [node.module]
+                if isinstance(node, ast.ImportFrom) and node.module
+                else [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else []
+            )
             for name in names:
                 if name.startswith("nlrom"):
                     yield module, name

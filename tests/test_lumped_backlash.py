@@ -23,8 +23,9 @@ def test_back_side_is_drive_shape_reversed_and_shifted():
     back = coast_geometry_back_side(drive, pair)
     phi = np.linspace(0, 7, 50)
     delta = 1.2345
-    np.testing.assert_allclose(reversed_and_shifted(drive, delta, "").evaluate(phi), drive.evaluate(delta - phi),
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        reversed_and_shifted(drive, delta, "").evaluate(phi), drive.evaluate(delta - phi), rtol=1e-12
+    )
     np.testing.assert_allclose(back.harmonic_amplitudes, drive.harmonic_amplitudes, rtol=1e-12)
     assert back.mean == drive.mean and back != drive
 
@@ -73,8 +74,13 @@ def _linear_separation(study, direction):
     drive, _ = mesh_stiffness_from_case(case, pair)
     s = study["mass_scale"]
     base = helical_pair_model(case, drive=drive, back=drive, pair=pair)
-    m = base.with_changes(half_backlash=0.0, pinion_mass=base.pinion_mass * s, gear_mass=base.gear_mass * s,
-                          pinion_inertia=base.pinion_inertia * s, gear_inertia=base.gear_inertia * s)
+    m = base.with_changes(
+        half_backlash=0.0,
+        pinion_mass=base.pinion_mass * s,
+        gear_mass=base.gear_mass * s,
+        pinion_inertia=base.pinion_inertia * s,
+        gear_inertia=base.gear_inertia * s,
+    )
     law = speed_law_from_case(case)
     start, acc = (law.speed_start, law.acceleration) if direction == "up" else (law.speed_end, -law.acceleration)
     r = simulate(m, law.duration, default_time_step(m, law.speed_end), start, acc, record_every=2)
@@ -122,4 +128,5 @@ def test_contact_loss_band_widens_with_backlash_on_the_run_down_only(study):
         assert ra["contact_loss_band_rpm"] == pytest.approx(rb["contact_loss_band_rpm"], abs=tol)
     for direction in ("up", "down"):
         assert study["linear_separation_rpm"][direction] == pytest.approx(
-            list(_linear_separation(study, direction)[:2]), abs=1e-6)
+            list(_linear_separation(study, direction)[:2]), abs=1e-6
+        )

@@ -1,5 +1,6 @@
 """Clearance oscillator (Kahraman & Singh 1990 form): softening jump of the frequency sweeps
 against an independent harmonic-balance continuation; compiled kernel vs its python twin."""
+
 import numpy as np
 import pytest
 
@@ -19,14 +20,16 @@ def balance():
 
 @pytest.fixture(scope="module")
 def sweeps():
-    return (frequency_sweep(FREQUENCIES, ZETA, MEAN_FORCE, FORCE_AMPLITUDE),
-            frequency_sweep(FREQUENCIES[::-1], ZETA, MEAN_FORCE, FORCE_AMPLITUDE))
+    return (
+        frequency_sweep(FREQUENCIES, ZETA, MEAN_FORCE, FORCE_AMPLITUDE),
+        frequency_sweep(FREQUENCIES[::-1], ZETA, MEAN_FORCE, FORCE_AMPLITUDE),
+    )
 
 
 def _padded(coefficients, harmonics_from, harmonics_to):
     out = np.zeros(2 * harmonics_to + 1)
-    out[:harmonics_from + 1] = coefficients[:harmonics_from + 1]
-    out[harmonics_to + 1:harmonics_to + 1 + harmonics_from] = coefficients[harmonics_from + 1:]
+    out[: harmonics_from + 1] = coefficients[: harmonics_from + 1]
+    out[harmonics_to + 1 : harmonics_to + 1 + harmonics_from] = coefficients[harmonics_from + 1 :]
     return out
 
 
@@ -93,7 +96,8 @@ def test_clearance_kernel_matches_python_twin():
     """Compiled and interpreted runs of the same source, through gap crossings: bit-identical
     to round-off."""
     params = clearance_parameters(ZETA, MEAN_FORCE, FORCE_AMPLITUDE, 0.85)
-    (_, compiled), (_, interpreted) = (simulate_clearance(params, 6, 200, x0=1.3, engine=engine)
-                                       for engine in ("numba", "python"))
+    (_, compiled), (_, interpreted) = (
+        simulate_clearance(params, 6, 200, x0=1.3, engine=engine) for engine in ("numba", "python")
+    )
     assert np.any(np.abs(compiled[:, 0]) <= 1.0)  # the run crosses into the gap
     np.testing.assert_allclose(compiled, interpreted, rtol=0, atol=1e-13)

@@ -1,4 +1,5 @@
 """``nlrom lumped``: JSON contract and physics of the [Backside-6DOF] run-up; bad input exits 2."""
+
 import json
 
 import pytest
@@ -61,10 +62,13 @@ def test_backlash_study_json(capsys):
     assert a["peak_amplitude"] > 1.1 * b["peak_amplitude"]
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["cases/helical_backside.toml", "--torque", "-5"], "--torque"),
-    (["cases/helical_backside.toml", "--study", "backlash", "--png", "out"], "--png"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["cases/helical_backside.toml", "--torque", "-5"], "--torque"),
+        (["cases/helical_backside.toml", "--study", "backlash", "--png", "out"], "--png"),
+    ],
+)
 def test_bad_input_exits_2(capsys, argv, message):
     argv[0] = str(CASES.parent / argv[0])
     assert main(["lumped", *argv]) == 2
@@ -73,7 +77,9 @@ def test_bad_input_exits_2(capsys, argv, message):
 
 
 def test_ltca_fit_without_enough_loads_exits_2(capsys, tmp_path):
-    text = (CASES / "ev_helical.toml").read_text().replace('stiffness_source = "fourier"', 'stiffness_source = "ltca_fit"')
+    text = (
+        (CASES / "ev_helical.toml").read_text().replace('stiffness_source = "fourier"', 'stiffness_source = "ltca_fit"')
+    )
     text = text.replace("torques_Nm = [80.0, 100.0, 120.0]", "torques_Nm = [80.0, 100.0]", 1)
     (tmp_path / "ltca.toml").write_text(text)
     assert main(["lumped", str(tmp_path / "ltca.toml"), "--study", "stiffness"]) == 2

@@ -1,4 +1,5 @@
 """The FE LTCA as the stiffness source of the lumped models (issue 7, item 2)."""
+
 import math
 
 import numpy as np
@@ -12,12 +13,15 @@ from conftest import CASES
 
 
 def test_fe_ltca_source_carries_the_ltca_drive_and_coast_curves():
-    text = (CASES / "brake_helical.toml").read_text().replace('stiffness_source = "pem"', 'stiffness_source = "fe_ltca"')
+    text = (
+        (CASES / "brake_helical.toml").read_text().replace('stiffness_source = "pem"', 'stiffness_source = "fe_ltca"')
+    )
     case = parse_case(text, "brake_fe_ltca.toml")
     drive, coast = mesh_stiffness_from_case(case)
     study = mesh_stiffness_study(case, [case.manoeuvre.torques[0]], FE_LTCA_POSITIONS)
-    beta_b = math.atan(math.tan(math.radians(17.0)) * math.cos(math.atan(math.tan(math.radians(20.0)) /
-                                                                         math.cos(math.radians(17.0)))))
+    beta_b = math.atan(
+        math.tan(math.radians(17.0)) * math.cos(math.atan(math.tan(math.radians(20.0)) / math.cos(math.radians(17.0))))
+    )
     to_normal = 1 / math.cos(beta_b) ** 2
     for source, flank in ((drive, study.drive), (coast, study.coast)):
         k = flank.secant_stiffness[0] * to_normal

@@ -10,6 +10,7 @@ against r_bp tan(alpha_w) = 21.0483 mm. Energy balance: mismatch / friction work
 = 5.0e-3, 2.5e-3, 1.1e-3, 5.0e-4 at 256, 512, 1024, 2048 steps per mesh period: first order,
 from the friction's jumps in time (pair entry and exit, pitch point) inside RK4 steps.
 """
+
 import math
 
 import numpy as np
@@ -20,8 +21,14 @@ from nlrom.case import load_case
 from nlrom.engine import python_twin
 from nlrom.geometry import pair_geometry
 from nlrom.lumped import kernels as K
-from nlrom.lumped.friction import (buckingham, friction_generalised_force, friction_moments,
-                                   nondimensional_parameters, pair_contacts, with_friction)
+from nlrom.lumped.friction import (
+    buckingham,
+    friction_generalised_force,
+    friction_moments,
+    nondimensional_parameters,
+    pair_contacts,
+    with_friction,
+)
 from nlrom.lumped.model import helical_pair_model, simulate
 
 
@@ -86,13 +93,19 @@ def test_zero_friction_reduces_to_the_frictionless_model(friction_case):
     model = helical_pair_model(friction_case)
     pair = pair_geometry(friction_case)
     plain = model.with_changes(friction_scale=0.0)
-    bare = with_friction(model.with_changes(friction_scale=0.0, contact_ratio=0.0), pair, friction_scale=0.0,
-                         static_error_amplitude=model.static_error_amplitude)
+    bare = with_friction(
+        model.with_changes(friction_scale=0.0, contact_ratio=0.0),
+        pair,
+        friction_scale=0.0,
+        static_error_amplitude=model.static_error_amplitude,
+    )
     speed = 300.0
     runs = [simulate(m, 3e-3, 2e-6, speed_start=speed) for m in (plain, bare)]
     assert np.array_equal(runs[0].state, runs[1].state)
-    small = [simulate(model.with_changes(friction_scale=f), 3e-3, 2e-6, speed_start=speed).dte - runs[0].dte
-             for f in (1e-3, 2e-3)]
+    small = [
+        simulate(model.with_changes(friction_scale=f), 3e-3, 2e-6, speed_start=speed).dte - runs[0].dte
+        for f in (1e-3, 2e-3)
+    ]
     assert np.max(np.abs(small[1] - 2 * small[0])) < 1e-3 * np.max(np.abs(small[1]))
     assert np.max(np.abs(small[0])) > 0
 
@@ -103,8 +116,15 @@ def test_energy_balance_with_friction(friction_case):
     dE/dt = -Q_f x', Q_f = F sum share mu eta (g_p s_p + g_g s_g)."""
     base = helical_pair_model(friction_case)
     k = base.drive_stiffness.constant()
-    model = base.with_changes(mesh_damping_ratio=0.0, bearing_damping_ratio=0.0, drive_stiffness=k, back_stiffness=k,
-                              static_error_amplitude=0.0, friction_scale=5.0, half_backlash=1e-6)
+    model = base.with_changes(
+        mesh_damping_ratio=0.0,
+        bearing_damping_ratio=0.0,
+        drive_stiffness=k,
+        back_stiffness=k,
+        static_error_amplitude=0.0,
+        friction_scale=5.0,
+        half_backlash=1e-6,
+    )
     speed = 300.0
     f_mesh = model.pinion_teeth * speed / (2 * math.pi)
     errors = []
@@ -126,11 +146,20 @@ def _energy_mismatch(model, k, speed, f_mesh, steps):
     lam = cb * (s[:, 0] - s[:, 2] + s[:, 4]) + sb * (s[:, 1] - s[:, 3])
     force = k.mean * (lam - model.half_backlash)
     me = model.equivalent_mass
-    energy = (0.5 * model.pinion_mass * (s[:, 5] ** 2 + s[:, 6] ** 2) + 0.5 * model.gear_mass * (s[:, 7] ** 2 + s[:, 8] ** 2)
-              + 0.5 * me * s[:, 9] ** 2
-              + 0.5 * (model.pinion_radial_stiffness * s[:, 0] ** 2 + model.pinion_axial_stiffness * s[:, 1] ** 2
-                       + model.gear_radial_stiffness * s[:, 2] ** 2 + model.gear_axial_stiffness * s[:, 3] ** 2)
-              + 0.5 * k.mean * (lam - model.half_backlash) ** 2 - model.load_force() * s[:, 4])
+    energy = (
+        0.5 * model.pinion_mass * (s[:, 5] ** 2 + s[:, 6] ** 2)
+        + 0.5 * model.gear_mass * (s[:, 7] ** 2 + s[:, 8] ** 2)
+        + 0.5 * me * s[:, 9] ** 2
+        + 0.5
+        * (
+            model.pinion_radial_stiffness * s[:, 0] ** 2
+            + model.pinion_axial_stiffness * s[:, 1] ** 2
+            + model.gear_radial_stiffness * s[:, 2] ** 2
+            + model.gear_axial_stiffness * s[:, 3] ** 2
+        )
+        + 0.5 * k.mean * (lam - model.half_backlash) ** 2
+        - model.load_force() * s[:, 4]
+    )
     tau = model.pinion_teeth * speed * run.time / (2 * math.pi)
     q_f = np.array([friction_generalised_force(model, t, speed, f) for t, f in zip(tau, force)])
     power = -q_f * s[:, 9]
@@ -158,8 +187,17 @@ def test_five_dof_cli_bifurcation(capsys):
 
     from nlrom.cli import main
 
-    argv = ["lumped", str(CASES / "friction_helical.toml"), "--study", "bifurcation", "--model", "6dof",
-            "--omega", "1.5:2.0:2", "--json"]
+    argv = [
+        "lumped",
+        str(CASES / "friction_helical.toml"),
+        "--study",
+        "bifurcation",
+        "--model",
+        "6dof",
+        "--omega",
+        "1.5:2.0:2",
+        "--json",
+    ]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["distinct_points"] == [60, 1] and out["model"] == "6dof"

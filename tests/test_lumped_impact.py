@@ -8,6 +8,7 @@ omega_p = 0.593 mm; the explicit-curve construction agrees to 1e-9 relative. Imp
 at 7000 rpm (no contact loss): DTE harmonics 1..20 of the mesh frequency within 0.46 % (complex
 error) of H(n omega_m) F_n.
 """
+
 import math
 
 import numpy as np
@@ -44,7 +45,7 @@ def _cartesian_first_contact(r_bp, r_bg, r_ag, a, aw, xi_e, deflection):
 
     def mismatch(theta):
         p = tip(theta)
-        s = math.sqrt((p @ p) / r_bp ** 2 - 1)
+        s = math.sqrt((p @ p) / r_bp**2 - 1)
         q = flank(s, theta)
         return math.atan2(q[1], q[0]) - math.atan2(p[1], p[0])
 
@@ -53,7 +54,7 @@ def _cartesian_first_contact(r_bp, r_bg, r_ag, a, aw, xi_e, deflection):
     i = max(k for k in range(len(values) - 1) if np.sign(values[k]) != np.sign(values[k + 1]))
     theta_d = brentq(mismatch, thetas[i], thetas[i + 1], xtol=1e-16)
     p = tip(theta_d)
-    s = math.sqrt((p @ p) / r_bp ** 2 - 1)
+    s = math.sqrt((p @ p) / r_bp**2 - 1)
     sg = sg0 - s + theta_d
     normal = np.array([-math.sin(sg), math.cos(sg)])  # along the generating line
     v_pinion = np.array([-p[1], p[0]])  # omega_p = 1, counter-clockwise
@@ -69,8 +70,14 @@ def test_engagement_geometry_matches_cartesian_construction():
     model = helical_pair_model(case, torque=100.0, pair=pair)
     impact = mesh_in_impact(model, case, pair)
     theta_d, point, v_s, normal_angle = _cartesian_first_contact(
-        model.pinion_base_radius, model.gear_base_radius, pair.gear.tip_radius, pair.centre_distance,
-        pair.working_pressure_angle, pair.active_start, impact.deflection)
+        model.pinion_base_radius,
+        model.gear_base_radius,
+        pair.gear.tip_radius,
+        pair.centre_distance,
+        pair.working_pressure_angle,
+        pair.active_start,
+        impact.deflection,
+    )
     assert impact.first_contact_angle == pytest.approx(theta_d, rel=1e-9)
     assert np.allclose(impact.first_contact_point, point, rtol=0, atol=1e-12)
     assert impact.velocity_per_speed == pytest.approx(v_s, rel=1e-7)
@@ -85,8 +92,9 @@ def test_engagement_geometry_matches_cartesian_construction():
 def test_impact_duration_grows_with_load_at_a_diminishing_rate():
     """[Du2020]: Delta t rises with the load, the rise slowing down (Delta tau ~ sqrt(delta))."""
     case = load_case(CASES / "ev_helical.toml")
-    fractions = [mesh_in_impact(helical_pair_model(case, torque=t), case).duration_fraction
-                 for t in (40.0, 80.0, 120.0, 160.0)]
+    fractions = [
+        mesh_in_impact(helical_pair_model(case, torque=t), case).duration_fraction for t in (40.0, 80.0, 120.0, 160.0)
+    ]
     steps = np.diff(fractions)
     assert np.all(steps > 0) and np.all(np.diff(steps) < 0)
     # the force scales with the pinion speed
@@ -98,8 +106,14 @@ def _steady(model, speed, periods=64, settle=400, steps=128):
     f_mesh = model.pinion_teeth * speed / (2 * math.pi)
     dt = 1 / f_mesh / steps
     first = simulate(model, settle / f_mesh, dt, speed_start=speed, record_every=settle * steps)
-    second = simulate(model, periods / f_mesh, dt, speed_start=speed, state0=first.state[-1],
-                      phase_start=model.pinion_teeth * speed * settle / f_mesh)
+    second = simulate(
+        model,
+        periods / f_mesh,
+        dt,
+        speed_start=speed,
+        state0=first.state[-1],
+        phase_start=model.pinion_teeth * speed * settle / f_mesh,
+    )
     return first.events + second.events, second
 
 
@@ -127,7 +141,7 @@ def test_impact_only_harmonics_match_linear_frequency_response():
         w = 2 * math.pi * n
         c_n = 1 / (1j * w) + (1 - np.exp(-1j * w * fraction)) / (fraction * w * w)
         omega = 2 * math.pi * n * f_mesh
-        h = a @ np.linalg.solve(stiffness - omega ** 2 * mass + 1j * omega * damping, f)
+        h = a @ np.linalg.solve(stiffness - omega**2 * mass + 1j * omega * damping, f)
         predicted = h * model.impact_force_per_speed * speed * c_n
         errors.append(abs(spectrum[64 * n] - predicted) / abs(predicted))
     assert max(errors) < 0.006
@@ -135,7 +149,7 @@ def test_impact_only_harmonics_match_linear_frequency_response():
     def band_ratio(result):
         lam = np.fft.rfft(result.dte[:-1])
         n = np.arange(len(lam)) / 64
-        acc = np.abs(lam) * n ** 2
+        acc = np.abs(lam) * n**2
         high = np.sum(acc[(n >= 10) & (n <= 20) & (n % 1 == 0)] ** 2)
         low = np.sum(acc[(n >= 1) & (n <= 3) & (n % 1 == 0)] ** 2)
         return high / low

@@ -6,6 +6,7 @@ permanent contact -0.0500 (= -zeta exactly, the motion is linear); chaotic clear
 (zeta 0.05, F_m 0.1, F_a 0.4, Omega 0.9) +0.096 (+0.097 at half the step), 298 distinct
 Poincare points in 300 periods.
 """
+
 import math
 
 import numpy as np
@@ -38,8 +39,9 @@ def _lorenz_advance(state, duration, dt):
 
 
 def test_lorenz_exponent():
-    result = largest_lyapunov_exponent(lambda s, t, d: _lorenz_advance(s, d, 0.005), [1.0, 1.0, 1.0], 0.5, 2000,
-                                       transient_intervals=20)
+    result = largest_lyapunov_exponent(
+        lambda s, t, d: _lorenz_advance(s, d, 0.005), [1.0, 1.0, 1.0], 0.5, 2000, transient_intervals=20
+    )
     assert result.exponent == pytest.approx(0.9056, abs=0.02)
 
 
@@ -48,14 +50,21 @@ def test_periodic_gear_regime_is_negative_and_matches_least_damped_mode():
     exponent is close to the largest real part of the linearised damped eigenvalues."""
     model = helical_pair_model(load_case(CASES / "helical_backside.toml"))
     mass, stiffness, damping = model.matrices_6dof()
-    state_matrix = np.block([[np.zeros((6, 6)), np.eye(6)],
-                             [-np.linalg.solve(mass, stiffness), -np.linalg.solve(mass, damping)]])
+    state_matrix = np.block(
+        [[np.zeros((6, 6)), np.eye(6)], [-np.linalg.solve(mass, stiffness), -np.linalg.solve(mass, damping)]]
+    )
     values = eig(state_matrix)[0]
     least_damped = np.sort(values[np.abs(values) > 1.0].real)[-1]  # drop the rigid-body pair
     speed = 5000 * math.pi / 30
     period = 2 * math.pi / (model.pinion_teeth * speed)
-    result = largest_lyapunov_exponent(gear_pair_advance(model, speed, period / 32), model.static_state(), period,
-                                       3000, transient_intervals=500, weights=gear_pair_weights(model, speed))
+    result = largest_lyapunov_exponent(
+        gear_pair_advance(model, speed, period / 32),
+        model.static_state(),
+        period,
+        3000,
+        transient_intervals=500,
+        weights=gear_pair_weights(model, speed),
+    )
     assert result.exponent < 0
     assert result.exponent == pytest.approx(least_damped, rel=0.1)
 
@@ -67,6 +76,7 @@ def _clearance_advance(params, steps=200):
     def advance(state, t_start, duration):
         integrate_clearance(state[0], state[1], t_start, period / steps, steps, params, out)
         return out[-1].copy()
+
     return advance, period
 
 
@@ -85,6 +95,6 @@ def test_chaotic_clearance_regime_is_positive():
     result = largest_lyapunov_exponent(advance, [1.1, 0.0], period, 1000, transient_intervals=300)
     assert result.exponent > 0.05
     _, states = simulate_clearance(params, 600, 200)
-    section = states[200 * 300::200, 0]
+    section = states[200 * 300 :: 200, 0]
     assert len(np.unique(np.round(section, 4))) > 200
     assert section.min() < -1 and section.max() > 1

@@ -5,6 +5,7 @@ of the 6-DOF eigenvalues; kernel vs solve_ivp (DOP853, rtol 1e-9, events at +-b)
 over 10 ms at 12000 rpm with 119 gap-edge crossings (this test runs 5 ms); numba vs twin 0 to
 1e-15 relative.
 """
+
 import math
 
 import numpy as np
@@ -44,8 +45,13 @@ def test_linear_limit_free_vibration_matches_6dof_eigenvalues(backside_model):
     reduced (relative-coordinate) integrator shows the 5 nonzero eigenfrequencies of the full
     6-DOF (M, K) to 0.5 %."""
     drive = MeshStiffness(backside_model.drive_stiffness.mean)
-    model = backside_model.with_changes(half_backlash=0.0, drive_stiffness=drive, back_stiffness=drive,
-                                        bearing_damping_ratio=0.0, mesh_damping_ratio=0.0)
+    model = backside_model.with_changes(
+        half_backlash=0.0,
+        drive_stiffness=drive,
+        back_stiffness=drive,
+        bearing_damping_ratio=0.0,
+        mesh_damping_ratio=0.0,
+    )
     expected = model.natural_frequencies()
     assert len(expected) == 5
     rng = np.random.default_rng(7)
@@ -71,8 +77,16 @@ def test_kernel_matches_solve_ivp_with_contact_loss(backside_model):
     result = simulate(backside_model, duration, 1e-6, speed_start=speed, acceleration=alpha, record_every=10)
     assert result.events >= 20
     assert np.count_nonzero(result.mode == -1) > 0 and np.count_nonzero(result.mode == 0) > 0
-    reference, events = solve_ivp_reference(backside_model, duration, result.state[0], result.time, speed_start=speed,
-                                            acceleration=alpha, rtol=1e-9, max_step=1e-6)
+    reference, events = solve_ivp_reference(
+        backside_model,
+        duration,
+        result.state[0],
+        result.time,
+        speed_start=speed,
+        acceleration=alpha,
+        rtol=1e-9,
+        max_step=1e-6,
+    )
     assert len(events) == result.events
     error = np.max(np.abs(result.dte - reference)) / np.max(np.abs(reference))
     assert error < 1e-6
@@ -80,8 +94,10 @@ def test_kernel_matches_solve_ivp_with_contact_loss(backside_model):
 
 def test_numba_equals_python_twin(backside_model):
     speed = 12000 * math.pi / 30
-    runs = [simulate(backside_model, 0.0015, 2e-6, speed_start=speed, acceleration=500.0, engine=engine)
-            for engine in ("numba", "python")]
+    runs = [
+        simulate(backside_model, 0.0015, 2e-6, speed_start=speed, acceleration=500.0, engine=engine)
+        for engine in ("numba", "python")
+    ]
     assert runs[0].events == runs[1].events >= 2
     np.testing.assert_array_equal(runs[0].mode, runs[1].mode)
     scale = np.abs(runs[1].state).max(axis=0)
@@ -109,8 +125,9 @@ def test_inertial_load_of_a_run_up(backside_model):
     alpha = 500.0
     extra = backside_model.load_force(alpha) - backside_model.load_force(0.0)
     gear_acceleration = alpha * backside_model.pinion_base_radius / backside_model.gear_base_radius
-    assert extra * backside_model.gear_base_radius == pytest.approx(backside_model.gear_inertia * gear_acceleration,
-                                                                   rel=1e-12)
+    assert extra * backside_model.gear_base_radius == pytest.approx(
+        backside_model.gear_inertia * gear_acceleration, rel=1e-12
+    )
 
 
 def test_rotations_reproduce_relative_coordinate(backside_model):
@@ -118,5 +135,6 @@ def test_rotations_reproduce_relative_coordinate(backside_model):
     th_p, th_g = backside_model.rotations(3e-5)
     m = backside_model
     assert m.pinion_base_radius * th_p - m.gear_base_radius * th_g == pytest.approx(3e-5, rel=1e-12)
-    assert m.gear_base_radius * m.pinion_inertia * th_p + m.pinion_base_radius * m.gear_inertia * th_g == \
-        pytest.approx(0.0, abs=1e-18)
+    assert m.gear_base_radius * m.pinion_inertia * th_p + m.pinion_base_radius * m.gear_inertia * th_g == pytest.approx(
+        0.0, abs=1e-18
+    )

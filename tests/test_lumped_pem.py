@@ -1,4 +1,5 @@
 """Potential energy method mesh stiffness (nlrom.stiffness.pem): derivation, spur limit, [Brake-PEM] trends."""
+
 import dataclasses
 import math
 
@@ -40,8 +41,9 @@ def test_pem_tooth_integrals_match_tian_closed_form(brake):
     pair = pair_geometry(brake)
     gear, e, nu = pair.pinion, brake.material.youngs_modulus, brake.material.poisson_ratio
     section = pem.base_circle_tooth_section(gear, inner_radius=0.006)
-    radii = np.array([gear.form_radius, gear.pitch_radius, 0.5 * (gear.pitch_radius + gear.tip_radius),
-                      gear.tip_radius])
+    radii = np.array(
+        [gear.form_radius, gear.pitch_radius, 0.5 * (gear.pitch_radius + gear.tip_radius), gear.tip_radius]
+    )
     out = pem.tooth_compliances(gear, section, radii, e, nu)
     a2 = gear.base_half_angle
     for i in range(len(radii)):
@@ -51,8 +53,13 @@ def test_pem_tooth_integrals_match_tian_closed_form(brake):
             return math.sin(a) + (a2 - a) * math.cos(a)
 
         tian = {
-            "bending": lambda a: 3 * (1 + math.cos(a1) * ((a2 - a) * math.sin(a) - math.cos(a))) ** 2
-            * (a2 - a) * math.cos(a) / (2 * e * den(a) ** 3),
+            "bending": lambda a: (
+                3
+                * (1 + math.cos(a1) * ((a2 - a) * math.sin(a) - math.cos(a))) ** 2
+                * (a2 - a)
+                * math.cos(a)
+                / (2 * e * den(a) ** 3)
+            ),
             "shear": lambda a: 1.2 * (1 + nu) * (a2 - a) * math.cos(a) * math.cos(a1) ** 2 / (e * den(a)),
             "axial": lambda a: (a2 - a) * math.cos(a) * math.sin(a1) ** 2 / (2 * e * den(a)),
         }
@@ -112,6 +119,7 @@ def test_pem_trends_of_seed_002(brake):
     With the bores held (12 and 30 mm) Sainsot's body, clamped at the bore, grows with the
     blank and its compliance wins: 4.56, 4.59, 4.31, 3.91 e8 N/m, so the paper's trend is a
     tooth-number effect at constant blank proportions, not at a constant bore."""
+
     def mean(case, direction="transverse"):
         r = pem.pem_mesh_stiffness(case, positions=64, slices=40)
         return float(getattr(r, direction).mean())

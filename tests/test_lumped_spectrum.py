@@ -7,6 +7,7 @@ the contact time. Measured (ev_helical, impact only, 12000 rpm, with contact los
 dissipation 6.5e-3 and 1.6e-3 apart at 40 and 80 steps per period (second order, the impact
 pulse's jumps in lambda''), 4.1e-4 at 160.
 """
+
 import json
 import math
 
@@ -57,16 +58,28 @@ def test_period_one_spectrum_has_only_mesh_harmonics_and_obeys_parseval():
     psd = np.array(summary["psd_m2_s4_per_Hz"])
     spectrum = np.fft.rfft(a) / len(a)
     full = 2 * np.abs(spectrum) ** 2
-    assert np.sum(psd) * summary["frequency_resolution_Hz"] == pytest.approx(np.sum(full[:len(psd)]), rel=1e-12)
-    assert np.sum(full) - full[0] / 2 - (full[-1] / 2 if len(a) % 2 == 0 else 0) == pytest.approx(np.mean(a ** 2),
-                                                                                                rel=1e-9)
+    assert np.sum(psd) * summary["frequency_resolution_Hz"] == pytest.approx(np.sum(full[: len(psd)]), rel=1e-12)
+    assert np.sum(full) - full[0] / 2 - (full[-1] / 2 if len(a) % 2 == 0 else 0) == pytest.approx(
+        np.mean(a**2), rel=1e-9
+    )
     # the lines listed sum to (almost) all of the signal's power
-    assert 0.5 * np.sum(harmonics ** 2) == pytest.approx(np.mean(a ** 2), rel=1e-6)
+    assert 0.5 * np.sum(harmonics**2) == pytest.approx(np.mean(a**2), rel=1e-6)
 
 
 def test_spectrum_cli_json_and_png(capsys, tmp_path):
-    argv = ["lumped", str(CASES / "ev_helical.toml"), "--study", "spectrum", "--speed-rpm", "12000",
-            "--excitation", "impact", "--json", "--png", str(tmp_path)]
+    argv = [
+        "lumped",
+        str(CASES / "ev_helical.toml"),
+        "--study",
+        "spectrum",
+        "--speed-rpm",
+        "12000",
+        "--excitation",
+        "impact",
+        "--json",
+        "--png",
+        str(tmp_path),
+    ]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["mesh_frequency_Hz"] == pytest.approx(22 * 200.0)

@@ -1,4 +1,5 @@
 """Mesh stiffness sources: Fourier series conventions, GVSB 2015 shape, ISO 6336 method B."""
+
 import dataclasses
 import math
 
@@ -48,10 +49,14 @@ def test_gvsb_integer_overlap_ratio_gives_constant_stiffness():
 def test_iso6336_scales_with_face_width_and_modulus():
     case = load_case(CASES / "helical_backside.toml")
     base = iso6336_mesh_stiffness(case)
-    wider = dataclasses.replace(case, pinion=dataclasses.replace(case.pinion, face_width=0.110, web_thickness=0.110),
-                                gear=dataclasses.replace(case.gear, face_width=0.100, web_thickness=0.100))
-    assert iso6336_mesh_stiffness(wider)["transverse_N_per_m"] == pytest.approx(2 * base["transverse_N_per_m"],
-                                                                               rel=1e-12)
+    wider = dataclasses.replace(
+        case,
+        pinion=dataclasses.replace(case.pinion, face_width=0.110, web_thickness=0.110),
+        gear=dataclasses.replace(case.gear, face_width=0.100, web_thickness=0.100),
+    )
+    assert iso6336_mesh_stiffness(wider)["transverse_N_per_m"] == pytest.approx(
+        2 * base["transverse_N_per_m"], rel=1e-12
+    )
     # standard basic rack, solid blanks: c' in the ISO 6336-1 range 12-14 N/(mm um) for these tooth numbers
     assert 12.0 < base["single_stiffness_N_per_mm_um"] < 14.0
     beta_b = math.radians(9.297485229051809)
@@ -59,7 +64,9 @@ def test_iso6336_scales_with_face_width_and_modulus():
 
 
 def test_ltca_fit_with_too_few_loads_is_an_input_error(tmp_path):
-    text = (CASES / "ev_helical.toml").read_text().replace('stiffness_source = "fourier"', 'stiffness_source = "ltca_fit"')
+    text = (
+        (CASES / "ev_helical.toml").read_text().replace('stiffness_source = "fourier"', 'stiffness_source = "ltca_fit"')
+    )
     text = text.replace("torques_Nm = [80.0, 100.0, 120.0]", "torques_Nm = [80.0, 100.0]", 1)
     (tmp_path / "ltca.toml").write_text(text)
     case = load_case(tmp_path / "ltca.toml")

@@ -5,6 +5,7 @@ Independent values: the resonance speeds come from the eigenvalues of the linear
 (scipy ``eigh``); the parametric-instability threshold of the cloud from first-order harmonic
 balance of the damped Mathieu equation, kappa_c = 4 zeta at Omega = 2.
 """
+
 import json
 
 import numpy as np
@@ -77,8 +78,9 @@ def test_friction_5dof_sweep_lyapunov_sign_follows_the_bifurcation_diagram():
     wherever the section is period-1 or period-2 the exponent is negative, wherever every
     sample is distinct it is positive; both kinds occur (chaos near 1.4, as the paper reports
     near 1.415). The parallel sweep equals the serial one."""
-    system = ClearanceSystem(zeta=0.05, mean_force=0.05, force_amplitude=0.0, stiffness_modulation=0.2,
-                             error_amplitude=0.1)
+    system = ClearanceSystem(
+        zeta=0.05, mean_force=0.05, force_amplitude=0.0, stiffness_modulation=0.2, error_amplitude=0.1
+    )
     omegas = [1.05, 1.3, 1.4, 1.5, 1.8, 2.0]
     out = lyapunov_sweep(system, omegas, intervals=300, sample_periods=40, workers=2)
     serial = lyapunov_sweep(system, omegas, intervals=300, sample_periods=40, workers=1)
@@ -106,14 +108,28 @@ def test_cloud_parametric_instability_threshold():
     assert above > 0.1 and above > 20 * below
 
 
-@pytest.mark.parametrize("study, keys", [
-    ("bifurcation", {"omega", "samples", "distinct_points"}),
-    ("lyapunov", {"omega", "largest_exponent"}),
-    ("cloud", {"omega", "stiffness_fluctuation", "amplitude"}),
-])
+@pytest.mark.parametrize(
+    "study, keys",
+    [
+        ("bifurcation", {"omega", "samples", "distinct_points"}),
+        ("lyapunov", {"omega", "largest_exponent"}),
+        ("cloud", {"omega", "stiffness_fluctuation", "amplitude"}),
+    ],
+)
 def test_nonlinear_cli_json_and_png(capsys, tmp_path, study, keys):
-    argv = ["lumped", str(CASES / "friction_helical.toml"), "--study", study, "--omega", "1.3:1.5:3", "--json",
-            "--png", str(tmp_path), "--fluctuation", "0.1:0.2:2"]
+    argv = [
+        "lumped",
+        str(CASES / "friction_helical.toml"),
+        "--study",
+        study,
+        "--omega",
+        "1.3:1.5:3",
+        "--json",
+        "--png",
+        str(tmp_path),
+        "--fluctuation",
+        "0.1:0.2:2",
+    ]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert keys <= out.keys()
@@ -122,8 +138,19 @@ def test_nonlinear_cli_json_and_png(capsys, tmp_path, study, keys):
 
 
 def test_rms_map_cli_json(capsys, tmp_path):
-    argv = ["lumped", str(CASES / "ev_helical.toml"), "--study", "rms-map", "--speeds-rpm", "4000:12000:3",
-            "--torques-nm", "80,120", "--json", "--png", str(tmp_path)]
+    argv = [
+        "lumped",
+        str(CASES / "ev_helical.toml"),
+        "--study",
+        "rms-map",
+        "--speeds-rpm",
+        "4000:12000:3",
+        "--torques-nm",
+        "80,120",
+        "--json",
+        "--png",
+        str(tmp_path),
+    ]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["speeds_rpm"] == [4000.0, 8000.0, 12000.0]
@@ -133,13 +160,16 @@ def test_rms_map_cli_json(capsys, tmp_path):
     assert (tmp_path / "ev_helical_rms-map.png").stat().st_size > 5000
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--study", "rms-map", "--speeds-rpm", "10:5:3"], "--speeds-rpm"),
-    (["--study", "rms-map", "--torques-nm", "80,x"], "--torques-nm"),
-    (["--study", "bifurcation", "--omega", "1:2"], "--omega"),
-    (["--study", "cloud", "--fluctuation", "0:1.5:3"], "--fluctuation"),
-    (["--study", "lyapunov", "--workers", "0"], "--workers"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--study", "rms-map", "--speeds-rpm", "10:5:3"], "--speeds-rpm"),
+        (["--study", "rms-map", "--torques-nm", "80,x"], "--torques-nm"),
+        (["--study", "bifurcation", "--omega", "1:2"], "--omega"),
+        (["--study", "cloud", "--fluctuation", "0:1.5:3"], "--fluctuation"),
+        (["--study", "lyapunov", "--workers", "0"], "--workers"),
+    ],
+)
 def test_sweep_bad_input_exits_2(capsys, tmp_path, argv, message):
     case = "ev_helical.toml" if "rms-map" in argv else "friction_helical.toml"
     assert main(["lumped", str(CASES / case), *argv, "--png", str(tmp_path)]) == 2

@@ -1,4 +1,5 @@
 """Meshes: area/volume against the geometric profile, exact cyclic symmetry, groups, files."""
+
 import math
 
 import gmsh
@@ -132,8 +133,15 @@ def test_files_cache_and_physical_groups(tmp_path):
         flank_nodes = gmsh.model.mesh.getNodesForPhysicalGroup(1, gmsh.model.getPhysicalGroups(1)[0][1])[0]
     finally:
         gmsh.finalize()
-    assert {"hub", "web", "rim", "bore", "tooth000_drive_flank", "tooth029_coast_flank",
-            "tooth015_root_fillet"} <= names
+    assert {
+        "hub",
+        "web",
+        "rim",
+        "bore",
+        "tooth000_drive_flank",
+        "tooth029_coast_flank",
+        "tooth015_root_fillet",
+    } <= names
     assert node_count == len(first["gear"].body.nodes)
     assert len(flank_nodes) == first["gear"].body.node_groups["drive_flank"].shape[1]
     vtu = meshio.read(tmp_path / "demo" / "gear_2d.vtu")

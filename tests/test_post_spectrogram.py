@@ -1,5 +1,6 @@
 """Order tracking of nlrom.post.spectrogram: the mesh-harmonic amplitudes of a signal with a
 rising speed come back exactly over whole mesh cycles (samples even in the mesh phase)."""
+
 import math
 
 import numpy as np

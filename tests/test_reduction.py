@@ -1,4 +1,5 @@
 """Craig-Bampton NL-ROM: static exactness, modal accuracy, state transfer, LTCA check, file."""
+
 import json
 
 import numpy as np
@@ -11,8 +12,17 @@ from nlrom.fe.body_model import body_model
 from nlrom.mesh import body_meshes
 from nlrom.reduction.basis import position_basis
 from nlrom.dynamics.operators import slot_profile_gaps
-from nlrom.reduction.rom import (_shift_basis, contact_slots, build_rom, load_rom, prepare_body, rom_inputs_hash, rom_pair,
-                                 rom_static_ste, save_rom)
+from nlrom.reduction.rom import (
+    _shift_basis,
+    contact_slots,
+    build_rom,
+    load_rom,
+    prepare_body,
+    rom_inputs_hash,
+    rom_pair,
+    rom_static_ste,
+    save_rom,
+)
 
 from conftest import CASES
 
@@ -48,9 +58,19 @@ def test_unit_loads_at_masters_give_the_full_fe_displacements(demo_case, demo_ro
     for z in (0, 3, POSITIONS - 1):
         points = [p for per_flank in slots[z] for p in per_flank]
         flanks = [f for f, per_flank in zip(("drive", "coast"), slots[z]) for _ in per_flank]
-        w = np.hstack([contact_weight_vectors(mesh, pair.pinion, f, float(pair.load_rolls(p.line_of_action_distance)[0]),
-                                              p.pinion_tooth, 0.3 * pair.pinion.normal_module)
-                       for f, p in zip(flanks, points)])
+        w = np.hstack(
+            [
+                contact_weight_vectors(
+                    mesh,
+                    pair.pinion,
+                    f,
+                    float(pair.load_rolls(p.line_of_action_distance)[0]),
+                    p.pinion_tooth,
+                    0.3 * pair.pinion.normal_module,
+                )
+                for f, p in zip(flanks, points)
+            ]
+        )
         w_q = fixed.central.transformation.T @ w
         full = w_q.T @ factor.solve(w_q)
         r = demo_rom.pinion.dofs[z]
@@ -74,7 +94,7 @@ def test_rigid_rotation_survives_a_whole_mesh_cycle_of_transfers(demo_rom):
             q = body.transfer[z] @ q
             following = body.rigid_coordinates[(z + 1) % len(demo_rom.positions)]
             assert np.abs(q - following).max() < 1e-9  # every step, not only the cycle
-            assert np.all(q[body.dofs[(z + 1) % len(demo_rom.positions)]:] == 0)  # dummy DoFs stay empty
+            assert np.all(q[body.dofs[(z + 1) % len(demo_rom.positions)] :] == 0)  # dummy DoFs stay empty
         assert np.abs(q - start).max() < 1e-6 * np.abs(start).max()
 
 

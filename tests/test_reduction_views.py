@@ -1,5 +1,6 @@
 """Coupled-pair modes expanded to both meshes, and the contact view of one ROM position
 (``nlrom modes --coupled``, ``nlrom contact-view``), on the demo case at 4 positions."""
+
 import json
 import math
 
@@ -79,8 +80,9 @@ def test_expanded_mode_reproduces_the_rom_coordinates(rom, shapes):
                 for slot, p in enumerate(points):
                     tooth = p.pinion_tooth if name == "pinion" else p.gear_tooth
                     roll = float(pair.load_rolls(p.line_of_action_distance)[0 if name == "pinion" else 1])
-                    w = contact_weight_vectors(bodies.meshes[name], getattr(pair, name), flank, roll, tooth,
-                                               rom.strip_half_width)[:, 0]
+                    w = contact_weight_vectors(
+                        bodies.meshes[name], getattr(pair, name), flank, roll, tooth, rom.strip_half_width
+                    )[:, 0]
                     slot_coordinate = q[interface[f, slot]]
                     assert w @ local.ravel() == pytest.approx(slot_coordinate, rel=1e-9, abs=1e-12 * np.abs(q).max())
 
@@ -91,23 +93,42 @@ def test_rigid_pair_rotation_is_the_dropped_mode(rom, shapes):
     a strip clipped at a tip has a lever arm slightly off r_b, so the 'rigid' mode has a small
     frequency (18 Hz here against 7.5 kHz for the first flexible mode)."""
     z, n_p, n_g = POSITION, rom.pinion.dofs[POSITION], rom.gear.dofs[POSITION]
-    rigid = np.concatenate([rom.pinion.rigid_coordinates[z][:n_p],
-                            -rom.base_radius_pinion / rom.base_radius_gear * rom.gear.rigid_coordinates[z][:n_g]])
+    rigid = np.concatenate(
+        [
+            rom.pinion.rigid_coordinates[z][:n_p],
+            -rom.base_radius_pinion / rom.base_radius_gear * rom.gear.rigid_coordinates[z][:n_g],
+        ]
+    )
     _, m = coupled_matrices(rom, z)
     keep = np.concatenate([np.arange(n_p), rom.pinion.size + np.arange(n_g)])
     m = m[np.ix_(keep, keep)]
     norm = math.sqrt(rigid @ m @ rigid)
     dropped = shapes.modes.rigid_vector
-    assert (dropped @ m @ rigid) ** 2 / norm ** 2 > 0.9999
+    assert (dropped @ m @ rigid) ** 2 / norm**2 > 0.9999
     assert dropped[0] * rom.base_radius_pinion + dropped[n_p] * rom.base_radius_gear == pytest.approx(
-        0.0, abs=1e-2 * abs(dropped[0]) * rom.base_radius_pinion)
+        0.0, abs=1e-2 * abs(dropped[0]) * rom.base_radius_pinion
+    )
     assert shapes.modes.rigid_frequency_Hz < 0.01 * shapes.frequencies_Hz[0]
     assert np.abs(shapes.modes.vectors @ m @ rigid).max() < 1e-2 * norm
 
 
 def test_modes_coupled_cli_json_and_pngs(rom, mesh_dir, tmp_path, capsys):
-    argv = ["modes", DEMO, "--coupled", "--positions", str(POSITIONS), "--position", str(POSITION), "--count", "2",
-            "--png", str(tmp_path), "--json", "--mesh-dir", str(mesh_dir)]
+    argv = [
+        "modes",
+        DEMO,
+        "--coupled",
+        "--positions",
+        str(POSITIONS),
+        "--position",
+        str(POSITION),
+        "--count",
+        "2",
+        "--png",
+        str(tmp_path),
+        "--json",
+        "--mesh-dir",
+        str(mesh_dir),
+    ]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["position"] == POSITION
@@ -134,8 +155,19 @@ def test_contact_view_springs_nodes_and_pictures(demo_case, rom, mesh_dir, tmp_p
     for name in BODIES:
         assert np.array_equal(view.auxiliary_nodes[name], getattr(rom, name).auxiliary_nodes)
 
-    argv = ["contact-view", DEMO, "--positions", str(POSITIONS), "--position", "2", "--png", str(tmp_path),
-            "--json", "--mesh-dir", str(mesh_dir)]
+    argv = [
+        "contact-view",
+        DEMO,
+        "--positions",
+        str(POSITIONS),
+        "--position",
+        "2",
+        "--png",
+        str(tmp_path),
+        "--json",
+        "--mesh-dir",
+        str(mesh_dir),
+    ]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert [s["stiffness_N_per_m"] for s in out["springs"]] == [s.stiffness for s in view.springs]
@@ -147,8 +179,18 @@ def test_contact_view_springs_nodes_and_pictures(demo_case, rom, mesh_dir, tmp_p
 def test_bad_input(rom, mesh_dir, tmp_path, capsys):
     assert main(["modes", DEMO]) == 2
     assert "--body" in capsys.readouterr().err
-    argv = ["contact-view", DEMO, "--positions", str(POSITIONS), "--position", str(POSITIONS), "--png",
-            str(tmp_path / "out"), "--mesh-dir", str(mesh_dir)]
+    argv = [
+        "contact-view",
+        DEMO,
+        "--positions",
+        str(POSITIONS),
+        "--position",
+        str(POSITIONS),
+        "--png",
+        str(tmp_path / "out"),
+        "--mesh-dir",
+        str(mesh_dir),
+    ]
     assert main(argv) == 2
     assert "--position" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()

@@ -1,6 +1,7 @@
 """Sweeps on Dask (issue 8): sweep files and points, a 2x2 sweep of the demo case on a
 LocalCluster, skipping of finished points, failing points, bit-identical reruns, catalogue,
 lumped sweeps, figures, bad input."""
+
 import csv
 import json
 import os
@@ -41,54 +42,75 @@ def read_csv(folder):
 
 # ----------------------------------------------------------------------------- sweep files
 
+
 def test_product_zip_ranges_and_implicit_torque_axis(tmp_path):
-    spec = parse_sweep(sweep_text(SHORT + """
+    spec = parse_sweep(
+        sweep_text(
+            SHORT
+            + """
 [parameters]
 "pair.backlash_um" = {start = 50, stop = 150, num = 3}
 gear.web_thickness_mm = [4.0, 6.0]
 [zip]
 "rom.auxiliary_nodes" = {start = 2, stop = 4, step = 2}
 "contact.restitution_coefficient" = [0.5, 0.7]
-"""), str(tmp_path / "s.toml"))
-    assert spec.parameters == ["pair.backlash_um", "gear.web_thickness_mm", "rom.auxiliary_nodes",
-                               "contact.restitution_coefficient"]
+"""
+        ),
+        str(tmp_path / "s.toml"),
+    )
+    assert spec.parameters == [
+        "pair.backlash_um",
+        "gear.web_thickness_mm",
+        "rom.auxiliary_nodes",
+        "contact.restitution_coefficient",
+    ]
     points = expand_points(spec)
     assert len(points) == 3 * 2 * 2
     assert [p.values["pair.backlash_um"] for p in points[::4]] == [50.0, 100.0, 150.0]  # first axis slowest
-    assert {(p.values["rom.auxiliary_nodes"], p.values["contact.restitution_coefficient"]) for p in points} == \
-        {(2, 0.5), (4, 0.7)}  # zipped, not crossed
+    assert {(p.values["rom.auxiliary_nodes"], p.values["contact.restitution_coefficient"]) for p in points} == {
+        (2, 0.5),
+        (4, 0.7),
+    }  # zipped, not crossed
     assert all(isinstance(p.values["rom.auxiliary_nodes"], int) and p.error is None for p in points)
     assert all(p.torque == 20.0 for p in points)  # the base case's one torque
     # several base torques (and no torque_Nm parameter) become an axis of their own
     base = tmp_path / "base.toml"
     base.write_text((CASES / "demo.toml").read_text().replace("torques_Nm = [20.0]\n", "torques_Nm = [20.0, 40.0]\n"))
-    several = parse_sweep(sweep_text('[parameters]\n"pair.backlash_um" = [80.0, 90.0]\n', base=str(base)),
-                          str(tmp_path / "s.toml"))
+    several = parse_sweep(
+        sweep_text('[parameters]\n"pair.backlash_um" = [80.0, 90.0]\n', base=str(base)), str(tmp_path / "s.toml")
+    )
     assert several.parameters == ["pair.backlash_um", "torque_Nm"]
     assert [p.torque for p in expand_points(several)] == [20.0, 40.0, 20.0, 40.0]
-    listed = parse_sweep(sweep_text('[set]\n"manoeuvre.torques_Nm" = [30.0, 60.0]\n'
-                                    '[parameters]\n"pair.backlash_um" = [80.0]\n'), str(tmp_path / "s.toml"))
+    listed = parse_sweep(
+        sweep_text('[set]\n"manoeuvre.torques_Nm" = [30.0, 60.0]\n[parameters]\n"pair.backlash_um" = [80.0]\n'),
+        str(tmp_path / "s.toml"),
+    )
     assert [p.torque for p in expand_points(listed)] == [30.0, 60.0]
     assert all(p.case.manoeuvre.torques == (p.torque,) for p in expand_points(listed))
 
 
 def test_a_torque_table_base_case_runs_its_table_and_refuses_a_torque_too(tmp_path):
     base = tmp_path / "table.toml"
-    base.write_text((CASES / "demo.toml").read_text().replace(
-        "torques_Nm = [20.0]\n", "time_table_s = [0.0, 0.5]\ntorque_table_Nm = [20.0, 40.0]\n"))
-    spec = parse_sweep(sweep_text('[parameters]\n"pair.backlash_um" = [80.0, 90.0]\n', base=str(base)),
-                       str(tmp_path / "s.toml"))
+    base.write_text(
+        (CASES / "demo.toml")
+        .read_text()
+        .replace("torques_Nm = [20.0]\n", "time_table_s = [0.0, 0.5]\ntorque_table_Nm = [20.0, 40.0]\n")
+    )
+    spec = parse_sweep(
+        sweep_text('[parameters]\n"pair.backlash_um" = [80.0, 90.0]\n', base=str(base)), str(tmp_path / "s.toml")
+    )
     points = expand_points(spec)
     assert [p.error for p in points] == [None, None] and all(p.torque is None for p in points)
     assert all(p.case.manoeuvre.torque_table == (20.0, 40.0) for p in points)
-    both = parse_sweep(sweep_text('[parameters]\ntorque_Nm = [30.0]\n', base=str(base)), str(tmp_path / "s.toml"))
+    both = parse_sweep(sweep_text("[parameters]\ntorque_Nm = [30.0]\n", base=str(base)), str(tmp_path / "s.toml"))
     assert "torque_table_Nm" in expand_points(both)[0].error
 
 
 def test_points_are_full_cases_whose_hash_survives_extending_the_sweep(tmp_path):
     def points(torques):
-        path = write(tmp_path, sweep_text(SHORT + f'[parameters]\ntorque_Nm = {torques}\n'
-                                          '"gear.web_thickness_mm" = [4.0, 8.0]\n'))
+        path = write(
+            tmp_path, sweep_text(SHORT + f'[parameters]\ntorque_Nm = {torques}\n"gear.web_thickness_mm" = [4.0, 8.0]\n')
+        )
         return expand_points(load_sweep(path))
 
     small, large = points([15.0, 50.0]), points([15.0, 30.0, 50.0])
@@ -106,20 +128,35 @@ def test_points_are_full_cases_whose_hash_survives_extending_the_sweep(tmp_path)
 
 
 BAD_SWEEPS = [
-    ("unknown key", '[parameters]\n"gear.web_thicknes_mm" = [4.0]\n', ["gear.web_thicknes_mm", "unknown key",
-                                                                       "web_thickness_mm"]),
+    (
+        "unknown key",
+        '[parameters]\n"gear.web_thicknes_mm" = [4.0]\n',
+        ["gear.web_thicknes_mm", "unknown key", "web_thickness_mm"],
+    ),
     ("unknown section", '[parameters]\n"gears.teeth" = [20]\n', ["gears.teeth", "unknown parameter", "torque_Nm"]),
-    ("value of the wrong type", '[parameters]\n"gear.web_thickness_mm" = [4.0, "thick"]\n',
-     ["[gear] web_thickness_mm = 'thick'", "must be a number", "(0, 2000]"]),
+    (
+        "value of the wrong type",
+        '[parameters]\n"gear.web_thickness_mm" = [4.0, "thick"]\n',
+        ["[gear] web_thickness_mm = 'thick'", "must be a number", "(0, 2000]"],
+    ),
     ("integer key", '[parameters]\n"pinion.teeth" = [20, 20.5]\n', ["[pinion] teeth = 20.5", "integer", "[5, 2000]"]),
-    ("malformed range", '[parameters]\n"pair.backlash_um" = {start = 50, stop = 10, num = 3}\n',
-     ["pair.backlash_um", "start <= stop", "allowed"]),
-    ("empty list", '[parameters]\ntorque_Nm = []\n', ["torque_Nm = []", "non-empty list"]),
-    ("zip of unequal lengths", '[zip]\ntorque_Nm = [10.0, 20.0]\n"pair.backlash_um" = [50.0]\n',
-     ["[zip]", "equal lengths", "torque_Nm: 2", "pair.backlash_um: 1"]),
-    ("key given twice", SHORT + '[parameters]\n"manoeuvre.duration_s" = [0.1, 0.2]\n',
-     ["manoeuvre.duration_s", "already given in [set]"]),
-    ("unknown study", '[parameters]\ntorque_Nm = [10.0]\n', ["study = 'walk'", "unknown study", "'run'"]),
+    (
+        "malformed range",
+        '[parameters]\n"pair.backlash_um" = {start = 50, stop = 10, num = 3}\n',
+        ["pair.backlash_um", "start <= stop", "allowed"],
+    ),
+    ("empty list", "[parameters]\ntorque_Nm = []\n", ["torque_Nm = []", "non-empty list"]),
+    (
+        "zip of unequal lengths",
+        '[zip]\ntorque_Nm = [10.0, 20.0]\n"pair.backlash_um" = [50.0]\n',
+        ["[zip]", "equal lengths", "torque_Nm: 2", "pair.backlash_um: 1"],
+    ),
+    (
+        "key given twice",
+        SHORT + '[parameters]\n"manoeuvre.duration_s" = [0.1, 0.2]\n',
+        ["manoeuvre.duration_s", "already given in [set]"],
+    ),
+    ("unknown study", "[parameters]\ntorque_Nm = [10.0]\n", ["study = 'walk'", "unknown study", "'run'"]),
     ("nothing varied", SHORT, ["nothing to vary"]),
 ]
 
@@ -139,10 +176,10 @@ def test_bad_sweep_files_exit_2_naming_key_value_and_range(label, body, fragment
 
 
 def test_bad_scheduler_address_and_missing_base_exit_2(tmp_path, capsys):
-    path = write(tmp_path, sweep_text('[parameters]\ntorque_Nm = [10.0]\n'))
+    path = write(tmp_path, sweep_text("[parameters]\ntorque_Nm = [10.0]\n"))
     assert main(["sweep", str(path), "--scheduler", "localhost:8786"]) == 2
     assert "tcp://HOST:PORT" in capsys.readouterr().err
-    missing = write(tmp_path, sweep_text('[parameters]\ntorque_Nm = [10.0]\n', base="nowhere.toml"), "m.toml")
+    missing = write(tmp_path, sweep_text("[parameters]\ntorque_Nm = [10.0]\n", base="nowhere.toml"), "m.toml")
     assert main(["sweep", str(missing)]) == 2
     assert "nowhere.toml" in capsys.readouterr().err
     assert main(["sweep-report", str(tmp_path)]) == 2
@@ -150,6 +187,7 @@ def test_bad_scheduler_address_and_missing_base_exit_2(tmp_path, capsys):
 
 
 # ----------------------------------------------------------------------------- the 2x2 demo sweep
+
 
 @pytest.fixture(scope="module")
 def demo_sweep(tmp_path_factory):
@@ -166,8 +204,12 @@ def test_2x2_demo_sweep_writes_four_results_and_the_catalogue_then_does_no_work(
     assert len(rows) == 4 and all(r["status"] == "done" and r["error"] == "" for r in rows)
     results = sorted((output / "results").glob("*.h5"))
     assert len(results) == 4 and not list((output / "results").glob("*.partial"))
-    assert {(float(r["torque_Nm"]), float(r["gear.web_thickness_mm"])) for r in rows} == \
-        {(15.0, 4.0), (15.0, 8.0), (50.0, 4.0), (50.0, 8.0)}
+    assert {(float(r["torque_Nm"]), float(r["gear.web_thickness_mm"])) for r in rows} == {
+        (15.0, 4.0),
+        (15.0, 8.0),
+        (50.0, 4.0),
+        (50.0, 8.0),
+    }
     for r in rows:
         assert float(r["peak_mean_dte_um"]) > 0 and float(r["peak_p2p_dte_um"]) > 0
         assert 600 <= float(r["speed_at_peak_rpm"]) <= 800 and float(r["wall_s"]) > 0
@@ -191,8 +233,20 @@ def test_a_point_alone_with_nlrom_run_is_bitwise_identical(demo_sweep, tmp_path)
     output, _ = demo_sweep
     row = [r for r in read_csv(output) if r["torque_Nm"] == "50.0" and r["gear.web_thickness_mm"] == "8.0"][0]
     alone = tmp_path / "alone.h5"
-    assert main(["run", str(output / row["case_file"]), "--mesh-dir", str(output / "preprocessing" / row["geometry"]),
-                 "-o", str(alone), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(output / row["case_file"]),
+                "--mesh-dir",
+                str(output / "preprocessing" / row["geometry"]),
+                "-o",
+                str(alone),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     with h5py.File(output / row["result_file"]) as a, h5py.File(alone) as b:
         names = [k for k in a if isinstance(a[k], h5py.Dataset)]
         assert "dte_m" in names and "contact_force_N" in names
@@ -214,6 +268,7 @@ def test_sweep_report_draws_headlines_and_the_spectrogram_grid(demo_sweep, tmp_p
 
 # ----------------------------------------------------------------------------- failing points
 
+
 @pytest.fixture(scope="module")
 def cluster():
     """A small running cluster that the remaining tests reach by address, like a remote one."""
@@ -228,8 +283,19 @@ def test_an_invalid_point_fails_alone_with_its_message_in_the_catalogue(demo_swe
     geometry = [r for r in read_csv(sweep_output) if r["gear.web_thickness_mm"] == "4.0"][0]["geometry"]
     path = write(tmp_path, sweep_text(SHORT + '[parameters]\n"gear.web_thickness_mm" = [4.0, 12.0]\n'))
     output = tmp_path / "out"
-    rc = main(["sweep", str(path), "-o", str(output), "--scheduler", cluster.scheduler_address, "--quiet",
-               "--mesh-dir", str(sweep_output / "preprocessing" / geometry)])  # the demo ROM is copied from there
+    rc = main(
+        [
+            "sweep",
+            str(path),
+            "-o",
+            str(output),
+            "--scheduler",
+            cluster.scheduler_address,
+            "--quiet",
+            "--mesh-dir",
+            str(sweep_output / "preprocessing" / geometry),
+        ]
+    )  # the demo ROM is copied from there
     assert rc == 1
     text = capsys.readouterr().out
     assert "1 of 2 points done" in text and "failed: point 1 (gear.web_thickness_mm = 12)" in text
@@ -245,7 +311,7 @@ def test_a_diverged_run_is_a_failed_point_kept_and_not_retried(tmp_path, monkeyp
     from nlrom.sweep.execute import plan, point_task
     from nlrom.sweep.runners import run_point
 
-    spec = load_sweep(write(tmp_path, sweep_text(SHORT + '[parameters]\ntorque_Nm = [10.0]\n')))
+    spec = load_sweep(write(tmp_path, sweep_text(SHORT + "[parameters]\ntorque_Nm = [10.0]\n")))
     output = tmp_path / "out"
     point = plan(spec, output)[0]
 
@@ -264,6 +330,7 @@ def test_a_diverged_run_is_a_failed_point_kept_and_not_retried(tmp_path, monkeyp
 
 
 # ----------------------------------------------------------------------------- lumped sweeps
+
 
 def test_lumped_runup_sweep_catalogues_rms_peaks_equal_to_nlrom_lumped(cluster, tmp_path, capsys):
     body = """
@@ -285,8 +352,10 @@ def test_lumped_runup_sweep_catalogues_rms_peaks_equal_to_nlrom_lumped(cluster, 
     capsys.readouterr()
     assert main(["lumped", str(tmp_path / "out" / outcome.rows[0]["case_file"]), "--study", "runup", "--json"]) == 0
     alone = json.loads(capsys.readouterr().out)
-    assert alone["peak_acceleration_rms_m_s2"] == peaks[0] and alone["peak_amplitude"] == \
-        outcome.rows[0]["peak_amplitude_um"]
+    assert (
+        alone["peak_acceleration_rms_m_s2"] == peaks[0]
+        and alone["peak_amplitude"] == outcome.rows[0]["peak_amplitude_um"]
+    )
     assert main(["sweep-report", str(tmp_path / "out"), "--json"]) == 0
     figures = json.loads(capsys.readouterr().out)["figures"]
     assert len(figures) == 2 and all(os.path.getsize(p) > 20000 for p in figures)

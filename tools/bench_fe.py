@@ -5,6 +5,7 @@ Each configuration runs in its own process so its peak memory (ru_maxrss) is its
 Prints DoFs, assembly time (median of --repeats), time for 20 modes (shift-invert eigsh, one
 run), and peak resident memory. Run:  python tools/bench_fe.py [--repeats 3] [--skip-3d]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,10 +45,15 @@ def one(name: str, dim: int, repeats: int) -> dict:
     start = time.perf_counter()
     modes = modal_analysis(model.central.stiffness, model.central.mass, 20)
     modes_s = time.perf_counter() - start
-    return {"body": name, "dim": dim, "dofs": int(model.central.stiffness.shape[0]),
-            "assembly_s": statistics.median(times), "modes_20_s": modes_s,
-            "first_flexible_Hz": float(modes.frequencies_hz[1]),
-            "peak_memory_GiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}
+    return {
+        "body": name,
+        "dim": dim,
+        "dofs": int(model.central.stiffness.shape[0]),
+        "assembly_s": statistics.median(times),
+        "modes_20_s": modes_s,
+        "first_flexible_Hz": float(modes.frequencies_hz[1]),
+        "peak_memory_GiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20,
+    }
 
 
 def main() -> None:
@@ -62,12 +68,18 @@ def main() -> None:
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     configs = [("pinion", 2), ("gear", 2)] + ([] if args.skip_3d else [("gear", 3)])
     for name, dim in configs:
-        proc = subprocess.run([sys.executable, __file__, "--one", name, str(dim), "--repeats", str(args.repeats)],
-                              capture_output=True, text=True, check=True)
+        proc = subprocess.run(
+            [sys.executable, __file__, "--one", name, str(dim), "--repeats", str(args.repeats)],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
         r = json.loads(proc.stdout.strip().splitlines()[-1])
-        print(f"hcr_spur {r['body']:6s} {r['dim']}D: {r['dofs']:8d} DoFs  assembly {r['assembly_s']:6.2f} s "
-              f"(median of {args.repeats})  20 modes {r['modes_20_s']:7.2f} s  peak memory "
-              f"{r['peak_memory_GiB']:5.2f} GiB  first flexible mode {r['first_flexible_Hz']:.1f} Hz")
+        print(
+            f"hcr_spur {r['body']:6s} {r['dim']}D: {r['dofs']:8d} DoFs  assembly {r['assembly_s']:6.2f} s "
+            f"(median of {args.repeats})  20 modes {r['modes_20_s']:7.2f} s  peak memory "
+            f"{r['peak_memory_GiB']:5.2f} GiB  first flexible mode {r['first_flexible_Hz']:.1f} Hz"
+        )
     print("aims: 2D assembly < 10 s, 20 modes < 60 s, 3D within 16 GiB")
 
 

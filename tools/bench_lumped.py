@@ -7,6 +7,7 @@ DOP853 at rtol 1e-9 with events at the gap edges and max_step 1 us (the step tha
 every short excursion, as in tests/test_lumped_model.py), and also without max_step. Prints the machine, the median
 wall times and their ratio, and the agreement of the two runs.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -49,26 +50,38 @@ def main() -> None:
     kernel_time, result = _median_time(kernel_run, max(args.repeats, 5))
 
     def reference_run():
-        return solve_ivp_reference(model, duration, result.state[0], result.time, speed_start=speed,
-                                   acceleration=alpha, rtol=1e-9, max_step=dt)
+        return solve_ivp_reference(
+            model, duration, result.state[0], result.time, speed_start=speed, acceleration=alpha, rtol=1e-9, max_step=dt
+        )
 
     reference_time, (reference, events) = _median_time(reference_run, args.repeats)
     error = np.max(np.abs(result.dte - reference)) / np.max(np.abs(reference))
-    free_time, (free, free_events) = _median_time(lambda: solve_ivp_reference(
-        model, duration, result.state[0], result.time, speed_start=speed, acceleration=alpha, rtol=1e-9),
-        args.repeats)
+    free_time, (free, free_events) = _median_time(
+        lambda: solve_ivp_reference(
+            model, duration, result.state[0], result.time, speed_start=speed, acceleration=alpha, rtol=1e-9
+        ),
+        args.repeats,
+    )
     free_error = np.max(np.abs(result.dte - free)) / np.max(np.abs(free))
-    print(f"machine: {platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores, "
-          f"{platform.system()} {platform.release()}, python {platform.python_version()}")
-    print(f"run: [Backside-6DOF] pair, 12000 rpm + 500 rad/s2, {duration * 1e3:g} ms, {result.events} gap-edge crossings "
-          f"(solve_ivp: {len(events)})")
+    print(
+        f"machine: {platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores, "
+        f"{platform.system()} {platform.release()}, python {platform.python_version()}"
+    )
+    print(
+        f"run: [Backside-6DOF] pair, 12000 rpm + 500 rad/s2, {duration * 1e3:g} ms, {result.events} gap-edge crossings "
+        f"(solve_ivp: {len(events)})"
+    )
     print(f"numba RK4 dt = {dt * 1e6:g} us     median {kernel_time * 1e3:9.2f} ms")
     print(f"solve_ivp DOP853 rtol 1e-9  median {reference_time * 1e3:9.2f} ms")
-    print(f"speed ratio solve_ivp / numba: {reference_time / kernel_time:.0f}x   "
-          f"(max DTE difference {error:.2e} of max |DTE|)")
-    print(f"solve_ivp without max_step      median {free_time * 1e3:9.2f} ms, ratio {free_time / kernel_time:.0f}x, "
-          f"{len(free_events)} crossings found, DTE difference {free_error:.2e} (its steps can be longer than a "
-          f"short excursion across a gap edge and miss it: over 10 ms it found 91 of 119)")
+    print(
+        f"speed ratio solve_ivp / numba: {reference_time / kernel_time:.0f}x   "
+        f"(max DTE difference {error:.2e} of max |DTE|)"
+    )
+    print(
+        f"solve_ivp without max_step      median {free_time * 1e3:9.2f} ms, ratio {free_time / kernel_time:.0f}x, "
+        f"{len(free_events)} crossings found, DTE difference {free_error:.2e} (its steps can be longer than a "
+        f"short excursion across a gap edge and miss it: over 10 ms it found 91 of 119)"
+    )
 
 
 if __name__ == "__main__":

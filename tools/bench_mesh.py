@@ -4,6 +4,7 @@ Prints, per body, the median wall time over repeats of the whole build (gmsh sec
 replication, no cache), node and element counts, and the machine. Run:
     python tools/bench_mesh.py [--repeats 3] [--dim 2]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,8 +26,10 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--dim", type=int, nargs="+", default=[2, 3])
     args = ap.parse_args()
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}"
+    )
     case = load_case(ROOT / "cases" / "hcr_spur.toml")
     pair = pair_geometry(case)
     for dim in args.dim:
@@ -39,9 +42,11 @@ def main() -> None:
                 times.append(time.perf_counter() - start)
             median = statistics.median(times)
             total += median
-            print(f"hcr_spur {name:6s} {dim}D: {median:7.3f} s median of {args.repeats}, "
-                  f"{len(body.nodes):8d} nodes, {len(body.elements):8d} {body.element_type}, "
-                  f"{body.nodes.size} DoFs")
+            print(
+                f"hcr_spur {name:6s} {dim}D: {median:7.3f} s median of {args.repeats}, "
+                f"{len(body.nodes):8d} nodes, {len(body.elements):8d} {body.element_type}, "
+                f"{body.nodes.size} DoFs"
+            )
         print(f"hcr_spur both bodies {dim}D: {total:.3f} s (aim for 2D: under 30 s)")
 
 

@@ -13,6 +13,7 @@ time and the load average beside the wall time tell a run on a busy machine.
 Run:  python tools/bench_reduce.py [--positions 32 64]
 Aims (issue 5): under 5 minutes and under 8 GiB per configuration.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,12 +44,19 @@ def one(positions: int, mesh_dir: str) -> dict:
     mesh_frequency_3000 = 3000 / 60 * case.pinion.teeth
     modes = np.asarray(rom.coupled_modes_Hz)
     near = float(modes[np.argmin(np.abs(modes - mesh_frequency_3000))])
-    return {"positions": positions, "build_s": wall, "cpu_s": cpu, "load_average": os.getloadavg()[0],
-            "peak_memory_GiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20,
-            "dofs": rom.summary()["dofs"], "accuracy": rom.accuracy(),
-            "interior_modes": rom.summary()["interior_modes"],
-            "coupled_modes_Hz": [float(f) for f in modes[:6]], "mesh_frequency_3000rpm_Hz": mesh_frequency_3000,
-            "coupled_mode_near_3000rpm_Hz": near}
+    return {
+        "positions": positions,
+        "build_s": wall,
+        "cpu_s": cpu,
+        "load_average": os.getloadavg()[0],
+        "peak_memory_GiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20,
+        "dofs": rom.summary()["dofs"],
+        "accuracy": rom.accuracy(),
+        "interior_modes": rom.summary()["interior_modes"],
+        "coupled_modes_Hz": [float(f) for f in modes[:6]],
+        "mesh_frequency_3000rpm_Hz": mesh_frequency_3000,
+        "coupled_mode_near_3000rpm_Hz": near,
+    }
 
 
 def main() -> None:
@@ -70,24 +78,35 @@ def main() -> None:
         print(f"hcr_spur 2D meshes generated in {time.perf_counter() - start:.1f} s (not in the build times)")
         reference = None
         for positions in args.positions:
-            proc = subprocess.run([sys.executable, __file__, "--one", str(positions), "--mesh-dir", mesh_dir],
-                                  capture_output=True, text=True, check=True)
+            proc = subprocess.run(
+                [sys.executable, __file__, "--one", str(positions), "--mesh-dir", mesh_dir],
+                capture_output=True,
+                text=True,
+                check=True,
+            )
             r = json.loads(proc.stdout.strip().splitlines()[-1])
             reference = reference or r["build_s"]
             d, acc = r["dofs"], r["accuracy"]
             ratio = r["build_s"] / reference
-            print(f"hcr_spur 2D, {positions:3d} positions: build {r['build_s']:7.1f} s ({ratio:.2f} x "
-                  f"the first configuration; CPU {r['cpu_s']:.1f} s, load average {r['load_average']:.1f} on "
-                  f"{os.cpu_count()} cores), peak memory {r['peak_memory_GiB']:5.2f} GiB, DoFs pinion {d['pinion']}, "
-                  f"gear {d['gear']}, coupled {d['coupled']} (interior modes {r['interior_modes']})")
+            print(
+                f"hcr_spur 2D, {positions:3d} positions: build {r['build_s']:7.1f} s ({ratio:.2f} x "
+                f"the first configuration; CPU {r['cpu_s']:.1f} s, load average {r['load_average']:.1f} on "
+                f"{os.cpu_count()} cores), peak memory {r['peak_memory_GiB']:5.2f} GiB, DoFs pinion {d['pinion']}, "
+                f"gear {d['gear']}, coupled {d['coupled']} (interior modes {r['interior_modes']})"
+            )
             for body in ("pinion", "gear"):
-                print(f"    {body:6s}: first 10 flexible modes vs full FE, worst over positions: frequency error "
-                      f"{acc[body]['max_freq_error_pct']:.2e} %, MAC {acc[body]['min_mac']:.6f}")
-            print(f"    coupled modes [Hz] at position 0: {', '.join(f'{f:.1f}' for f in r['coupled_modes_Hz'])}; "
-                  f"nearest the 3000 rpm mesh frequency {r['mesh_frequency_3000rpm_Hz']:.0f} Hz: "
-                  f"{r['coupled_mode_near_3000rpm_Hz']:.1f} Hz")
-    print("aims: build < 5 min, peak memory < 8 GiB per configuration; <= 500 coupled DoFs, "
-          "error <= 0.1 %, MAC >= 0.95")
+                print(
+                    f"    {body:6s}: first 10 flexible modes vs full FE, worst over positions: frequency error "
+                    f"{acc[body]['max_freq_error_pct']:.2e} %, MAC {acc[body]['min_mac']:.6f}"
+                )
+            print(
+                f"    coupled modes [Hz] at position 0: {', '.join(f'{f:.1f}' for f in r['coupled_modes_Hz'])}; "
+                f"nearest the 3000 rpm mesh frequency {r['mesh_frequency_3000rpm_Hz']:.0f} Hz: "
+                f"{r['coupled_mode_near_3000rpm_Hz']:.1f} Hz"
+            )
+    print(
+        "aims: build < 5 min, peak memory < 8 GiB per configuration; <= 500 coupled DoFs, error <= 0.1 %, MAC >= 0.95"
+    )
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ Prints, in one process on this machine:
 
 Run: python tools/bench_stepper.py [--positions 32] [--no-sweep] [--sweep-torque 15]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -29,8 +30,14 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from nlrom.case import load_case  # noqa: E402
-from nlrom.dynamics.run import (manoeuvre_from_case, run_operators, run_settings, simulate, static_state,  # noqa: E402
-                               step_plan)
+from nlrom.dynamics.run import (
+    manoeuvre_from_case,
+    run_operators,
+    run_settings,
+    simulate,
+    static_state,  # noqa: E402
+    step_plan,
+)
 from nlrom.dynamics.stepper import StepperState, integrate  # noqa: E402
 from nlrom.post.dte import report  # noqa: E402
 from nlrom.reduction.rom import reduced_model  # noqa: E402
@@ -52,19 +59,25 @@ def main() -> None:
     parser.add_argument("--sweep-torque", type=float, default=None)
     args = parser.parse_args()
     case = load_case(ROOT / "cases" / "hcr_spur.toml")
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, python "
-          f"{platform.python_version()}, numpy {np.__version__}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, python "
+        f"{platform.python_version()}, numpy {np.__version__}"
+    )
     start = time.perf_counter()
     rom, cached = reduced_model(case, args.positions, ROOT / "meshes")
-    print(f"hcr_spur ROM: {len(rom.positions)} positions, {rom.coupled_dofs} coupled DoFs "
-          f"({'cached' if cached else f'built in {time.perf_counter() - start:.1f} s'})")
+    print(
+        f"hcr_spur ROM: {len(rom.positions)} positions, {rom.coupled_dofs} coupled DoFs "
+        f"({'cached' if cached else f'built in {time.perf_counter() - start:.1f} s'})"
+    )
     torque = args.sweep_torque or case.manoeuvre.torques[0]
     settings = run_settings(case)
     ops = run_operators(case, rom, torque)
     manoeuvre = manoeuvre_from_case(case)
     plan = step_plan(case, ops.positions, manoeuvre, settings["resolved_frequency"])
-    print(f"stepper: {ops.eigenvalues.shape[1]} modal DoFs per position ({int(ops.dynamic_modes[0].sum())} with "
-          f"inertia below {settings['resolved_frequency']:.0f} Hz), {plan.substeps} steps per position")
+    print(
+        f"stepper: {ops.eigenvalues.shape[1]} modal DoFs per position ({int(ops.dynamic_modes[0].sum())} with "
+        f"inertia below {settings['resolved_frequency']:.0f} Hz), {plan.substeps} steps per position"
+    )
     block = 4 * plan.steps_per_mesh_cycle
     _block(ops, plan, plan.substeps)  # compile
     fast = [_block(ops, plan, block) for _ in range(5)]
@@ -76,17 +89,23 @@ def main() -> None:
     if args.no_sweep:
         return
     total_steps = int(manoeuvre.total_angle() / plan.angle_step)
-    print(f"full sweep: {manoeuvre.speed_start * 30 / math.pi:.0f} to {manoeuvre.speed_end * 30 / math.pi:.0f} rpm "
-          f"in {manoeuvre.duration:g} s at {torque:g} N m: {total_steps:,} steps")
+    print(
+        f"full sweep: {manoeuvre.speed_start * 30 / math.pi:.0f} to {manoeuvre.speed_end * 30 / math.pi:.0f} rpm "
+        f"in {manoeuvre.duration:g} s at {torque:g} N m: {total_steps:,} steps"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
         path = simulate(case, rom, torque, Path(tmp) / "sweep.h5", progress=False)
         wall = time.perf_counter() - start
         summary = report(path).summary()
-    print(f"full sweep wall time: {wall:.1f} s ({total_steps / wall:,.0f} steps/s including transfers and file "
-          f"writing); [Bruzzone-NLROM]'s NL-ROM: about 4 h")
-    print(f"  peak mean DTE {summary['peak_mean_dte_um']:.2f} um at {summary['speed_at_peak_rpm']:.0f} rpm, "
-          f"contact loss steps {summary['contact_loss_steps']}, impacts {summary['impacts']}")
+    print(
+        f"full sweep wall time: {wall:.1f} s ({total_steps / wall:,.0f} steps/s including transfers and file "
+        f"writing); [Bruzzone-NLROM]'s NL-ROM: about 4 h"
+    )
+    print(
+        f"  peak mean DTE {summary['peak_mean_dte_um']:.2f} um at {summary['speed_at_peak_rpm']:.0f} rpm, "
+        f"contact loss steps {summary['contact_loss_steps']}, impacts {summary['impacts']}"
+    )
 
 
 if __name__ == "__main__":

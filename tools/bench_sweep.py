@@ -11,6 +11,7 @@ work), and checks that both ways give bit-identical DTE.
 
     python tools/bench_sweep.py [--points 8] [--workers 2] [--repeats 3] [--duration 1.5]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -28,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def sweep_text(points: int, duration: float) -> str:
     torques = [10.0 * (k + 1) for k in range(points)]
     return f"""[sweep]
-base = "{ROOT / 'cases' / 'demo.toml'}"
+base = "{ROOT / "cases" / "demo.toml"}"
 name = "bench_sweep"
 [set]
 "manoeuvre.kind" = "constant"
@@ -55,8 +56,9 @@ def serial(spec, output: Path, cache: str) -> float:
     geometry = {}
     for p in points:
         if p.geometry not in geometry:
-            geometry[p.geometry] = prepare_geometry(str(p.case_file.resolve()),
-                                                    str((output / "preprocessing" / p.geometry).resolve()), cache)
+            geometry[p.geometry] = prepare_geometry(
+                str(p.case_file.resolve()), str((output / "preprocessing" / p.geometry).resolve()), cache
+            )
         record = run_point(point_task(spec, p, output, topic=None), geometry[p.geometry])
         if record["status"] != "done":
             raise SystemExit(f"point {p.index} failed: {record['error']}")
@@ -100,9 +102,11 @@ def main() -> int:
     from nlrom.reduction.rom import reduced_model
     from nlrom.sweep import parse_sweep
 
-    print(f"machine: {platform.machine()}, {len(os.sched_getaffinity(0))} cores (nproc), "
-          f"Python {platform.python_version()}, dask {dask.__version__}; load average before "
-          + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
+    print(
+        f"machine: {platform.machine()}, {len(os.sched_getaffinity(0))} cores (nproc), "
+        f"Python {platform.python_version()}, dask {dask.__version__}; load average before "
+        + ", ".join(f"{v:.2f}" for v in os.getloadavg())
+    )
     reduced_model(load_case(ROOT / "cases" / "demo.toml"), None, args.mesh_dir)  # the shared ROM, outside the timing
     with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
         tmp = Path(tmp)
@@ -115,8 +119,7 @@ def main() -> int:
         start = time.perf_counter()
         environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}), NUMBA_NUM_THREADS=1)
         with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
-            cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
+            cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None)
         with cluster, Client(cluster) as client:
             client.wait_for_workers(args.workers)
             startup = time.perf_counter() - start
@@ -130,19 +133,27 @@ def main() -> int:
                 cpu = sum(client.run(_cpu_seconds).values())
                 parallel_s.append(parallel(spec, tmp / f"parallel_{k}", args.mesh_dir, client))
                 parallel_share = (sum(client.run(_cpu_seconds).values()) - cpu) / (args.workers * parallel_s[-1])
-                print(f"  repeat {k + 1}: serial {serial_s[-1]:.2f} s (CPU {100 * serial_share:.0f} % of one core), "
-                      f"{args.workers} workers {parallel_s[-1]:.2f} s (CPU {100 * parallel_share:.0f} % of "
-                      f"{args.workers} cores)", flush=True)
+                print(
+                    f"  repeat {k + 1}: serial {serial_s[-1]:.2f} s (CPU {100 * serial_share:.0f} % of one core), "
+                    f"{args.workers} workers {parallel_s[-1]:.2f} s (CPU {100 * parallel_share:.0f} % of "
+                    f"{args.workers} cores)",
+                    flush=True,
+                )
         same = identical(tmp / "serial_0", tmp / "parallel_0")
     ms, mp = statistics.median(serial_s), statistics.median(parallel_s)
     print(f"{args.points} points x {args.duration:g} s at 600 rpm (demo, one shared ROM), {args.repeats} repeats")
     print(f"  serial, one after another in this process: median {ms:.2f} s ({ms / args.points:.2f} s per point)")
     print(f"  sweep on a LocalCluster of {args.workers} workers x 1 thread: median {mp:.2f} s")
-    print(f"  speed-up: {ms / mp:.2f}x (cluster start {startup:.2f} s excluded; {ms / (mp + startup):.2f}x with it); "
-          f"best of each: {min(serial_s) / min(parallel_s):.2f}x")
+    print(
+        f"  speed-up: {ms / mp:.2f}x (cluster start {startup:.2f} s excluded; {ms / (mp + startup):.2f}x with it); "
+        f"best of each: {min(serial_s) / min(parallel_s):.2f}x"
+    )
     print(f"  DTE of serial and parallel runs bit-identical: {same}")
-    print("  load average after " + ", ".join(f"{v:.2f}" for v in os.getloadavg())
-          + " (other work on the cores slows the 2-worker runs first)")
+    print(
+        "  load average after "
+        + ", ".join(f"{v:.2f}" for v in os.getloadavg())
+        + " (other work on the cores slows the 2-worker runs first)"
+    )
     return 0 if same else 1
 
 

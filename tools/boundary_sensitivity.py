@@ -8,6 +8,7 @@ For each variant: the ROM (cached by its inputs), the Campbell diagram of a torq
 harmonics 2, 3, 4 meet it; for bearings also the lowest coupled modes. Prints a table and draws
 the coupled modes against the bearing stiffness.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -34,8 +35,12 @@ def variants(case):
     out = [("seed model: hubs held (bores tied to fixed centres)", case)]
     for k in BEARINGS_N_PER_M:
         lumped = dataclasses.replace(case.lumped, pinion_radial_bearing_stiffness=k, gear_radial_bearing_stiffness=k)
-        out.append((f"bearings {k:.0e} N/m", dataclasses.replace(case, lumped=lumped,
-                                                                 rom=dataclasses.replace(case.rom, hub="bearing"))))
+        out.append(
+            (
+                f"bearings {k:.0e} N/m",
+                dataclasses.replace(case, lumped=lumped, rom=dataclasses.replace(case.rom, hub="bearing")),
+            )
+        )
     for bore, hub in ((30.0, 50.0), (60.0, 90.0)):
         gear = dataclasses.replace(case.gear, bore_diameter=bore * 1e-3, hub_diameter=hub * 1e-3)
         out.append((f"gear bore {bore:g} / hub {hub:g} mm (case: 40 / 70)", dataclasses.replace(case, gear=gear)))
@@ -53,8 +58,10 @@ def main() -> None:
     args = parser.parse_args()
     base = load_case(ROOT / "cases" / "hcr_spur.toml")
     base = dataclasses.replace(base, rom=dataclasses.replace(base.rom, positions_per_mesh=args.positions))
-    print(f"machine: {platform.machine()}, Python {platform.python_version()}; {args.positions} positions, 15 N m, "
-          "torque-driven pinion")
+    print(
+        f"machine: {platform.machine()}, Python {platform.python_version()}; {args.positions} positions, 15 N m, "
+        "torque-driven pinion"
+    )
     bearing_modes = []
     for label, case in variants(base):
         start = time.perf_counter()
@@ -63,13 +70,20 @@ def main() -> None:
         means = diagram.frequencies_Hz.mean(axis=0)
         mesh = int(np.argmax(diagram.participation))
         crossings = {h: 60 * means[mesh] / (h * case.pinion.teeth) for h in (2, 3, 4)}
-        print(f"{label:55s} mesh mode {means[mesh]:7.1f} Hz ({100 * diagram.participation[mesh]:.0f} % of the "
-              f"static DTE); h = 2, 3, 4 at {crossings[2]:.0f}, {crossings[3]:.0f}, {crossings[4]:.0f} rpm; "
-              f"lowest modes {', '.join(f'{f:.0f}' for f in means[:4])} Hz ({time.perf_counter() - start:.0f} s)")
+        print(
+            f"{label:55s} mesh mode {means[mesh]:7.1f} Hz ({100 * diagram.participation[mesh]:.0f} % of the "
+            f"static DTE); h = 2, 3, 4 at {crossings[2]:.0f}, {crossings[3]:.0f}, {crossings[4]:.0f} rpm; "
+            f"lowest modes {', '.join(f'{f:.0f}' for f in means[:4])} Hz ({time.perf_counter() - start:.0f} s)"
+        )
         if case.rom.hub == "bearing":  # the lowest six (fewer when the diagram stops below six)
             pad = np.full(6, np.nan)
-            bearing_modes.append((case.lumped.gear_radial_bearing_stiffness, np.concatenate([means, pad])[:6],
-                                  np.concatenate([diagram.participation, pad])[:6]))
+            bearing_modes.append(
+                (
+                    case.lumped.gear_radial_bearing_stiffness,
+                    np.concatenate([means, pad])[:6],
+                    np.concatenate([diagram.participation, pad])[:6],
+                )
+            )
     if args.png:
         import matplotlib
 
@@ -87,8 +101,10 @@ def main() -> None:
         ax.set_xscale("log")
         ax.set_xlabel("radial bearing stiffness of both hubs [N/m] (not given by [Bruzzone-NLROM])")
         ax.set_ylabel("coupled mode [Hz]")
-        ax.set_title("hcr_spur, torque-driven pinion, 15 N m: coupled modes vs bearing stiffness\n"
-                     "(marker size: share of the static DTE)")
+        ax.set_title(
+            "hcr_spur, torque-driven pinion, 15 N m: coupled modes vs bearing stiffness\n"
+            "(marker size: share of the static DTE)"
+        )
         fig.tight_layout()
         path = args.png / "hcr_spur_modes_vs_bearing_stiffness.png"
         fig.savefig(path, dpi=110)

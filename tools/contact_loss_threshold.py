@@ -14,6 +14,7 @@ from the static state, and the second half's contact-loss steps and impacts are 
 Prints the highest damping with contact loss, the lowest without, their DTE, and the same
 check at the given damping over ``--torques``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -49,10 +50,16 @@ def steady_state(case, rom, torque: float, damping: float, rpm: float, cycles: i
     integrate(ops, state, dt[:half], substeps=substeps)  # settle: the state advances in place
     out, loss = integrate(ops, state, dt[half:], first=half, substeps=substeps)
     dte = out["dte"]
-    return {"damping": damping, "torque_Nm": torque, "rpm": rpm, "loss_steps": int(loss),
-            "impacts": int(out["impacts"].sum()), "p2p_dte_um": float(np.ptp(dte) * 1e6),
-            "mean_dte_um": float(np.mean(np.abs(dte - ops.ste.mean())) * 1e6),
-            "ste_mean_um": float(ops.ste.mean() * 1e6)}
+    return {
+        "damping": damping,
+        "torque_Nm": torque,
+        "rpm": rpm,
+        "loss_steps": int(loss),
+        "impacts": int(out["impacts"].sum()),
+        "p2p_dte_um": float(np.ptp(dte) * 1e6),
+        "mean_dte_um": float(np.mean(np.abs(dte - ops.ste.mean())) * 1e6),
+        "ste_mean_um": float(ops.ste.mean() * 1e6),
+    }
 
 
 def crossing_speed(case, rom, torque: float, harmonic: int) -> float:
@@ -64,8 +71,10 @@ def crossing_speed(case, rom, torque: float, harmonic: int) -> float:
     mesh_mode = int(np.argmax(diagram.participation)) + 1
     speed = float(diagram.frequencies_Hz[:, mesh_mode - 1].mean() * 60 / (harmonic * case.pinion.teeth))
     if not lo <= speed <= hi:
-        print(f"  (harmonic {harmonic} meets the mesh mode at {speed:.0f} rpm, outside the case's {lo:.0f} to "
-              f"{hi:.0f} rpm)")
+        print(
+            f"  (harmonic {harmonic} meets the mesh mode at {speed:.0f} rpm, outside the case's {lo:.0f} to "
+            f"{hi:.0f} rpm)"
+        )
     return speed
 
 
@@ -84,51 +93,71 @@ def main() -> None:
     parser.add_argument("--cycles", type=int, default=400)
     parser.add_argument("--substeps", type=int, default=0, help="steps per position (0: 10 per period at 60 kHz)")
     parser.add_argument("--bisections", type=int, default=5)
-    parser.add_argument("--body-damping", type=float, default=None,
-                        help="[dynamics] body_damping_ratio for every run (default: the case's)")
+    parser.add_argument(
+        "--body-damping",
+        type=float,
+        default=None,
+        help="[dynamics] body_damping_ratio for every run (default: the case's)",
+    )
     args = parser.parse_args()
     case = load_case(args.case)
     if args.body_damping is not None:
-        case = dataclasses.replace(case, dynamics=dataclasses.replace(case.dynamics,
-                                                                      body_damping_ratio=args.body_damping))
+        case = dataclasses.replace(
+            case, dynamics=dataclasses.replace(case.dynamics, body_damping_ratio=args.body_damping)
+        )
     rom_table = study_torques(case, purpose="table")
     table = tuple(sorted(set(rom_table) | set(args.torques) | {args.torque}))
     if table != tuple(sorted(rom_table)):  # a ROM with these torques in its stiffness table
         case = dataclasses.replace(case, contact=dataclasses.replace(case.contact, torques=table))
     start = time.perf_counter()
     rom, _ = reduced_model(case)
-    print(f"{case.name}: {platform.machine()}, ROM {rom.coupled_dofs} DoFs at {len(rom.positions)} positions, "
-          f"stiffness table {table} N m, body damping {case.dynamics.body_damping_ratio:g} at "
-          f"{case.dynamics.body_damping_frequency:g} Hz")
+    print(
+        f"{case.name}: {platform.machine()}, ROM {rom.coupled_dofs} DoFs at {len(rom.positions)} positions, "
+        f"stiffness table {table} N m, body damping {case.dynamics.body_damping_ratio:g} at "
+        f"{case.dynamics.body_damping_frequency:g} Hz"
+    )
     crossing = crossing_speed(case, rom, args.torque, args.harmonic)
     substeps = args.substeps or substeps_at(case, rom, crossing)
-    scan = [steady_state(case, rom, args.torque, args.damping[0], crossing * f, args.cycles, substeps)
-            for f in np.linspace(0.95, 1.05, 11)]  # the mesh mode spans -1 to +3 % of its mean over the cycle
+    scan = [
+        steady_state(case, rom, args.torque, args.damping[0], crossing * f, args.cycles, substeps)
+        for f in np.linspace(0.95, 1.05, 11)
+    ]  # the mesh mode spans -1 to +3 % of its mean over the cycle
     rpm = max(scan, key=lambda r: r["p2p_dte_um"])["rpm"]
-    print(f"harmonic {args.harmonic} meets the mesh mode at {crossing:.0f} rpm (Campbell); steady-state peak at "
-          f"{rpm:.0f} rpm (scan at zeta_m {args.damping[0]:g}: " +
-          ", ".join(f"{r['rpm']:.0f} rpm {r['p2p_dte_um']:.3f} um" for r in scan) + ")")
+    print(
+        f"harmonic {args.harmonic} meets the mesh mode at {crossing:.0f} rpm (Campbell); steady-state peak at "
+        f"{rpm:.0f} rpm (scan at zeta_m {args.damping[0]:g}: "
+        + ", ".join(f"{r['rpm']:.0f} rpm {r['p2p_dte_um']:.3f} um" for r in scan)
+        + ")"
+    )
     high, low = (steady_state(case, rom, args.torque, z, rpm, args.cycles, substeps) for z in args.damping)
     for r in (high, low):
-        print(f"  zeta_m {r['damping']:.5f}: loss steps {r['loss_steps']}, impacts {r['impacts']}, "
-              f"p2p DTE {r['p2p_dte_um']:.3f} um, STE mean {r['ste_mean_um']:.3f} um")
+        print(
+            f"  zeta_m {r['damping']:.5f}: loss steps {r['loss_steps']}, impacts {r['impacts']}, "
+            f"p2p DTE {r['p2p_dte_um']:.3f} um, STE mean {r['ste_mean_um']:.3f} um"
+        )
     if high["loss_steps"] or not low["loss_steps"]:
         print("  no bracket: contact loss at both or neither damping ratio")
     else:
         for _ in range(args.bisections):
             mid = math.sqrt(high["damping"] * low["damping"])
             r = steady_state(case, rom, args.torque, mid, rpm, args.cycles, substeps)
-            print(f"  zeta_m {mid:.5f}: loss steps {r['loss_steps']}, impacts {r['impacts']}, "
-                  f"p2p DTE {r['p2p_dte_um']:.3f} um")
+            print(
+                f"  zeta_m {mid:.5f}: loss steps {r['loss_steps']}, impacts {r['impacts']}, "
+                f"p2p DTE {r['p2p_dte_um']:.3f} um"
+            )
             high, low = (high, r) if r["loss_steps"] else (r, low)
-        print(f"contact loss starts between zeta_m {low['damping']:.5f} (loss) and {high['damping']:.5f} (none) "
-              f"at {args.torque:g} N m, {rpm:.0f} rpm")
+        print(
+            f"contact loss starts between zeta_m {low['damping']:.5f} (loss) and {high['damping']:.5f} (none) "
+            f"at {args.torque:g} N m, {rpm:.0f} rpm"
+        )
         for torque in args.torques:  # at each torque's own crossing, moved as the scan moved it
             speed = rpm * crossing_speed(case, rom, torque, args.harmonic) / crossing
             for z in (low["damping"], high["damping"]):
                 r = steady_state(case, rom, torque, z, speed, args.cycles, substeps)
-                print(f"  {torque:g} N m, zeta_m {z:.5f}: loss steps {r['loss_steps']}, impacts {r['impacts']}, "
-                      f"p2p DTE / STE mean {r['p2p_dte_um'] / r['ste_mean_um']:.3f}")
+                print(
+                    f"  {torque:g} N m, zeta_m {z:.5f}: loss steps {r['loss_steps']}, impacts {r['impacts']}, "
+                    f"p2p DTE / STE mean {r['p2p_dte_um'] / r['ste_mean_um']:.3f}"
+                )
     print(f"wall {time.perf_counter() - start:.0f} s")
 
 

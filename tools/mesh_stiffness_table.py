@@ -7,6 +7,7 @@ Default cases: cases/validation/spur_*.toml. ``--3d`` adds the single-pair stiff
 tet10 bodies (cases/validation/small_3d_17_23.toml unless cases are given; large pairs need
 tens of GiB). Prints one block per case; figures are SI unless the name says otherwise.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,8 +38,11 @@ def main() -> None:
     parser.add_argument("--3d", dest="three_d", action="store_true")
     parser.add_argument("--mesh-dir", type=Path, default=ROOT / "meshes")
     args = parser.parse_args()
-    cases = args.cases or ([ROOT / "cases/validation/small_3d_17_23.toml"] if args.three_d else
-                           sorted((ROOT / "cases/validation").glob("spur_*.toml")))
+    cases = args.cases or (
+        [ROOT / "cases/validation/small_3d_17_23.toml"]
+        if args.three_d
+        else sorted((ROOT / "cases/validation").glob("spur_*.toml"))
+    )
     print(f"machine: {platform.machine()}, {platform.python_version()}")
     for path in cases:
         case = load_case(path)
@@ -50,32 +54,49 @@ def main() -> None:
         iso = study.iso6336_mesh_stiffness
         between = study.drive.secant_stiffness[0].mean()
         without = study.without_bodies("drive")[0].mean()
-        print(f"\n{case.name}: {case.description} (torque {entry['torque_Nm']:g} N m, "
-              f"psi {entry['plane_model']['strain_fraction']})")
-        print(f"  mean mesh stiffness (N/m): FE between bores {between:.4g}, FE without bodies {without:.4g}, "
-              f"ISO 6336-1 {iso:.4g}, PEM {pem:.4g}")
-        print(f"  ratios: between/ISO {between / iso:.3f}, between/PEM {between / pem:.3f}, "
-              f"without/ISO {without / iso:.3f}, without/PEM {without / pem:.3f}")
+        print(
+            f"\n{case.name}: {case.description} (torque {entry['torque_Nm']:g} N m, "
+            f"psi {entry['plane_model']['strain_fraction']})"
+        )
+        print(
+            f"  mean mesh stiffness (N/m): FE between bores {between:.4g}, FE without bodies {without:.4g}, "
+            f"ISO 6336-1 {iso:.4g}, PEM {pem:.4g}"
+        )
+        print(
+            f"  ratios: between/ISO {between / iso:.3f}, between/PEM {between / pem:.3f}, "
+            f"without/ISO {without / iso:.3f}, without/PEM {without / pem:.3f}"
+        )
         for model, s in studies.items():
-            print(f"  2D {model:11s}: mean between bores {s.drive.secant_stiffness[0].mean():.4g}, single pair "
-                  f"{s.breakdowns['drive', 0].single_pair_stiffness:.4g}")
+            print(
+                f"  2D {model:11s}: mean between bores {s.drive.secant_stiffness[0].mean():.4g}, single pair "
+                f"{s.breakdowns['drive', 0].single_pair_stiffness:.4g}"
+            )
         b = entry["compliance_breakdown"]["drive"]
         ref = b["references_m_per_N"]
-        print("  pitch-point pair (m/N): " + ", ".join(f"{k} {b[k + '_m_per_N']:.4g}" for k in
-                                                      ("tooth", "foundation", "body", "contact", "total")))
+        print(
+            "  pitch-point pair (m/N): "
+            + ", ".join(f"{k} {b[k + '_m_per_N']:.4g}" for k in ("tooth", "foundation", "body", "contact", "total"))
+        )
         print("  references (m/N): " + ", ".join(f"{k} {v:.4g}" for k, v in ref.items()))
-        print(f"  single-pair stiffness {entry['single_pair_stiffness_N_per_m']['drive']:.4g} N/m between "
-              f"{entry['single_pair_loads_N'][0]:.0f} and {entry['single_pair_loads_N'][1]:.0f} N")
+        print(
+            f"  single-pair stiffness {entry['single_pair_stiffness_N_per_m']['drive']:.4g} N/m between "
+            f"{entry['single_pair_loads_N'][0]:.0f} and {entry['single_pair_loads_N'][1]:.0f} N"
+        )
         if args.three_d:
             from nlrom.contact.compliance3d import single_pair_stiffness_3d
 
             three = single_pair_stiffness_3d(case, entry["torque_Nm"], mesh_dir=args.mesh_dir)
             k3 = three["single_pair_stiffness_N_per_m"]
-            print(f"  3D tet10 single pair {k3:.4g} N/m ({three['dofs']} DoFs, {three['solver']}); 2D / 3D: " +
-                  ", ".join(f"{m} {s.breakdowns['drive', 0].single_pair_stiffness / k3:.4f}"
-                            for m, s in studies.items()))
-            print(f"  3D load per width across the face (N/mm): "
-                  f"{[round(q / 1e3, 1) for q in three['load_per_width_N_per_m']]}")
+            print(
+                f"  3D tet10 single pair {k3:.4g} N/m ({three['dofs']} DoFs, {three['solver']}); 2D / 3D: "
+                + ", ".join(
+                    f"{m} {s.breakdowns['drive', 0].single_pair_stiffness / k3:.4f}" for m, s in studies.items()
+                )
+            )
+            print(
+                f"  3D load per width across the face (N/mm): "
+                f"{[round(q / 1e3, 1) for q in three['load_per_width_N_per_m']]}"
+            )
         print(f"  ({time.perf_counter() - start:.1f} s)")
 
 

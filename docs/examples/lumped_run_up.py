@@ -3,6 +3,7 @@ cases/helical_backside.toml, its envelope and the natural frequencies it passes.
 
     python docs/examples/lumped_run_up.py      # a few seconds
 """
+
 from pathlib import Path
 
 import nlrom
@@ -18,8 +19,10 @@ def main() -> dict:
     print("natural frequencies (Hz):", ", ".join(f"{f:.0f}" for f in model.natural_frequencies()))
     runup = run_up(case, model=model)
     summary = runup.summary()
-    print(f"peak {summary['peak_amplitude']:.3f} um ({summary['amplitude_quantity']}) at "
-          f"{summary['peak_speed_rpm']:.0f} rpm, -3 dB band {summary['band_rpm'][0]:.0f} to {summary['band_rpm'][1]:.0f} rpm")
+    print(
+        f"peak {summary['peak_amplitude']:.3f} um ({summary['amplitude_quantity']}) at "
+        f"{summary['peak_speed_rpm']:.0f} rpm, -3 dB band {summary['band_rpm'][0]:.0f} to {summary['band_rpm'][1]:.0f} rpm"
+    )
     return {"model": model, "summary": summary}
 
 

@@ -3,6 +3,7 @@ NL-ROM at 8 mesh positions, a short speed-up with the torque-driven pinion, its 
 
     python docs/examples/nlrom_speed_up.py [OUTPUT_DIR]      # about a minute (meshes and ROM cached)
 """
+
 import dataclasses
 import math
 import sys
@@ -19,9 +20,11 @@ from nlrom.reduction.rom import reduced_model
 def main(folder: Path) -> dict:
     case = nlrom.load_case(files("nlrom") / "data" / "demo.toml")
     pair = nlrom.pair_geometry(case)
-    print(f"{case.name}: {pair.pinion.teeth}/{pair.gear.teeth} teeth, contact ratio {pair.transverse_contact_ratio:.3f}")
+    print(
+        f"{case.name}: {pair.pinion.teeth}/{pair.gear.teeth} teeth, contact ratio {pair.transverse_contact_ratio:.3f}"
+    )
 
-    study = mesh_stiffness_study(case, torques=[20.0], positions=8)      # drive and coast LTCA
+    study = mesh_stiffness_study(case, torques=[20.0], positions=8)  # drive and coast LTCA
     drive = study.summary()[0]["drive"]
     print(f"mesh stiffness at 20 N m: mean {drive['mean_N_per_m']:.4g} N/m, STE {drive['ste_mean_um']:.3f} um")
 
@@ -30,12 +33,15 @@ def main(folder: Path) -> dict:
     print(f"ROM: {rom.coupled_dofs} coupled DoFs at {len(rom.positions)} positions ({'cached' if cached else 'built'})")
 
     rpm = lambda n: n * math.pi / 30
-    path = simulate(case, rom, 20.0, folder / "speed_up_20Nm.h5", Manoeuvre(rpm(2500), rpm(3500), 0.05),
-                    progress=False)
+    path = simulate(case, rom, 20.0, folder / "speed_up_20Nm.h5", Manoeuvre(rpm(2500), rpm(3500), 0.05), progress=False)
     result = report(path)
     print(f"peak mean DTE {result.mean_dte_um.max():.3f} um, contact loss steps {result.contact_loss_steps}")
-    return {"mean_stiffness_N_per_m": drive["mean_N_per_m"], "ste_mean_um": drive["ste_mean_um"], "report": result,
-            "rom": rom}
+    return {
+        "mean_stiffness_N_per_m": drive["mean_N_per_m"],
+        "ste_mean_um": drive["ste_mean_um"],
+        "report": result,
+        "rom": rom,
+    }
 
 
 if __name__ == "__main__":

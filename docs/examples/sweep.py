@@ -3,6 +3,7 @@ torques, as the `lumped-runup` study of `nlrom sweep` (docs/sweeps.md), and its 
 
     python docs/examples/sweep.py [OUTPUT_DIR]      # under a minute (a LocalCluster of 2 workers)
 """
+
 import sys
 from pathlib import Path
 
@@ -12,7 +13,7 @@ CASES = Path(__file__).resolve().parents[2] / "cases"
 
 SWEEP = f"""
 [sweep]
-base = "{(CASES / 'helical_backside.toml').as_posix()}"
+base = "{(CASES / "helical_backside.toml").as_posix()}"
 study = "lumped-runup"
 name = "example_torque"
 
@@ -23,11 +24,19 @@ torque_Nm = [200.0, 800.0]
 
 def main(folder: Path):
     spec = parse_sweep(SWEEP, str(folder / "example_torque.toml"))
-    outcome = run_sweep(spec, output=folder / "example_torque", workers=2, progress=False,
-                        dashboard_address=None, cache_dir=folder / "meshes")
+    outcome = run_sweep(
+        spec,
+        output=folder / "example_torque",
+        workers=2,
+        progress=False,
+        dashboard_address=None,
+        cache_dir=folder / "meshes",
+    )
     for row in outcome.rows:  # the catalogue's rows: inputs and headline results of each point
-        print(f"{row['torque_Nm']:g} N m: {row['status']}, run-up peak "
-              f"{row['peak_amplitude_um']:.2f} um at {row['peak_speed_rpm']:.0f} rpm")
+        print(
+            f"{row['torque_Nm']:g} N m: {row['status']}, run-up peak "
+            f"{row['peak_amplitude_um']:.2f} um at {row['peak_speed_rpm']:.0f} rpm"
+        )
     print("catalogue:", ", ".join(str(p) for p in outcome.catalogue))
     return outcome
 

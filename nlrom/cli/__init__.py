@@ -6,6 +6,7 @@ check option values are in :mod:`nlrom.cli.common`. Bad input (case files, optio
 impossible geometry, failed meshes) prints one line on stderr and exits with code 2, with no
 traceback and no partial output file.
 """
+
 from __future__ import annotations
 
 import sys
@@ -27,9 +28,12 @@ VERB_MODULES = (bodies, contact, rom, lumped, encoder, sweep, demo)
 def build_parser() -> Parser:
     parser = Parser(prog="nlrom", description="Nonlinear dynamics of gear pairs.")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
-    parser.add_argument("--max-memory-GiB", type=bounded(float, 0.0, low_open=True, unit="GiB"), default=None,
-                        help="refuse meshes whose estimated memory exceeds this (default: 80 %% of the machine's "
-                             "memory)")
+    parser.add_argument(
+        "--max-memory-GiB",
+        type=bounded(float, 0.0, low_open=True, unit="GiB"),
+        default=None,
+        help="refuse meshes whose estimated memory exceeds this (default: 80 %% of the machine's memory)",
+    )
     verbs = parser.add_subparsers(dest="verb", required=True)
     for module in VERB_MODULES:
         module.register(verbs)
@@ -80,6 +84,9 @@ def _run_verb(args) -> int:
     except Exception as err:  # noqa: BLE001 - the boundary: one line, the traceback on request
         if args.debug:
             raise
-        print(f"nlrom {args.verb}: internal error: {type(err).__name__}: {err} (run again with --debug for the "
-              "traceback)", file=sys.stderr)
+        print(
+            f"nlrom {args.verb}: internal error: {type(err).__name__}: {err} (run again with --debug for the "
+            "traceback)",
+            file=sys.stderr,
+        )
         return EXIT_INTERNAL

@@ -1,4 +1,5 @@
 """``python -m nlrom.cli``: the ``nlrom`` command."""
+
 import sys
 
 from nlrom.cli import main

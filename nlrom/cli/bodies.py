@@ -1,5 +1,6 @@
 """``nlrom geometry``, ``mesh``, ``modes`` (one body or the coupled ROM pair) and
 ``contact-view``: the gear bodies, their meshes and modes, and the ROM's pictures."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -14,31 +15,59 @@ def register(verbs) -> None:
 
     p = verbs.add_parser("mesh", parents=[CASE, MESH_DIR, JSON], help="gmsh tooth-and-web meshes of both bodies")
     p.add_argument("--dim", type=int, choices=(2, 3), default=None, help="default: the case's [mesh] dim")
-    p.add_argument("--format", action="append", default=[], metavar="EXT",
-                   help="extra meshio format by extension (inp, bdf, vtk, ...); repeatable")
+    p.add_argument(
+        "--format",
+        action="append",
+        default=[],
+        metavar="EXT",
+        help="extra meshio format by extension (inp, bdf, vtk, ...); repeatable",
+    )
     p.add_argument("--verbose", action="store_true", help="show gmsh's messages")
     p.set_defaults(run=cmd_mesh)
 
-    p = verbs.add_parser("modes", parents=[CASE, MESH_DIR, PNG, JSON],
-                         help="natural modes of one body (or of the coupled pair), with off-screen PNGs")
+    p = verbs.add_parser(
+        "modes",
+        parents=[CASE, MESH_DIR, PNG, JSON],
+        help="natural modes of one body (or of the coupled pair), with off-screen PNGs",
+    )
     p.add_argument("--body", choices=("pinion", "gear"), help="required unless --coupled")
-    p.add_argument("--coupled", action="store_true",
-                   help="modes of the coupled pair's NL-ROM at one mesh position, expanded to both meshes")
-    p.add_argument("--position", type=bounded(int, 0), default=0, metavar="Z",
-                   help="with --coupled: mesh position index 0..N-1 (tau = Z / N)")
-    p.add_argument("--positions", type=bounded(int, 1), default=None,
-                   help="with --coupled: ROM positions per cycle (default [rom])")
-    p.add_argument("--hub", choices=("fixed", "free-rotation", "bearing"), default=None,
-                   help="central node: all held, only the rotation free (default; with --coupled: [rom] hub), "
-                        "or on the [lumped] bearing springs")
+    p.add_argument(
+        "--coupled",
+        action="store_true",
+        help="modes of the coupled pair's NL-ROM at one mesh position, expanded to both meshes",
+    )
+    p.add_argument(
+        "--position",
+        type=bounded(int, 0),
+        default=0,
+        metavar="Z",
+        help="with --coupled: mesh position index 0..N-1 (tau = Z / N)",
+    )
+    p.add_argument(
+        "--positions",
+        type=bounded(int, 1),
+        default=None,
+        help="with --coupled: ROM positions per cycle (default [rom])",
+    )
+    p.add_argument(
+        "--hub",
+        choices=("fixed", "free-rotation", "bearing"),
+        default=None,
+        help="central node: all held, only the rotation free (default; with --coupled: [rom] hub), "
+        "or on the [lumped] bearing springs",
+    )
     p.add_argument("--count", type=bounded(int, 1, 500), default=10, help="modes to compute (default 10)")
     p.add_argument("--dim", type=int, choices=(2, 3), default=None)
     p.set_defaults(run=cmd_modes)
 
-    p = verbs.add_parser("contact-view", parents=[CASE, MESH_DIR, JSON],
-                         help="contact nodes, springs and auxiliary nodes of one ROM position (PNG)")
-    p.add_argument("--position", type=bounded(int, 0), default=0, metavar="Z",
-                   help="mesh position index 0..N-1 (tau = Z / N)")
+    p = verbs.add_parser(
+        "contact-view",
+        parents=[CASE, MESH_DIR, JSON],
+        help="contact nodes, springs and auxiliary nodes of one ROM position (PNG)",
+    )
+    p.add_argument(
+        "--position", type=bounded(int, 0), default=0, metavar="Z", help="mesh position index 0..N-1 (tau = Z / N)"
+    )
     p.add_argument("--positions", type=bounded(int, 1), default=None, help="ROM positions per cycle (default [rom])")
     p.add_argument("--png", metavar="DIR", required=True, help="write the pictures into DIR")
     p.set_defaults(run=cmd_contact_view)
@@ -48,13 +77,17 @@ def geometry_lines(summary: dict) -> list[str]:
     lines = []
     for body in ("pinion", "gear"):
         g = summary[body]
-        lines.append(f"{body:7s} z = {g['teeth']:4d}  r_b = {g['base_radius_mm']:9.4f} mm  r = "
-                     f"{g['pitch_radius_mm']:9.4f} mm  r_a = {g['tip_radius_mm']:9.4f} mm  r_f = "
-                     f"{g['root_radius_mm']:9.4f} mm  s_a = {g['tip_thickness_mm']:.3f} mm")
+        lines.append(
+            f"{body:7s} z = {g['teeth']:4d}  r_b = {g['base_radius_mm']:9.4f} mm  r = "
+            f"{g['pitch_radius_mm']:9.4f} mm  r_a = {g['tip_radius_mm']:9.4f} mm  r_f = "
+            f"{g['root_radius_mm']:9.4f} mm  s_a = {g['tip_thickness_mm']:.3f} mm"
+        )
     p = summary["pair"]
-    lines.append(f"pair    a = {p['centre_distance_mm']:.4f} mm  alpha_w = {p['working_pressure_angle_deg']:.4f} deg"
-                 f"  eps_alpha = {p['transverse_contact_ratio']:.4f}  eps_beta = {p['overlap_ratio']:.4f}"
-                 f"  j_bt = {p['backlash_line_of_action_um']:.2f} um")
+    lines.append(
+        f"pair    a = {p['centre_distance_mm']:.4f} mm  alpha_w = {p['working_pressure_angle_deg']:.4f} deg"
+        f"  eps_alpha = {p['transverse_contact_ratio']:.4f}  eps_beta = {p['overlap_ratio']:.4f}"
+        f"  j_bt = {p['backlash_line_of_action_um']:.2f} um"
+    )
     return lines
 
 
@@ -74,19 +107,29 @@ def mesh_summary(reports: dict) -> dict:
     out = {}
     for name, report in reports.items():
         body = report.body
-        out[name] = {"nodes": len(body.nodes), "elements": len(body.elements), "element_type": body.element_type,
-                     "dim": body.dim, "dofs": body.nodes.size, "teeth": body.teeth,
-                     "nodes_per_sector": body.nodes_per_sector, "min_quality": report.min_quality,
-                     "files": [str(f) for f in report.files], "cached": report.cached,
-                     "time_s": report.seconds}
+        out[name] = {
+            "nodes": len(body.nodes),
+            "elements": len(body.elements),
+            "element_type": body.element_type,
+            "dim": body.dim,
+            "dofs": body.nodes.size,
+            "teeth": body.teeth,
+            "nodes_per_sector": body.nodes_per_sector,
+            "min_quality": report.min_quality,
+            "files": [str(f) for f in report.files],
+            "cached": report.cached,
+            "time_s": report.seconds,
+        }
     return out
 
 
 def mesh_lines(out: dict) -> list[str]:
     lines = []
     for name, o in out.items():
-        lines.append(f"{name:7s} {o['nodes']:8d} nodes {o['elements']:8d} {o['element_type']}  min quality "
-                     f"{o['min_quality']:.3f}  {o['time_s']:.2f} s{' (cached)' if o['cached'] else ''}")
+        lines.append(
+            f"{name:7s} {o['nodes']:8d} nodes {o['elements']:8d} {o['element_type']}  min quality "
+            f"{o['min_quality']:.3f}  {o['time_s']:.2f} s{' (cached)' if o['cached'] else ''}"
+        )
         lines += [f"        {f}" for f in o["files"]]
     return lines
 
@@ -104,8 +147,10 @@ def cmd_mesh(args) -> int:
 
 
 def modes_lines(body: str, hub: str, dim: int, summary: dict) -> list[str]:
-    lines = [f"{body} ({hub}, {dim}D, {summary['dofs']} DoFs): mass {summary['mass_kg']:.4f} kg, "
-             f"polar inertia {summary['polar_inertia_kg_m2']:.6e} kg m^2"]
+    lines = [
+        f"{body} ({hub}, {dim}D, {summary['dofs']} DoFs): mass {summary['mass_kg']:.4f} kg, "
+        f"polar inertia {summary['polar_inertia_kg_m2']:.6e} kg m^2"
+    ]
     lines += [f"  mode {k:3d}: {f:12.2f} Hz" for k, f in enumerate(summary["frequencies_Hz"], start=1)]
     return lines + [f"  {path}" for path in summary.get("png", [])]
 
@@ -160,8 +205,10 @@ def cmd_coupled_modes(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    lines = [f"{case.name}: coupled pair at position {shapes.position} of {shapes.positions} "
-             f"(tau = {summary['mesh_position']:.4f}), {rom.coupled_dofs} ROM DoFs"]
+    lines = [
+        f"{case.name}: coupled pair at position {shapes.position} of {shapes.positions} "
+        f"(tau = {summary['mesh_position']:.4f}), {rom.coupled_dofs} ROM DoFs"
+    ]
     lines += [f"  mode {k:3d}: {f:12.2f} Hz" for k, f in enumerate(summary["coupled_modes_Hz"], start=1)]
     print("\n".join(lines + [f"  {path}" for path in summary["png"]]))
     return 0
@@ -176,8 +223,10 @@ def cmd_contact_view(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    lines = [f"{case.name}: position {view.position} of {view.positions}, {len(view.springs)} contact springs "
-             f"(k at {view.torque_Nm:g} N m)"]
+    lines = [
+        f"{case.name}: position {view.position} of {view.positions}, {len(view.springs)} contact springs "
+        f"(k at {view.torque_Nm:g} N m)"
+    ]
     lines += [f"  {s['flank']:5s} slot {s['slot']}: k = {s['stiffness_N_per_m']:.4e} N/m" for s in summary["springs"]]
     print("\n".join(lines + [f"  {path}" for path in summary["png"]]))
     return 0

@@ -6,6 +6,7 @@ A bad option value ends the parse with one line on stderr naming the option, the
 the allowed range (``nlrom lumped: error: argument --torque: -1: allowed: > 0 (N m)``) and
 exit code 2, like every other bad input.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -39,31 +40,42 @@ JSON = _parent((("--json",), {"action": "store_true", "help": "print the numbers
 #: ``--png DIR``: the verb's figures into DIR
 PNG = _parent((("--png",), {"metavar": "DIR", "default": None, "help": "write the figures into DIR"}))
 #: ``--mesh-dir DIR``: the cache of meshes and ROMs
-MESH_DIR = _parent((("--mesh-dir",), {"default": "meshes", "metavar": "DIR",
-                                      "help": "cache of meshes and ROMs (default meshes)"}))
+MESH_DIR = _parent(
+    (("--mesh-dir",), {"default": "meshes", "metavar": "DIR", "help": "cache of meshes and ROMs (default meshes)"})
+)
 
 
 def _bounds_text(low, high, low_open, unit) -> str:
-    text = (f"{low:g} {'<' if low_open else '<='} value <= {high:g}" if low is not None and high is not None
-            else f"{'>' if low_open else '>='} {low:g}" if low is not None else f"<= {high:g}")
+    text = (
+        f"{low:g} {'<' if low_open else '<='} value <= {high:g}"
+        if low is not None and high is not None
+        else f"{'>' if low_open else '>='} {low:g}"
+        if low is not None
+        else f"<= {high:g}"
+    )
     return text + (f" ({unit})" if unit else "")
 
 
 def bounded(kind=float, low=None, high=None, *, low_open: bool = False, unit: str = ""):
     """A ``type=`` converter: a ``kind`` (int or float) number, finite, in [low, high] (low
     excluded with ``low_open``)."""
+
     def convert(text: str):
         allowed = f"allowed: {'an integer' if kind is int else 'a number'} " + _bounds_text(low, high, low_open, unit)
         try:
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r}: {allowed}") from None
-        inside = (value == value and abs(value) != float("inf")
-                  and (low is None or (value > low if low_open else value >= low))
-                  and (high is None or value <= high))
+        inside = (
+            value == value
+            and abs(value) != float("inf")
+            and (low is None or (value > low if low_open else value >= low))
+            and (high is None or value <= high)
+        )
         if not inside:
             raise argparse.ArgumentTypeError(f"{text}: {allowed}")
         return value
+
     convert.__name__ = kind.__name__  # argparse names the type in its own messages
     return convert
 
@@ -75,26 +87,33 @@ TORQUE = bounded(float, 0.0, low_open=True, unit="N m")
 def grid(low: float = 0.0, *, inclusive: bool = False, below: float = float("inf")):
     """A ``type=`` converter of ``LO:HI:N`` -> N values from LO to HI (low < LO, or low <= LO
     when ``inclusive``; LO <= HI < below; 1 <= N <= 10000; LO = HI only for N = 1)."""
+
     def convert(text: str):
         import numpy as np
 
-        allowed = (f"allowed: LO:HI:N with {low:g} {'<=' if inclusive else '<'} LO <= HI"
-                   + (f" < {below:g}" if below != float("inf") else "") + " and an integer 1 <= N <= 10000")
+        allowed = (
+            f"allowed: LO:HI:N with {low:g} {'<=' if inclusive else '<'} LO <= HI"
+            + (f" < {below:g}" if below != float("inf") else "")
+            + " and an integer 1 <= N <= 10000"
+        )
         try:
             lo, hi, n = text.split(":")
             lo, hi, n = float(lo), float(hi), int(n)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r}: {allowed}") from None
-        if not ((lo >= low if inclusive else lo > low) and lo <= hi < below and 1 <= n <= 10000
-                and (n == 1 or hi > lo)):
+        if not (
+            (lo >= low if inclusive else lo > low) and lo <= hi < below and 1 <= n <= 10000 and (n == 1 or hi > lo)
+        ):
             raise argparse.ArgumentTypeError(f"{text!r}: {allowed}")
         return np.linspace(lo, hi, n)
+
     convert.__name__ = "grid"
     return convert
 
 
 def number_list(low: float = 0.0, unit: str = ""):
     """A ``type=`` converter of ``A,B,..`` -> a tuple of numbers > low."""
+
     def convert(text: str):
         allowed = f"allowed: comma-separated numbers > {low:g}" + (f" ({unit})" if unit else "")
         try:
@@ -104,6 +123,7 @@ def number_list(low: float = 0.0, unit: str = ""):
         if not all(v > low and v != float("inf") for v in values):
             raise argparse.ArgumentTypeError(f"{text!r}: {allowed}")
         return values
+
     convert.__name__ = "list"
     return convert
 

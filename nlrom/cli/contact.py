@@ -1,5 +1,6 @@
 """``nlrom stiffness``: the loaded tooth contact analysis on the FE bodies (STE, load sharing,
 mesh stiffness of both flanks, the pitch-point compliance breakdown, ISO 6336 beside it)."""
+
 from __future__ import annotations
 
 from nlrom.case import load_case
@@ -7,33 +8,52 @@ from nlrom.cli.common import CASE, JSON, MESH_DIR, PNG, TORQUE, bounded, print_j
 
 
 def register(verbs) -> None:
-    p = verbs.add_parser("stiffness", parents=[CASE, MESH_DIR, PNG, JSON],
-                         help="loaded tooth contact: STE and mesh stiffness, drive and coast")
-    p.add_argument("--torque", type=TORQUE, nargs="+", metavar="T",
-                   help="pinion torques in N m (default: the case's [contact] torques_Nm)")
-    p.add_argument("--positions", type=bounded(int, 2, 4096), default=None,
-                   help="mesh positions per cycle (default [rom])")
+    p = verbs.add_parser(
+        "stiffness",
+        parents=[CASE, MESH_DIR, PNG, JSON],
+        help="loaded tooth contact: STE and mesh stiffness, drive and coast",
+    )
+    p.add_argument(
+        "--torque",
+        type=TORQUE,
+        nargs="+",
+        metavar="T",
+        help="pinion torques in N m (default: the case's [contact] torques_Nm)",
+    )
+    p.add_argument(
+        "--positions", type=bounded(int, 2, 4096), default=None, help="mesh positions per cycle (default [rom])"
+    )
     p.set_defaults(run=cmd_stiffness)
 
 
 def stiffness_lines(study, summary: list[dict], name: str) -> list[str]:
-    lines = [f"{name}: LTCA at {summary[0]['positions']} positions, setup {study.setup_s:.1f} s, "
-             f"solve {study.solve_s:.1f} s; ISO 6336 c_gamma_alpha b = {study.iso6336_mesh_stiffness:.4e} N/m"]
+    lines = [
+        f"{name}: LTCA at {summary[0]['positions']} positions, setup {study.setup_s:.1f} s, "
+        f"solve {study.solve_s:.1f} s; ISO 6336 c_gamma_alpha b = {study.iso6336_mesh_stiffness:.4e} N/m"
+    ]
     for entry in summary:
         for flank in ("drive", "coast"):
             f = entry[flank]
-            lines.append(f"  {entry['torque_Nm']:8.1f} N m {flank:5s}: k mean {f['mean_N_per_m']:.4e} N/m, p2p "
-                         f"{f['peak_to_peak_N_per_m']:.3e} N/m; STE mean {f['ste_mean_um']:.3f} um, p2p "
-                         f"{f['ste_peak_to_peak_um']:.3f} um; pairs {f['pairs_in_contact']}; without the bodies' "
-                         f"torsion {f['mean_without_bodies_N_per_m']:.4e} N/m")
+            lines.append(
+                f"  {entry['torque_Nm']:8.1f} N m {flank:5s}: k mean {f['mean_N_per_m']:.4e} N/m, p2p "
+                f"{f['peak_to_peak_N_per_m']:.3e} N/m; STE mean {f['ste_mean_um']:.3f} um, p2p "
+                f"{f['ste_peak_to_peak_um']:.3f} um; pairs {f['pairs_in_contact']}; without the bodies' "
+                f"torsion {f['mean_without_bodies_N_per_m']:.4e} N/m"
+            )
         b = entry["compliance_breakdown"]["drive"]
-        parts = ", ".join(f"{k} {100 * b[k + '_m_per_N'] / b['total_m_per_N']:.0f} %"
-                          for k in ("tooth", "foundation", "body", "contact"))
-        lines.append(f"  {'':8s}       pitch-point pair: {b['total_m_per_N']:.4e} m/N ({parts}); single-pair "
-                     f"stiffness {entry['single_pair_stiffness_N_per_m']['drive']:.4e} N/m")
+        parts = ", ".join(
+            f"{k} {100 * b[k + '_m_per_N'] / b['total_m_per_N']:.0f} %"
+            for k in ("tooth", "foundation", "body", "contact")
+        )
+        lines.append(
+            f"  {'':8s}       pitch-point pair: {b['total_m_per_N']:.4e} m/N ({parts}); single-pair "
+            f"stiffness {entry['single_pair_stiffness_N_per_m']['drive']:.4e} N/m"
+        )
     plane = summary[0]["plane_model"]
-    lines.append(f"  2D bodies: {plane['model']} plane model, plane-strain fraction of the toothed rim "
-                 + ", ".join(f"{b} {v:.2f}" for b, v in plane["strain_fraction"].items()))
+    lines.append(
+        f"  2D bodies: {plane['model']} plane model, plane-strain fraction of the toothed rim "
+        + ", ".join(f"{b} {v:.2f}" for b, v in plane["strain_fraction"].items())
+    )
     return lines + [f"  {path}" for path in summary[0].get("png", [])]
 
 

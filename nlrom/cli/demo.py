@@ -1,5 +1,6 @@
 """``nlrom demo``: the main job (:func:`nlrom.pipeline.chain`) on the embedded demo case, each
 stage printed as it is done."""
+
 from __future__ import annotations
 
 import time
@@ -30,8 +31,10 @@ def cmd_demo(args) -> int:
     start = time.perf_counter()
     for stage, result in chain(case, output, args.mesh_dir, mode_progress=progress_printer(False)):
         print("\n".join(_stage_lines(stage, result)), flush=True)
-    print(f"demo done in {time.perf_counter() - start:.1f} s; pictures in {output}/modes, {output}/stiffness "
-          f"and {output}/dynamics")
+    print(
+        f"demo done in {time.perf_counter() - start:.1f} s; pictures in {output}/modes, {output}/stiffness "
+        f"and {output}/dynamics"
+    )
     return 0
 
 
@@ -48,16 +51,20 @@ def _stage_lines(stage: str, result) -> list[str]:
         lines = []
         for entry in study.summary():
             d = entry["drive"]
-            lines.append(f"stiffness {entry['torque_Nm']:g} N m: mean {d['mean_N_per_m']:.4e} N/m, p2p "
-                         f"{d['peak_to_peak_N_per_m']:.3e} N/m, STE {d['ste_mean_um']:.3f} um "
-                         f"(ISO 6336 {entry['iso6336_mesh_stiffness_N_per_m']:.4e} N/m)")
+            lines.append(
+                f"stiffness {entry['torque_Nm']:g} N m: mean {d['mean_N_per_m']:.4e} N/m, p2p "
+                f"{d['peak_to_peak_N_per_m']:.3e} N/m, STE {d['ste_mean_um']:.3f} um "
+                f"(ISO 6336 {entry['iso6336_mesh_stiffness_N_per_m']:.4e} N/m)"
+            )
         return lines + [f"  {p}" for p in pictures]
     if stage == "rom":
         rom, cached = result
         accuracy = rom.accuracy()
-        return [f"ROM: {len(rom.positions)} positions, {rom.coupled_dofs} coupled DoFs{' (cached)' if cached else ''},"
-                f" max frequency error {max(a['max_freq_error_pct'] for a in accuracy.values()):.1e} %, min MAC "
-                f"{min(a['min_mac'] for a in accuracy.values()):.6f}, lowest coupled mode "
-                f"{rom.coupled_modes_Hz[0]:.0f} Hz"]
+        return [
+            f"ROM: {len(rom.positions)} positions, {rom.coupled_dofs} coupled DoFs{' (cached)' if cached else ''},"
+            f" max frequency error {max(a['max_freq_error_pct'] for a in accuracy.values()):.1e} %, min MAC "
+            f"{min(a['min_mac'] for a in accuracy.values()):.6f}, lowest coupled mode "
+            f"{rom.coupled_modes_Hz[0]:.0f} Hz"
+        ]
     summary = result.report.summary() | {"png": [str(p) for p in result.pictures]}
     return report_lines(result.result, summary)

@@ -3,6 +3,7 @@
 Base radii and the pinion tooth count come from ``--case`` or from
 ``--pinion-base-radius-mm``, ``--gear-base-radius-mm``, ``--pinion-teeth``.
 """
+
 from __future__ import annotations
 
 import json
@@ -13,20 +14,34 @@ from nlrom.cli.common import JSON, PNG, bounded, print_json
 
 
 def register(verbs) -> None:
-    p = verbs.add_parser("encoder", parents=[PNG, JSON], help="measured DTE, its dynamic part, acceleration and "
-                         "figures from two encoder angle records (CSV)")
+    p = verbs.add_parser(
+        "encoder",
+        parents=[PNG, JSON],
+        help="measured DTE, its dynamic part, acceleration and figures from two encoder angle records (CSV)",
+    )
     p.add_argument("csv", help="CSV with header time_s, pinion_angle_rad|deg, gear_angle_rad|deg")
     p.add_argument("--case", default=None, help="case file giving the base radii and the pinion teeth")
     p.add_argument("--pinion-base-radius-mm", type=bounded(float, 0.0, low_open=True, unit="mm"), default=None)
     p.add_argument("--gear-base-radius-mm", type=bounded(float, 0.0, low_open=True, unit="mm"), default=None)
-    p.add_argument("--pinion-teeth", type=bounded(int, 5, 2000), default=None,
-                   help="for the orders (mesh order = z_p)")
-    p.add_argument("--highpass-hz", type=bounded(float, 0.0, low_open=True, unit="Hz"), default=100.0,
-                   help="high-pass cutoff of the dynamic DTE (100)")
-    p.add_argument("--lowpass-hz", type=bounded(float, 0.0, low_open=True, unit="Hz"), default=None,
-                   help="low-pass before differentiation (none)")
-    p.add_argument("--overlay", default=None, metavar="JSON",
-                   help="simulated run-up to overlay (the --json output of nlrom lumped --study runup)")
+    p.add_argument("--pinion-teeth", type=bounded(int, 5, 2000), default=None, help="for the orders (mesh order = z_p)")
+    p.add_argument(
+        "--highpass-hz",
+        type=bounded(float, 0.0, low_open=True, unit="Hz"),
+        default=100.0,
+        help="high-pass cutoff of the dynamic DTE (100)",
+    )
+    p.add_argument(
+        "--lowpass-hz",
+        type=bounded(float, 0.0, low_open=True, unit="Hz"),
+        default=None,
+        help="low-pass before differentiation (none)",
+    )
+    p.add_argument(
+        "--overlay",
+        default=None,
+        metavar="JSON",
+        help="simulated run-up to overlay (the --json output of nlrom lumped --study runup)",
+    )
     p.set_defaults(run=run_encoder)
 
 
@@ -77,11 +92,13 @@ def run_encoder(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    print(f"encoder {Path(args.csv).name}: {summary['samples']} samples at {summary['sample_rate_Hz']:.0f} Hz, "
-          f"{summary['speed_range_rpm'][0]:.0f} to {summary['speed_range_rpm'][1]:.0f} rpm; dynamic DTE RMS "
-          f"{summary['dte_dynamic_rms_um']:.3f} um, dominant {summary['dominant_amplitude_um']:.3f} um at "
-          f"{summary['dominant_frequency_Hz']:.1f} Hz"
-          + (f" (order {summary['dominant_order']:.2f}, mesh order {teeth})" if "dominant_order" in summary else ""))
+    print(
+        f"encoder {Path(args.csv).name}: {summary['samples']} samples at {summary['sample_rate_Hz']:.0f} Hz, "
+        f"{summary['speed_range_rpm'][0]:.0f} to {summary['speed_range_rpm'][1]:.0f} rpm; dynamic DTE RMS "
+        f"{summary['dte_dynamic_rms_um']:.3f} um, dominant {summary['dominant_amplitude_um']:.3f} um at "
+        f"{summary['dominant_frequency_Hz']:.1f} Hz"
+        + (f" (order {summary['dominant_order']:.2f}, mesh order {teeth})" if "dominant_order" in summary else "")
+    )
     for f in summary.get("figures", []):
         print(f"  {f}")
     return 0

@@ -1,5 +1,6 @@
 """``nlrom reduce``, ``campbell``, ``run`` and ``report``: the Craig-Bampton NL-ROM, its
 Campbell diagram, the speed-up runs and their DTE reports."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -10,16 +11,23 @@ from nlrom.cli.common import CASE, JSON, MESH_DIR, PNG, TORQUE, bounded, print_j
 
 
 def register(verbs) -> None:
-    p = verbs.add_parser("reduce", parents=[CASE, MESH_DIR, JSON],
-                         help="Craig-Bampton NL-ROM of the pair at N mesh positions")
-    p.add_argument("--positions", type=bounded(int, 1, 4096), default=None,
-                   help="mesh positions per cycle (default [rom])")
-    p.add_argument("--hub", choices=("free-rotation", "bearing"), default=None,
-                   help="hubs of both bodies (default [rom] hub): translations held or on the [lumped] bearing springs")
+    p = verbs.add_parser(
+        "reduce", parents=[CASE, MESH_DIR, JSON], help="Craig-Bampton NL-ROM of the pair at N mesh positions"
+    )
+    p.add_argument(
+        "--positions", type=bounded(int, 1, 4096), default=None, help="mesh positions per cycle (default [rom])"
+    )
+    p.add_argument(
+        "--hub",
+        choices=("free-rotation", "bearing"),
+        default=None,
+        help="hubs of both bodies (default [rom] hub): translations held or on the [lumped] bearing springs",
+    )
     p.set_defaults(run=cmd_reduce)
 
-    p = verbs.add_parser("run", parents=[CASE, MESH_DIR],
-                         help="NL-ROM speed-up run: DTE with contact loss and vibro-impacts (HDF5)")
+    p = verbs.add_parser(
+        "run", parents=[CASE, MESH_DIR], help="NL-ROM speed-up run: DTE with contact loss and vibro-impacts (HDF5)"
+    )
     p.add_argument("--torque", type=TORQUE, default=None, help="pinion torque in N m (default: the case's)")
     p.add_argument("-o", "--output", default=None, help="result file (default results/<case>/run_<T>Nm.h5)")
     p.add_argument("--resume", action="store_true", help="continue a run that died from its last checkpoint")
@@ -27,11 +35,15 @@ def register(verbs) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_run)
 
-    p = verbs.add_parser("campbell", parents=[CASE, MESH_DIR, PNG, JSON],
-                         help="Campbell diagram: coupled-ROM modes over the mesh cycle vs mesh harmonics")
+    p = verbs.add_parser(
+        "campbell",
+        parents=[CASE, MESH_DIR, PNG, JSON],
+        help="Campbell diagram: coupled-ROM modes over the mesh cycle vs mesh harmonics",
+    )
     p.add_argument("--torque", type=TORQUE, default=None, help="pinion torque in N m (default: the case's first)")
-    p.add_argument("--harmonics", type=bounded(int, 1, 100), default=6,
-                   help="mesh harmonics drawn and crossed (default 6)")
+    p.add_argument(
+        "--harmonics", type=bounded(int, 1, 100), default=6, help="mesh harmonics drawn and crossed (default 6)"
+    )
     p.add_argument("--result", default=None, metavar="FILE", help="draw this run's DTE peaks on the diagram")
     p.set_defaults(run=cmd_campbell)
 
@@ -48,26 +60,38 @@ def rom_summary(case, rom) -> dict:
     summary = rom.summary()
     drive = case.dynamics.pinion_drive
     torque = float(rom.torques[0])
-    mesh_mode = mesh_mode_frequencies(stepper_operators(rom, torque, slot_gaps=slot_profile_gaps(case, rom),
-                                                        pinion_drive=drive))
-    summary["mesh_mode_Hz"] = {"torque_Nm": torque, "mean": float(mesh_mode.mean()),
-                               "min": float(mesh_mode.min()), "max": float(mesh_mode.max()), "pinion_drive": drive}
+    mesh_mode = mesh_mode_frequencies(
+        stepper_operators(rom, torque, slot_gaps=slot_profile_gaps(case, rom), pinion_drive=drive)
+    )
+    summary["mesh_mode_Hz"] = {
+        "torque_Nm": torque,
+        "mean": float(mesh_mode.mean()),
+        "min": float(mesh_mode.min()),
+        "max": float(mesh_mode.max()),
+        "pinion_drive": drive,
+    }
     return summary
 
 
 def rom_lines(case, rom, summary: dict) -> list[str]:
     acc = summary["accuracy"]
-    lines = [f"{case.name}: ROM at {summary['positions']} positions, DoFs pinion {rom.pinion.size}, gear "
-             f"{rom.gear.size}, coupled {rom.coupled_dofs}; built in {rom.build_s:.1f} s"
-             f"{' (cached)' if summary.get('cached') else ''}"]
+    lines = [
+        f"{case.name}: ROM at {summary['positions']} positions, DoFs pinion {rom.pinion.size}, gear "
+        f"{rom.gear.size}, coupled {rom.coupled_dofs}; built in {rom.build_s:.1f} s"
+        f"{' (cached)' if summary.get('cached') else ''}"
+    ]
     for body in ("pinion", "gear"):
-        lines.append(f"  {body:6s}: first {10} flexible modes vs full FE at every position: max frequency error "
-                     f"{acc[body]['max_freq_error_pct']:.2e} %, min MAC {acc[body]['min_mac']:.6f}")
+        lines.append(
+            f"  {body:6s}: first {10} flexible modes vs full FE at every position: max frequency error "
+            f"{acc[body]['max_freq_error_pct']:.2e} %, min MAC {acc[body]['min_mac']:.6f}"
+        )
     lines.append("  coupled modes [Hz]: " + ", ".join(f"{f:.1f}" for f in summary["coupled_modes_Hz"]))
     mm = summary["mesh_mode_Hz"]
     held = "pinion hub held" if mm["pinion_drive"] == "speed" else "both rotations free under torque"
-    lines.append(f"  mesh mode with the run's boundary conditions ({held}, gear braked), "
-                 f"{mm['torque_Nm']:g} N m: {mm['mean']:.1f} Hz ({mm['min']:.1f}-{mm['max']:.1f} over the cycle)")
+    lines.append(
+        f"  mesh mode with the run's boundary conditions ({held}, gear braked), "
+        f"{mm['torque_Nm']:g} N m: {mm['mean']:.1f} Hz ({mm['min']:.1f}-{mm['max']:.1f} over the cycle)"
+    )
     return lines
 
 
@@ -76,8 +100,10 @@ def cmd_reduce(args) -> int:
 
     case = with_rom_hub(load_case(args.case), args.hub)
     rom, cached = reduced_model(case, args.positions, args.mesh_dir, progress_printer(args.json))
-    summary = rom_summary(case, rom) | {"cached": cached,
-                                        "file": str(rom_path(case, len(rom.positions), args.mesh_dir))}
+    summary = rom_summary(case, rom) | {
+        "cached": cached,
+        "file": str(rom_path(case, len(rom.positions), args.mesh_dir)),
+    }
     if args.json:
         print_json(summary)
     else:
@@ -97,8 +123,9 @@ def cmd_run(args) -> int:
     torques = [args.torque] if args.torque is not None else list(case.manoeuvre.torques)
     if case.manoeuvre.torque_table:
         if args.torque is not None:
-            raise NlromInputError(f"--torque {args.torque:g}: {case.path} has a [manoeuvre] torque_table_Nm; "
-                                  "allowed: no --torque")
+            raise NlromInputError(
+                f"--torque {args.torque:g}: {case.path} has a [manoeuvre] torque_table_Nm; allowed: no --torque"
+            )
         torques = [None]
     if not torques:
         raise NlromInputError(f"{case.path}: [manoeuvre] torques_Nm: missing; give --torque")
@@ -117,7 +144,7 @@ def cmd_campbell(args) -> int:
     from nlrom.reduction.rom import reduced_model
 
     case = load_case(args.case)
-    torque, = study_torques(case, args.torque, purpose="run")
+    (torque,) = study_torques(case, args.torque, purpose="run")
     rom, _ = reduced_model(case, None, args.mesh_dir, progress_printer(args.json))
     diagram = run_campbell(case, rom, torque, args.harmonics)
     summary = diagram.summary()
@@ -136,23 +163,31 @@ def cmd_campbell(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    lines = [f"{case.name}: Campbell diagram at {torque:g} N m ({diagram.pinion_drive}-driven pinion), "
-             f"{summary['speed_range_rpm'][0]:.0f}-{summary['speed_range_rpm'][1]:.0f} rpm"]
-    lines += [f"  mode {j:2d}: {mode['mean']:9.1f} Hz ({mode['min']:.1f}-{mode['max']:.1f} over the cycle), "
-              f"share of the static DTE {100 * mode['participation']:6.2f} %"
-              for j, mode in enumerate(summary["modes_Hz"], start=1)]
-    lines += [f"  harmonic {c['harmonic']} meets mode {c['mode']} ({c['frequency_Hz']:.0f} Hz) at "
-              f"{c['speed_rpm']:.0f} rpm" for c in summary["crossings"]]
+    lines = [
+        f"{case.name}: Campbell diagram at {torque:g} N m ({diagram.pinion_drive}-driven pinion), "
+        f"{summary['speed_range_rpm'][0]:.0f}-{summary['speed_range_rpm'][1]:.0f} rpm"
+    ]
+    lines += [
+        f"  mode {j:2d}: {mode['mean']:9.1f} Hz ({mode['min']:.1f}-{mode['max']:.1f} over the cycle), "
+        f"share of the static DTE {100 * mode['participation']:6.2f} %"
+        for j, mode in enumerate(summary["modes_Hz"], start=1)
+    ]
+    lines += [
+        f"  harmonic {c['harmonic']} meets mode {c['mode']} ({c['frequency_Hz']:.0f} Hz) at {c['speed_rpm']:.0f} rpm"
+        for c in summary["crossings"]
+    ]
     print("\n".join(lines + [f"  {path}" for path in summary.get("png", [])]))
     return 0
 
 
 def report_lines(file, summary: dict) -> list[str]:
-    lines = [f"{file}: {summary['torque_Nm']:g} N m, {summary['speed_range_rpm'][0]:.0f}-"
-             f"{summary['speed_range_rpm'][1]:.0f} rpm, {summary['mesh_cycles']} mesh cycles ({summary['status']})",
-             f"  peak mean DTE {summary['peak_mean_dte_um']:.2f} um at {summary['speed_at_peak_rpm']:.0f} rpm; "
-             f"peak-to-peak {summary['peak_p2p_dte_um']:.2f} um; contact loss steps {summary['contact_loss_steps']}; "
-             f"impacts {summary['impacts']}; wall {summary['wall_s']:.1f} s"]
+    lines = [
+        f"{file}: {summary['torque_Nm']:g} N m, {summary['speed_range_rpm'][0]:.0f}-"
+        f"{summary['speed_range_rpm'][1]:.0f} rpm, {summary['mesh_cycles']} mesh cycles ({summary['status']})",
+        f"  peak mean DTE {summary['peak_mean_dte_um']:.2f} um at {summary['speed_at_peak_rpm']:.0f} rpm; "
+        f"peak-to-peak {summary['peak_p2p_dte_um']:.2f} um; contact loss steps {summary['contact_loss_steps']}; "
+        f"impacts {summary['impacts']}; wall {summary['wall_s']:.1f} s",
+    ]
     return lines + [f"  {path}" for path in summary.get("png", [])]
 
 

@@ -34,6 +34,7 @@ it exactly, by where the displacement arises:
 The pair's total, the sum of both bodies' parts and delta_c(F)/F, is the compliance the LTCA
 itself uses for that pair at that load (a test holds them equal to 1e-6).
 """
+
 from __future__ import annotations
 
 import math
@@ -74,7 +75,7 @@ class BodyPitchCompliance:
     @property
     def torsional_compliance(self) -> float:
         """kappa = phi_0 / T of the body inside x_0 (rad / (N m)), per unit of FE thickness scale."""
-        return self.body_rotation / self.arm ** 2
+        return self.body_rotation / self.arm**2
 
 
 def flank_point(gear, flank: str, roll: float) -> np.ndarray:
@@ -84,8 +85,7 @@ def flank_point(gear, flank: str, roll: float) -> np.ndarray:
     return np.array([radius * math.cos(eta), radius * math.sin(eta) * (1.0 if flank == "drive" else -1.0)])
 
 
-def body_pitch_compliance(model, gear, flank: str, roll: float, strip_half_width: float,
-                          factor) -> BodyPitchCompliance:
+def body_pitch_compliance(model, gear, flank: str, roll: float, strip_half_width: float, factor) -> BodyPitchCompliance:
     """Cut the flank compliance of a hub-fixed 2D body at roll distance ``roll`` into its parts
     (module docstring); ``factor`` solves the body's central-node stiffness (splu)."""
     mesh, central = model.mesh, model.central
@@ -114,14 +114,30 @@ def body_pitch_compliance(model, gear, flank: str, roll: float, strip_half_width
     circle = displacement_at(mesh, displacement, x0 * np.column_stack([np.cos(angle), np.sin(angle)]))
     mean_rotation = float(np.mean(-np.sin(angle) * circle[:, 0] + np.cos(angle) * circle[:, 1]) / x0)
     body = abs(mean_rotation) * arm
-    return BodyPitchCompliance(body=mesh.name, flank=flank, roll=roll, arm=arm, total=total,
-                               near_field=total - at_centre, tooth=at_centre - rigid_at_centre,
-                               foundation=rigid_at_centre - body, body_rotation=body,
-                               depth=float(np.linalg.norm(centre - p)), root_chord_x=x0)
+    return BodyPitchCompliance(
+        body=mesh.name,
+        flank=flank,
+        roll=roll,
+        arm=arm,
+        total=total,
+        near_field=total - at_centre,
+        tooth=at_centre - rigid_at_centre,
+        foundation=rigid_at_centre - body,
+        body_rotation=body,
+        depth=float(np.linalg.norm(centre - p)),
+        root_chord_x=x0,
+    )
 
 
-def clamped_tooth_compliance(gear, youngs_modulus: float, poisson_ratio: float, strain_fraction: float,
-                             roll: float, strip_half_width: float, element_size: float) -> float:
+def clamped_tooth_compliance(
+    gear,
+    youngs_modulus: float,
+    poisson_ratio: float,
+    strain_fraction: float,
+    roll: float,
+    strip_half_width: float,
+    element_size: float,
+) -> float:
     """d . u(P_c) per unit face width ((m/N) x m) of the drive flank's strip load at ``roll`` on
     the tooth alone (:func:`nlrom.mesh.tooth.mesh_tooth`), clamped on its root chord, in the
     body's plane model: the tooth part by a second FE model (module docstring)."""
@@ -131,8 +147,8 @@ def clamped_tooth_compliance(gear, youngs_modulus: float, poisson_ratio: float, 
     held = np.concatenate([2 * tooth.root_chord, 2 * tooth.root_chord + 1])
     free = np.setdiff1d(np.arange(stiffness.shape[0]), held)
     radius = np.hypot(*tooth.nodes[tooth.drive_flank].T)
-    arc = (radius ** 2 - gear.base_radius ** 2) / (2 * gear.base_radius)
-    weights = strip_weights(arc, roll ** 2 / (2 * gear.base_radius), strip_half_width)
+    arc = (radius**2 - gear.base_radius**2) / (2 * gear.base_radius)
+    weights = strip_weights(arc, roll**2 / (2 * gear.base_radius), strip_half_width)
     d = load_direction(gear, "drive", roll, 0)
     force = np.zeros(stiffness.shape[0])
     force[2 * tooth.drive_flank], force[2 * tooth.drive_flank + 1] = weights * d[0], weights * d[1]
@@ -146,22 +162,26 @@ def stepped_disc_torsion(spec, gear, radius: float, shear_modulus: float) -> flo
     """phi / T of a plane-stress stepped disc held at its bore and twisted at ``radius``:
     sum_k (1/r_in^2 - 1/r_out^2) / (4 pi G t_k) over hub (hub width), web and rim (face width)."""
     rim_inner = gear.root_radius - spec.rim_thickness
-    bands = ((spec.bore_diameter / 2, spec.hub_diameter / 2, spec.hub_width),
-             (spec.hub_diameter / 2, rim_inner, spec.web_thickness),
-             (rim_inner, radius, spec.face_width))
-    return sum((1 / lo ** 2 - 1 / min(hi, radius) ** 2) / (4 * math.pi * shear_modulus * t)
-               for lo, hi, t in bands if lo < radius)
+    bands = (
+        (spec.bore_diameter / 2, spec.hub_diameter / 2, spec.hub_width),
+        (spec.hub_diameter / 2, rim_inner, spec.web_thickness),
+        (rim_inner, radius, spec.face_width),
+    )
+    return sum(
+        (1 / lo**2 - 1 / min(hi, radius) ** 2) / (4 * math.pi * shear_modulus * t) for lo, hi, t in bands if lo < radius
+    )
 
 
-def weber_contact(load_per_width: float, depth: float, reduced_radius: float, youngs_modulus: float,
-                  poisson_ratio: float) -> float:
+def weber_contact(
+    load_per_width: float, depth: float, reduced_radius: float, youngs_modulus: float, poisson_ratio: float
+) -> float:
     """Weber's contact compliance of one body relative to its centre line, pressure-weighted mean
     (module docstring), per unit face width: (m/N) x m."""
     from nlrom.contact.local import contact_modulus, hertz_half_width
 
     nu = poisson_ratio
     a = float(hertz_half_width(load_per_width, reduced_radius, contact_modulus(youngs_modulus, nu)))
-    return 2 * (1 - nu ** 2) / (math.pi * youngs_modulus) * (math.log(2 * depth / a) - nu / (2 * (1 - nu)) - 0.25)
+    return 2 * (1 - nu**2) / (math.pi * youngs_modulus) * (math.log(2 * depth / a) - nu / (2 * (1 - nu)) - 0.25)
 
 
 @dataclass(frozen=True)
@@ -201,18 +221,22 @@ def pitch_breakdown(setup, flank: str, torque: float) -> PitchBreakdown:
     xi = bodies["pinion"].roll
     reduced_radius = xi * (length - xi) / length
     approach, _ = law.approach(load / width, reduced_radius)
-    parts = {k: sum(getattr(bodies[b], attr) * scale[b] for b in bodies)
-             for k, attr in (("tooth", "tooth"), ("foundation", "foundation"), ("body", "body_rotation"))}
+    parts = {
+        k: sum(getattr(bodies[b], attr) * scale[b] for b in bodies)
+        for k, attr in (("tooth", "tooth"), ("foundation", "foundation"), ("body", "body_rotation"))
+    }
     parts["contact"] = sum(bodies[b].near_field * scale[b] for b in bodies) + float(approach) / load
     parts["total"] = sum(bodies[b].total * scale[b] for b in bodies) + float(approach) / load
 
     cp, cg = setup.compliance["pinion", flank], setup.compliance["gear", flank]
-    compliance = np.array([[scale["pinion"] * float(cp(0, xi, xi)) + scale["gear"] * float(cg(0, length - xi,
-                                                                                               length - xi))]])
+    compliance = np.array(
+        [[scale["pinion"] * float(cp(0, xi, xi)) + scale["gear"] * float(cg(0, length - xi, length - xi))]]
+    )
 
     def approach_at(force):
-        _, theta, _ = solve_unilateral(compliance, np.zeros(1), np.array([reduced_radius]),
-                                                  np.array([width]), force * arm, law, np.array([arm]))
+        _, theta, _ = solve_unilateral(
+            compliance, np.zeros(1), np.array([reduced_radius]), np.array([width]), force * arm, law, np.array([arm])
+        )
         return arm * theta
 
     ltca_total = approach_at(load) / load
@@ -220,18 +244,34 @@ def pitch_breakdown(setup, flank: str, torque: float) -> PitchBreakdown:
 
     e, nu = setup.law.youngs_modulus, setup.law.poisson_ratio
     shear = e / (2 * (1 + nu))
-    references = {"tooth_pem": 0.0, "tooth_clamped_fe": 0.0, "foundation_plus_body_sainsot": 0.0,
-                  "body_stepped_disc": 0.0, "contact_weber": 0.0}
+    references = {
+        "tooth_pem": 0.0,
+        "tooth_clamped_fe": 0.0,
+        "foundation_plus_body_sainsot": 0.0,
+        "body_stepped_disc": 0.0,
+        "contact_weber": 0.0,
+    }
     series = 0.0
     for name, gear in (("pinion", pair.pinion), ("gear", pair.gear)):
         spec, part = setup.specs[name], bodies[name]
         pem = tooth_compliances(gear, real_tooth_section(gear, spec), math.hypot(gear.base_radius, part.roll), e, nu)
         references["tooth_pem"] += float(pem["bending"][0] + pem["shear"][0] + pem["axial"][0]) / width
-        references["tooth_clamped_fe"] += clamped_tooth_compliance(
-            gear, e, nu, setup.strain_fraction[name], part.roll, law.strip_half_width, setup.flank_element_size) / width
+        references["tooth_clamped_fe"] += (
+            clamped_tooth_compliance(
+                gear, e, nu, setup.strain_fraction[name], part.roll, law.strip_half_width, setup.flank_element_size
+            )
+            / width
+        )
         references["foundation_plus_body_sainsot"] += float(pem["foundation"][0]) / width
-        references["body_stepped_disc"] += stepped_disc_torsion(spec, gear, part.root_chord_x, shear) * part.arm ** 2
+        references["body_stepped_disc"] += stepped_disc_torsion(spec, gear, part.root_chord_x, shear) * part.arm**2
         references["contact_weber"] += weber_contact(load / width, part.depth, reduced_radius, e, nu) / width
-        series += part.torsional_compliance * scale[name] * gear.base_radius ** 2
-    return PitchBreakdown(flank=flank, load=load, parts=parts, references=references, ltca_total=float(ltca_total),
-                          single_pair_stiffness=float(single), body_series_compliance=series)
+        series += part.torsional_compliance * scale[name] * gear.base_radius**2
+    return PitchBreakdown(
+        flank=flank,
+        load=load,
+        parts=parts,
+        references=references,
+        ltca_total=float(ltca_total),
+        single_pair_stiffness=float(single),
+        body_series_compliance=series,
+    )

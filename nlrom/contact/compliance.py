@@ -13,6 +13,7 @@ on tooth 0, one factorisation and M solves per body and flank; the response is m
 same stations on teeth -D..D. By cyclic symmetry this is the compliance of any tooth pair of
 teeth j and j + Delta; a cubic spline in (rho_load, rho_measure) interpolates between stations.
 """
+
 from __future__ import annotations
 
 import math
@@ -53,7 +54,7 @@ def quadratic_integrals(coordinates: np.ndarray, lo: float, hi: float) -> np.nda
         s = 0.5 * (a + b) + 0.5 * (b - a) * _GAUSS_T
         t = -1.0 + 2.0 * (s - s0) / (s2 - s0)
         shape = np.stack([0.5 * t * (t - 1.0), 1.0 - t * t, 0.5 * t * (t + 1.0)])
-        weights[e:e + 3] += shape @ (_GAUSS_W * 0.5 * (b - a))
+        weights[e : e + 3] += shape @ (_GAUSS_W * 0.5 * (b - a))
     return weights
 
 
@@ -65,14 +66,15 @@ def strip_weights(arc_length: np.ndarray, centre: float, half_width: float) -> n
     return weights / weights.sum()
 
 
-def contact_weight_vectors(mesh, gear: GearGeometry, flank: str, roll, tooth: int,
-                           strip_half_width: float) -> np.ndarray:
+def contact_weight_vectors(
+    mesh, gear: GearGeometry, flank: str, roll, tooth: int, strip_half_width: float
+) -> np.ndarray:
     """(2 n_nodes, len(roll)) full-mesh vectors w: the nodal forces of a unit contact load at
     each roll distance on ``tooth``'s ``flank`` flank, and the weights of its displacement."""
     roll = np.atleast_1d(np.asarray(roll, dtype=float))
     ids = mesh.node_groups[f"{flank}_flank"][tooth % mesh.teeth]
     radius = np.hypot(*mesh.nodes[mesh.node_groups[f"{flank}_flank"][0]].T)
-    arc_length = (radius ** 2 - gear.base_radius ** 2) / (2.0 * gear.base_radius)
+    arc_length = (radius**2 - gear.base_radius**2) / (2.0 * gear.base_radius)
     weights = np.array([strip_weights(arc_length, r * r / (2 * gear.base_radius), strip_half_width) for r in roll])
     direction = load_direction(gear, flank, roll, tooth)
     vectors = np.zeros((2 * len(mesh.nodes), len(roll)))
@@ -126,9 +128,17 @@ def station_grid(roll_range: tuple[float, float], stations: int, include: float 
     return roll
 
 
-def flank_compliance(model: BodyModel, gear: GearGeometry, flank: str, roll_range: tuple[float, float],
-                     strip_half_width: float, stations: int = 48, max_offset: int = 3, factor=None,
-                     include: float | None = None) -> FlankCompliance:
+def flank_compliance(
+    model: BodyModel,
+    gear: GearGeometry,
+    flank: str,
+    roll_range: tuple[float, float],
+    strip_half_width: float,
+    stations: int = 48,
+    max_offset: int = 3,
+    factor=None,
+    include: float | None = None,
+) -> FlankCompliance:
     """Tabulate the compliance of ``flank`` flanks of a hub-fixed body (module docstring).
 
     ``factor``: a factorisation of the body's central-node stiffness to reuse (else splu);
@@ -149,6 +159,13 @@ def flank_compliance(model: BodyModel, gear: GearGeometry, flank: str, roll_rang
     table = np.transpose(table, (0, 2, 1))
     rotation = np.column_stack([-mesh.nodes[:, 1], mesh.nodes[:, 0]]).ravel()
     arm = np.abs(loads.T @ rotation)
-    return FlankCompliance(body=mesh.name, flank=flank, stations=roll, offsets=offsets, table=table, moment_arm=arm,
-                           thickness=float(np.median(mesh.element_thickness[mesh.element_region == 2])),
-                           strip_half_width=strip_half_width)
+    return FlankCompliance(
+        body=mesh.name,
+        flank=flank,
+        stations=roll,
+        offsets=offsets,
+        table=table,
+        moment_arm=arm,
+        thickness=float(np.median(mesh.element_thickness[mesh.element_region == 2])),
+        strip_half_width=strip_half_width,
+    )

@@ -14,6 +14,7 @@ distribute across the face, the local contact law per strip).
 
 Spur pairs only (a helical contact line crosses the profile); the hub is held.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,6 +29,7 @@ from nlrom.fe.body_model import body_model
 from nlrom.fe.solver import DirectSolver
 from nlrom.geometry.pair import pair_geometry
 
+
 @dataclass(frozen=True)
 class FaceCompliance:
     """Compliance between face strips of one body at one roll distance (m/N)."""
@@ -39,21 +41,22 @@ class FaceCompliance:
     solver: str
 
 
-def face_compliance(model, gear, flank: str, roll: float, strip_half_width: float, strips: np.ndarray,
-                    solver: str = "auto") -> FaceCompliance:
+def face_compliance(
+    model, gear, flank: str, roll: float, strip_half_width: float, strips: np.ndarray, solver: str = "auto"
+) -> FaceCompliance:
     """Face compliance matrix of a hub-fixed 3D body at roll distance ``roll`` (module docstring)."""
     mesh, central = model.mesh, model.central
     ids = mesh.node_groups[f"{flank}_flank"][0]
     z = np.round(mesh.nodes[ids, 2], 12)
     levels = np.unique(z)
     radius = np.hypot(*mesh.nodes[ids, :2].T)
-    arc = (radius ** 2 - gear.base_radius ** 2) / (2.0 * gear.base_radius)
+    arc = (radius**2 - gear.base_radius**2) / (2.0 * gear.base_radius)
     direction = load_direction(gear, flank, roll, 0)
     vectors = np.zeros((3 * len(mesh.nodes), len(strips) - 1))
     for level_index, level in enumerate(levels):
         on_level = np.flatnonzero(z == level)
         order = on_level[np.argsort(arc[on_level])]
-        profile = strip_weights(arc[order], roll ** 2 / (2.0 * gear.base_radius), strip_half_width)
+        profile = strip_weights(arc[order], roll**2 / (2.0 * gear.base_radius), strip_half_width)
         for s in range(len(strips) - 1):
             axial = quadratic_integrals(levels, strips[s], strips[s + 1])[level_index]
             if axial:
@@ -63,8 +66,13 @@ def face_compliance(model, gear, flank: str, roll: float, strip_half_width: floa
     factor = DirectSolver(central.stiffness, solver)
     displacement = central.transformation @ factor.solve(central.transformation.T @ vectors)
     matrix = vectors.T @ displacement
-    return FaceCompliance(body=mesh.name, strips=strips, matrix=0.5 * (matrix + matrix.T),
-                          dofs=central.stiffness.shape[0], solver=factor.method)
+    return FaceCompliance(
+        body=mesh.name,
+        strips=strips,
+        matrix=0.5 * (matrix + matrix.T),
+        dofs=central.stiffness.shape[0],
+        solver=factor.method,
+    )
 
 
 def _rim_levels(case: Case, name: str) -> np.ndarray:
@@ -76,14 +84,16 @@ def _rim_levels(case: Case, name: str) -> np.ndarray:
     return levels[(levels >= -half - 1e-12) & (levels <= half + 1e-12)]
 
 
-def single_pair_stiffness_3d(case: Case, torque: float, flank: str = "drive", mesh_dir: Path | str = "meshes",
-                             solver: str = "auto") -> dict:
+def single_pair_stiffness_3d(
+    case: Case, torque: float, flank: str = "drive", mesh_dir: Path | str = "meshes", solver: str = "auto"
+) -> dict:
     """The pitch-point pair of the 3D bodies: single-pair stiffness between F/2 and F,
     F = T / r_b1 (the 2D breakdown's definition), and the load distribution across the face."""
     pair = pair_geometry(case)
     if pair.pinion.helix_angle != 0.0:
-        raise NlromInputError(f"{case.path}: [pinion] helix_angle_deg: the 3D face compliance check takes spur "
-                              "pairs; allowed: 0")
+        raise NlromInputError(
+            f"{case.path}: [pinion] helix_angle_deg: the 3D face compliance check takes spur pairs; allowed: 0"
+        )
     strip = case.contact.load_strip_half_width or 0.3 * pair.pinion.normal_module
     length = pair.line_of_action_length
     roll = {"pinion": pair.pitch_point_roll, "gear": length - pair.pitch_point_roll}
@@ -101,12 +111,18 @@ def single_pair_stiffness_3d(case: Case, torque: float, flank: str = "drive", me
     def approach(force):
         from nlrom.contact.ltca import solve_unilateral
 
-        loads, value, _ = solve_unilateral(matrix, np.zeros(len(widths)), reduced_radius, widths, force, law,
-                                           np.ones(len(widths)))
+        loads, value, _ = solve_unilateral(
+            matrix, np.zeros(len(widths)), reduced_radius, widths, force, law, np.ones(len(widths))
+        )
         return value, loads
 
     full, loads = approach(load)
     half, _ = approach(0.5 * load)
-    return {"single_pair_stiffness_N_per_m": 0.5 * load / (full - half), "load_N": load,
-            "strips_m": strips.tolist(), "load_per_width_N_per_m": (loads / widths).tolist(),
-            "dofs": {b: c.dofs for b, c in compliance.items()}, "solver": compliance["pinion"].solver}
+    return {
+        "single_pair_stiffness_N_per_m": 0.5 * load / (full - half),
+        "load_N": load,
+        "strips_m": strips.tolist(),
+        "load_per_width_N_per_m": (loads / widths).tolist(),
+        "dofs": {b: c.dofs for b, c in compliance.items()},
+        "solver": compliance["pinion"].solver,
+    }

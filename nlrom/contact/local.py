@@ -22,6 +22,7 @@ base-circle tangent points along the line of action). delta_c -> 0 as q -> 0 and
 q ln(1/q): the contact stiffens with load, the load dependence of the mesh stiffness.
 Derived here for nlrom; the same logarithmic form as the Weber-Banaschek and Lundberg formulas.
 """
+
 from __future__ import annotations
 
 import math
@@ -40,8 +41,9 @@ class LocalLaw:
 
     def approach(self, load_per_width, reduced_radius):
         """delta_c(q) and d delta_c / dq (:func:`local_approach`)."""
-        return local_approach(load_per_width, reduced_radius, self.strip_half_width, self.youngs_modulus,
-                              self.poisson_ratio)
+        return local_approach(
+            load_per_width, reduced_radius, self.strip_half_width, self.youngs_modulus, self.poisson_ratio
+        )
 
 
 def hertz_half_width(load_per_width, reduced_radius, contact_modulus):
@@ -51,7 +53,7 @@ def hertz_half_width(load_per_width, reduced_radius, contact_modulus):
 
 def contact_modulus(youngs_modulus: float, poisson_ratio: float) -> float:
     """E* of two equal materials: 1/E* = 2 (1 - nu^2) / E."""
-    return youngs_modulus / (2.0 * (1.0 - poisson_ratio ** 2))
+    return youngs_modulus / (2.0 * (1.0 - poisson_ratio**2))
 
 
 def local_approach(load_per_width, reduced_radius, strip_half_width, youngs_modulus, poisson_ratio):

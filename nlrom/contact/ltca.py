@@ -21,6 +21,7 @@ Mesh stiffness: secant k = (T / r_b1) / STE, tangent k_t = d(T / r_b1) / dSTE
 = a^T (C + D)^-1 a / r_b1^2 over the loaded pairs, D = diag(d delta_c / dF). Coast flanks: the same with the coast compliances,
 the gear driving the pinion backwards, STE measured from the coast-contact rigid position.
 """
+
 from __future__ import annotations
 
 import math
@@ -75,7 +76,9 @@ class FlankLTCA:
     secant_stiffness: np.ndarray  #: (L, N) F / STE
     tangent_stiffness: np.ndarray  #: (L, N) dF / dSTE
     pair_loads: np.ndarray  #: (L, N, P) load of each pair in contact, by contact order (P: most pairs at a position)
-    pair_roll: np.ndarray  #: (L, N, P) pinion roll distance xi of the pair (mid-plane; outside [xi_A, xi_E]: tip-corner contact)
+    pair_roll: (
+        np.ndarray
+    )  #: (L, N, P) pinion roll distance xi of the pair (mid-plane; outside [xi_A, xi_E]: tip-corner contact)
     max_pressure: np.ndarray  #: (L, N, P) Hertz peak pressure of each pair
     loaded_pairs: np.ndarray  #: (L, N) number of pairs carrying load
 
@@ -84,21 +87,26 @@ class FlankLTCA:
         return np.nansum(self.pair_loads, axis=2)
 
 
-def contact_setup(case: Case, meshes: dict[str, BodyMesh] | None = None, stations: int = 48,
-                  mesh_dir: Path | str = "meshes") -> ContactSetup:
+def contact_setup(
+    case: Case, meshes: dict[str, BodyMesh] | None = None, stations: int = 48, mesh_dir: Path | str = "meshes"
+) -> ContactSetup:
     """Meshes (given, or cached in ``mesh_dir``), hub-fixed FE bodies and flank compliance
     tables of both bodies."""
     start = time.perf_counter()
     pair = pair_geometry(case)
     if case.mesh.dim != 2 or (meshes and any(m.dim != 2 for m in meshes.values())):
-        raise NlromInputError(f"{case.path}: [mesh] dim = 3: the LTCA runs on 2D bodies so far; allowed: 2 "
-                              "(the 3D face compliance check: nlrom.contact.compliance3d)")
+        raise NlromInputError(
+            f"{case.path}: [mesh] dim = 3: the LTCA runs on 2D bodies so far; allowed: 2 "
+            "(the 3D face compliance check: nlrom.contact.compliance3d)"
+        )
     meshes = meshes or {k: r.body for k, r in body_meshes(case, 2, mesh_dir).items()}
     spec = case.contact
     strip = spec.load_strip_half_width or 0.3 * pair.pinion.normal_module
     length = pair.line_of_action_length
-    ranges = {"pinion": (pair.active_start, pair.active_end),
-              "gear": (length - pair.active_end, length - pair.active_start)}
+    ranges = {
+        "pinion": (pair.active_start, pair.active_end),
+        "gear": (length - pair.active_end, length - pair.active_start),
+    }
     pitch_roll = {"pinion": pair.pitch_point_roll, "gear": length - pair.pitch_point_roll}
     compliance, pitch, fraction, dofs = {}, {}, {}, 0
     for name, gear in (("pinion", pair.pinion), ("gear", pair.gear)):
@@ -107,30 +115,50 @@ def contact_setup(case: Case, meshes: dict[str, BodyMesh] | None = None, station
         fraction[name] = plane_strain_fraction(case.mesh.plane_model, case.gears()[name].face_width, root_chord(gear))
         dofs += model.stiffness.shape[0]
         for flank in FLANKS:
-            compliance[name, flank] = flank_compliance(model, gear, flank, ranges[name], strip, stations,
-                                                       factor=factor, include=pitch_roll[name])
+            compliance[name, flank] = flank_compliance(
+                model, gear, flank, ranges[name], strip, stations, factor=factor, include=pitch_roll[name]
+            )
             pitch[name, flank] = body_pitch_compliance(model, gear, flank, pitch_roll[name], strip, factor)
     slices = spec.slices or (1 if pair.pinion.helix_angle == 0 else 10)
     face = pair.face_width
     axial = (np.arange(slices) + 0.5) * face / slices - face / 2
     relief_flanks = FLANKS if spec.tip_relief_flanks == "both" else (spec.tip_relief_flanks,)
     return ContactSetup(
-        pair=pair, compliance=compliance, slices=axial, slice_width=face / slices,
+        pair=pair,
+        compliance=compliance,
+        slices=axial,
+        slice_width=face / slices,
         law=LocalLaw(strip, case.material.youngs_modulus, case.material.poisson_ratio),
-        tip_relief=spec.tip_relief, tip_relief_length=spec.tip_relief_length or pair.pinion.normal_module,
-        tip_relief_flanks=relief_flanks, lead_crowning=spec.lead_crowning, build_s=time.perf_counter() - start,
-        pitch_compliance=pitch, specs=case.gears(), strain_fraction=fraction, full_fe_dofs=dofs,
-        flank_element_size=case.mesh.flank_element_size)
+        tip_relief=spec.tip_relief,
+        tip_relief_length=spec.tip_relief_length or pair.pinion.normal_module,
+        tip_relief_flanks=relief_flanks,
+        lead_crowning=spec.lead_crowning,
+        build_s=time.perf_counter() - start,
+        pitch_compliance=pitch,
+        specs=case.gears(),
+        strain_fraction=fraction,
+        full_fe_dofs=dofs,
+        flank_element_size=case.mesh.flank_element_size,
+    )
 
 
 def initial_separation(setup: ContactSetup, flank: str, roll, axial) -> np.ndarray:
     """e_i of the setup's micro-geometry (:func:`profile_separation`)."""
-    return profile_separation(setup.pair, setup.tip_relief, setup.tip_relief_length, setup.tip_relief_flanks,
-                              setup.lead_crowning, flank, roll, axial)
+    return profile_separation(
+        setup.pair,
+        setup.tip_relief,
+        setup.tip_relief_length,
+        setup.tip_relief_flanks,
+        setup.lead_crowning,
+        flank,
+        roll,
+        axial,
+    )
 
 
-def profile_separation(pair, tip_relief: float, tip_relief_length: float, tip_relief_flanks, lead_crowning: float,
-                       flank: str, roll, axial) -> np.ndarray:
+def profile_separation(
+    pair, tip_relief: float, tip_relief_length: float, tip_relief_flanks, lead_crowning: float, flank: str, roll, axial
+) -> np.ndarray:
     """e_i: linear tip relief of both gears' tips over ``tip_relief_length`` along the line of
     action (only on the flanks named in ``tip_relief_flanks``) plus parabolic lead crowning
     C_b (2 w / b)^2, at pinion roll distance ``roll`` and axial position ``axial``; outside the
@@ -187,7 +215,9 @@ def solve_unilateral(compliance, gaps, curvature, width, torque, law: LocalLaw, 
         # drop pairs whose load collapsed, add pairs that penetrate
         weak = idx[f < 1e-6 * scale]
         free = np.flatnonzero(~active)
-        penetration = (arm[free] * theta - gaps[free] - compliance[np.ix_(free, idx)] @ f) if len(free) else np.array([])
+        penetration = (
+            (arm[free] * theta - gaps[free] - compliance[np.ix_(free, idx)] @ f) if len(free) else np.array([])
+        )
         if len(weak) and len(idx) > 1:
             active[weak[np.argmin(force[weak])]] = False
             force[weak] = 0.0
@@ -231,33 +261,46 @@ def ltca(setup: ContactSetup, torques, positions=32, flank: str = "drive") -> Fl
         for i in range(n):
             same_slice = axial == axial[i]
             for j in np.flatnonzero(same_slice):
-                compliance[i, j] = (scale_p * cp(_tooth_offset(tooth[j], tooth[i], pair.pinion.teeth),
-                                                 pinion_roll[j], pinion_roll[i])
-                                    + scale_g * cg(_tooth_offset(gear_tooth[j], gear_tooth[i], pair.gear.teeth),
-                                                   gear_roll[j], gear_roll[i]))
+                compliance[i, j] = scale_p * cp(
+                    _tooth_offset(tooth[j], tooth[i], pair.pinion.teeth), pinion_roll[j], pinion_roll[i]
+                ) + scale_g * cg(
+                    _tooth_offset(gear_tooth[j], gear_tooth[i], pair.gear.teeth), gear_roll[j], gear_roll[i]
+                )
         compliance = 0.5 * (compliance + compliance.T)
         curvature = pair.reduced_radius(xi)
         gaps = initial_separation(setup, flank, xi, axial)
         width = np.full(n, setup.slice_width)
-        mid_xi = {t: x for t, x in zip(tooth, xi - axial * math.tan(pair.pinion.base_helix_angle) *
-                                      np.sign(pair.pinion.helix_angle or 1.0))}
+        mid_xi = {
+            t: x
+            for t, x in zip(
+                tooth, xi - axial * math.tan(pair.pinion.base_helix_angle) * np.sign(pair.pinion.helix_angle or 1.0)
+            )
+        }
         order = sorted(set(tooth.tolist()), key=lambda t: mid_xi[t])
         arm = cp.arm(pinion_roll)
         for l, torque in enumerate(torques):
             force, theta, torsional = solve_unilateral(compliance, gaps, curvature, width, torque, setup.law, arm)
-            ste[l, z], tangent[l, z] = r_b1 * theta, torsional / r_b1 ** 2
-            secant[l, z] = torque / (r_b1 ** 2 * theta)
-            pressure = max_contact_pressure(force / width, curvature, setup.law.youngs_modulus,
-                                            setup.law.poisson_ratio)
+            ste[l, z], tangent[l, z] = r_b1 * theta, torsional / r_b1**2
+            secant[l, z] = torque / (r_b1**2 * theta)
+            pressure = max_contact_pressure(force / width, curvature, setup.law.youngs_modulus, setup.law.poisson_ratio)
             for k, t in enumerate(order):
                 on_tooth = tooth == t
                 out["loads"][l, z, k] = force[on_tooth].sum()
                 out["roll"][l, z, k] = mid_xi[t]
                 out["pressure"][l, z, k] = pressure[on_tooth].max()
             loaded[l, z] = sum(force[tooth == t].sum() > 0 for t in order)
-    return FlankLTCA(flank=flank, positions=tau, torques=torques, ste=ste, secant_stiffness=secant,
-                     tangent_stiffness=tangent, pair_loads=out["loads"], pair_roll=out["roll"],
-                     max_pressure=out["pressure"], loaded_pairs=loaded)
+    return FlankLTCA(
+        flank=flank,
+        positions=tau,
+        torques=torques,
+        ste=ste,
+        secant_stiffness=secant,
+        tangent_stiffness=tangent,
+        pair_loads=out["loads"],
+        pair_roll=out["roll"],
+        max_pressure=out["pressure"],
+        loaded_pairs=loaded,
+    )
 
 
 def harmonics(curve: np.ndarray, count: int = 20) -> tuple[np.ndarray, np.ndarray]:
@@ -300,15 +343,19 @@ class MeshStiffnessStudy:
                 amplitude, phase = harmonics(k, harmonic_count)
                 ste_amplitude, _ = harmonics(ste, harmonic_count)
                 entry[result.flank] = {
-                    "mean_N_per_m": float(k.mean()), "peak_to_peak_N_per_m": float(np.ptp(k)),
-                    "ste_mean_um": float(ste.mean() * 1e6), "ste_peak_to_peak_um": float(np.ptp(ste) * 1e6),
-                    "harmonics_N_per_m": amplitude.tolist(), "phases_deg": np.degrees(phase).tolist(),
+                    "mean_N_per_m": float(k.mean()),
+                    "peak_to_peak_N_per_m": float(np.ptp(k)),
+                    "ste_mean_um": float(ste.mean() * 1e6),
+                    "ste_peak_to_peak_um": float(np.ptp(ste) * 1e6),
+                    "harmonics_N_per_m": amplitude.tolist(),
+                    "phases_deg": np.degrees(phase).tolist(),
                     "ste_harmonics_um": (ste_amplitude * 1e6).tolist(),
                     "tangent_mean_N_per_m": float(result.tangent_stiffness[l].mean()),
                     "pairs_in_contact": [int(result.loaded_pairs[l].min()), int(result.loaded_pairs[l].max())],
                     "max_pressure_MPa": float(np.nanmax(result.max_pressure[l]) / 1e6),
                     "body_compliance_m_per_N": self.breakdowns[result.flank, l].body_series_compliance,
-                    "mean_without_bodies_N_per_m": float(self.without_bodies(result.flank)[l].mean())}
+                    "mean_without_bodies_N_per_m": float(self.without_bodies(result.flank)[l].mean()),
+                }
             entry["iso6336_mesh_stiffness_N_per_m"] = self.iso6336_mesh_stiffness
             entry["compliance_breakdown"] = {f: self.breakdowns[f, l].summary() for f in FLANKS}
             entry["single_pair_stiffness_N_per_m"] = {f: self.breakdowns[f, l].single_pair_stiffness for f in FLANKS}
@@ -322,8 +369,13 @@ class MeshStiffnessStudy:
         return out
 
 
-def mesh_stiffness_study(case: Case, torques=None, positions: int | None = None,
-                         setup: ContactSetup | None = None, mesh_dir: Path | str = "meshes") -> MeshStiffnessStudy:
+def mesh_stiffness_study(
+    case: Case,
+    torques=None,
+    positions: int | None = None,
+    setup: ContactSetup | None = None,
+    mesh_dir: Path | str = "meshes",
+) -> MeshStiffnessStudy:
     """LTCA of drive and coast flanks at the case's torques and positions (or those given)."""
     from nlrom.stiffness.iso6336 import iso6336_mesh_stiffness
 
@@ -336,7 +388,13 @@ def mesh_stiffness_study(case: Case, torques=None, positions: int | None = None,
     drive, coast = (ltca(setup, torques, positions, flank) for flank in FLANKS)
     iso = iso6336_mesh_stiffness(case, setup.pair)["transverse_N_per_m"]
     breakdowns = {(f, l): pitch_breakdown(setup, f, t) for f in FLANKS for l, t in enumerate(torques)}
-    return MeshStiffnessStudy(drive=drive, coast=coast, iso6336_mesh_stiffness=iso, setup_s=setup.build_s,
-                              solve_s=time.perf_counter() - start, breakdowns=breakdowns,
-                              plane_model={"model": case.mesh.plane_model, "strain_fraction": setup.strain_fraction},
-                              full_fe_dofs=setup.full_fe_dofs)
+    return MeshStiffnessStudy(
+        drive=drive,
+        coast=coast,
+        iso6336_mesh_stiffness=iso,
+        setup_s=setup.build_s,
+        solve_s=time.perf_counter() - start,
+        breakdowns=breakdowns,
+        plane_model={"model": case.mesh.plane_model, "strain_fraction": setup.strain_fraction},
+        full_fe_dofs=setup.full_fe_dofs,
+    )

@@ -14,6 +14,7 @@ torques), p_j = (dte . x_j)(x_j . f) / omega_j^2 / DTE_static, averaged over the
 Mesh harmonic h of pinion speed n (rpm) is at h z_p n / 60 Hz: mode j is met by harmonic h at
 n = 60 f_j / (h z_p) (a crossing, reported at the mode's mean frequency).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -46,8 +47,15 @@ class CampbellDiagram:
             for h in range(1, self.harmonics + 1):
                 speed = 60.0 * f / (h * self.pinion_teeth)
                 if lo <= speed <= hi:
-                    out.append({"mode": j + 1, "harmonic": h, "speed_rpm": float(speed), "frequency_Hz": float(f),
-                                "participation": float(self.participation[j])})
+                    out.append(
+                        {
+                            "mode": j + 1,
+                            "harmonic": h,
+                            "speed_rpm": float(speed),
+                            "frequency_Hz": float(f),
+                            "participation": float(self.participation[j]),
+                        }
+                    )
         return sorted(out, key=lambda c: c["speed_rpm"])
 
     def nearest_mode(self, frequency: float) -> float:
@@ -57,12 +65,23 @@ class CampbellDiagram:
 
     def summary(self) -> dict:
         f = self.frequencies_Hz
-        return {"speed_range_rpm": list(self.speed_range_rpm), "torque_Nm": self.torque_Nm,
-                "pinion_drive": self.pinion_drive, "pinion_teeth": self.pinion_teeth,
-                "harmonics": list(range(1, self.harmonics + 1)),
-                "modes_Hz": [{"min": float(f[:, j].min()), "mean": float(f[:, j].mean()), "max": float(f[:, j].max()),
-                              "participation": float(self.participation[j])} for j in range(f.shape[1])],
-                "crossings": self.crossings()}
+        return {
+            "speed_range_rpm": list(self.speed_range_rpm),
+            "torque_Nm": self.torque_Nm,
+            "pinion_drive": self.pinion_drive,
+            "pinion_teeth": self.pinion_teeth,
+            "harmonics": list(range(1, self.harmonics + 1)),
+            "modes_Hz": [
+                {
+                    "min": float(f[:, j].min()),
+                    "mean": float(f[:, j].mean()),
+                    "max": float(f[:, j].max()),
+                    "participation": float(self.participation[j]),
+                }
+                for j in range(f.shape[1])
+            ],
+            "crossings": self.crossings(),
+        }
 
 
 def linearised_modes(ops: StepperOperators, position: int) -> tuple[np.ndarray, np.ndarray]:
@@ -76,8 +95,13 @@ def linearised_modes(ops: StepperOperators, position: int) -> tuple[np.ndarray, 
     return values, share / total if total else share
 
 
-def campbell_diagram(ops: StepperOperators, speed_range_rpm: tuple[float, float], pinion_teeth: int,
-                     harmonics: int = 6, max_frequency_Hz: float | None = None) -> CampbellDiagram:
+def campbell_diagram(
+    ops: StepperOperators,
+    speed_range_rpm: tuple[float, float],
+    pinion_teeth: int,
+    harmonics: int = 6,
+    max_frequency_Hz: float | None = None,
+) -> CampbellDiagram:
     """Campbell diagram of the modes up to ``max_frequency_Hz`` (default: the highest mesh
     harmonic at the top speed, times 1.25) over every position of ``ops``."""
     if harmonics < 1:
@@ -94,6 +118,12 @@ def campbell_diagram(ops: StepperOperators, speed_range_rpm: tuple[float, float]
     count = min(count, min(len(f) for f, _ in per_position))
     frequencies = np.array([f[:count] for f, _ in per_position])
     participation = np.array([s[:count] for _, s in per_position]).mean(axis=0)
-    return CampbellDiagram(frequencies_Hz=frequencies, participation=participation,
-                           speed_range_rpm=(float(lo), float(hi)), pinion_teeth=int(pinion_teeth),
-                           harmonics=int(harmonics), pinion_drive=ops.pinion_drive, torque_Nm=float(ops.torque))
+    return CampbellDiagram(
+        frequencies_Hz=frequencies,
+        participation=participation,
+        speed_range_rpm=(float(lo), float(hi)),
+        pinion_teeth=int(pinion_teeth),
+        harmonics=int(harmonics),
+        pinion_drive=ops.pinion_drive,
+        torque_Nm=float(ops.torque),
+    )

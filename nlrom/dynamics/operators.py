@@ -25,6 +25,7 @@ plus the tip relief and crowning at the pair's roll distance).
 Each position's (K, M) of both bodies is diagonalised once, q = Phi eta, Phi^T M Phi = I, so
 the Newmark matrix is diagonal for every time step plus the rank-|A| contact update.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -59,7 +60,9 @@ class StepperOperators:
     slot_next: np.ndarray  #: (N, S2) slot of the same tooth pair at position z + 1 (-1: it leaves the mesh)
     slot_entering: np.ndarray  #: (N, S2) bool: a tooth pair that enters the mesh at position z
     slot_static_load: np.ndarray  #: (N, S2) the static LTCA load of each pair at the run torque (N)
-    slot_loaded: np.ndarray  #: (N, S2) bool: the static solution loads this pair with LOADED_SHARE of T / r_bp at z and z + 1
+    slot_loaded: (
+        np.ndarray
+    )  #: (N, S2) bool: the static solution loads this pair with LOADED_SHARE of T / r_bp at z and z + 1
     slot_vectors_next: np.ndarray  #: (N, n, S2) the pair's slot vector at z + 1 in z's coordinates, T_z^T U_{z+1}
     slot_stiffness_next: np.ndarray  #: (N, S2) its stiffness at z + 1
     slot_damping_next: np.ndarray  #: (N, S2) its dashpot at z + 1
@@ -105,8 +108,9 @@ def slot_secant_stiffness(rom: CoupledROM, torque: float) -> np.ndarray:
     mean_load = torque / rom.base_radius_pinion / pairs_per_position.mean()
     load = np.where(load > 0, load, mean_load)
     radius = np.where(exists, rom.slot_reduced_radius, 1.0)
-    approach, _ = local_approach(load / rom.face_width, radius, rom.strip_half_width, rom.youngs_modulus,
-                                 rom.poisson_ratio)
+    approach, _ = local_approach(
+        load / rom.face_width, radius, rom.strip_half_width, rom.youngs_modulus, rom.poisson_ratio
+    )
     return np.where(exists, load / approach, 0.0)
 
 
@@ -128,8 +132,16 @@ def slot_profile_gaps(case, rom: CoupledROM) -> tuple[np.ndarray, np.ndarray]:
     here, onward = np.zeros(rom.slot_roll.shape), np.zeros(rom.slot_roll.shape)
     for f, (flank, sign) in enumerate(zip(FLANKS, (1.0, -1.0))):
         roll = np.nan_to_num(rom.slot_roll[:, f])
-        gap = lambda r: profile_separation(pair, spec.tip_relief, spec.tip_relief_length or pair.pinion.normal_module,
-                                           flanks, spec.lead_crowning, flank, r, 0.0)
+        gap = lambda r: profile_separation(
+            pair,
+            spec.tip_relief,
+            spec.tip_relief_length or pair.pinion.normal_module,
+            flanks,
+            spec.lead_crowning,
+            flank,
+            r,
+            0.0,
+        )
         here[:, f] = gap(roll)
         onward[:, f] = gap(roll + sign * step) if spec.corner_contact_gap > 0 else here[:, f]
     return here, onward
@@ -159,9 +171,16 @@ def tooth_pair_successors(slot_roll: np.ndarray) -> np.ndarray:
     return successor
 
 
-def stepper_operators(rom: CoupledROM, torque: float, rayleigh: tuple[float, float] = (0.0, 0.0),
-                      mesh_damping_ratio: float = 0.0, resolved_frequency: float | None = None, *,
-                      slot_gaps: tuple[np.ndarray, np.ndarray], pinion_drive: str = "torque") -> StepperOperators:
+def stepper_operators(
+    rom: CoupledROM,
+    torque: float,
+    rayleigh: tuple[float, float] = (0.0, 0.0),
+    mesh_damping_ratio: float = 0.0,
+    resolved_frequency: float | None = None,
+    *,
+    slot_gaps: tuple[np.ndarray, np.ndarray],
+    pinion_drive: str = "torque",
+) -> StepperOperators:
     """Modal operators of every position for a run at pinion torque ``torque`` (N m) with the
     boundary conditions of ``pinion_drive`` (module docstring).
 
@@ -190,8 +209,10 @@ def stepper_operators(rom: CoupledROM, torque: float, rayleigh: tuple[float, flo
     s2 = 2 * per_flank
     exists = np.isfinite(rom.slot_roll).reshape(positions, s2)
     ratio = rom.base_radius_gear / rom.base_radius_pinion
-    out = {k: np.zeros((positions, n)) for k in ("eigenvalues", "modal_damping", "brake", "inertia_pinion",
-                                                  "inertia_gear", "dte_row", "pinion_row")}
+    out = {
+        k: np.zeros((positions, n))
+        for k in ("eigenvalues", "modal_damping", "brake", "inertia_pinion", "inertia_gear", "dte_row", "pinion_row")
+    }
     vectors = np.zeros((positions, n, s2))
     shapes = np.zeros((positions, n + 1 - first, n))
     physical_transfer = np.zeros((positions, n + 1 - first, n + 1 - first))
@@ -234,15 +255,16 @@ def stepper_operators(rom: CoupledROM, torque: float, rayleigh: tuple[float, flo
             out["pinion_row"][z] = phi[0]
             out["dte_row"][z] += rom.base_radius_pinion * phi[0]
             physical_transfer[z] = scipy.linalg.block_diag(p.transfer[z], g.transfer[z])
-            physical_displacement[z] = scipy.linalg.block_diag(p.transfer_displacement[z],
-                                                               g.transfer_displacement[z])
+            physical_displacement[z] = scipy.linalg.block_diag(p.transfer_displacement[z], g.transfer_displacement[z])
             continue
         # velocities: the pinion's M-projection restricted to theta_p = 0 (held hub) is the
         # projection on the constrained basis, (M'_cc)^-1 (M' P)_cc, not the block P_cc
         mass_next = p.mass[(z + 1) % positions]
         pinion_velocity = np.linalg.solve(mass_next[1:, 1:], (mass_next @ p.transfer[z])[1:, 1:])
         physical_transfer[z] = scipy.linalg.block_diag(pinion_velocity, g.transfer[z])
-        physical_displacement[z] = scipy.linalg.block_diag(p.transfer_displacement[z, 1:, 1:], g.transfer_displacement[z])
+        physical_displacement[z] = scipy.linalg.block_diag(
+            p.transfer_displacement[z, 1:, 1:], g.transfer_displacement[z]
+        )
     limit = np.inf if resolved_frequency is None else (2 * np.pi * resolved_frequency) ** 2
     dynamic = (out["eigenvalues"] <= limit).astype(float)
     transfer = np.zeros((positions, n, n))
@@ -265,15 +287,36 @@ def stepper_operators(rom: CoupledROM, torque: float, rayleigh: tuple[float, flo
     gap_next = np.where(successor >= 0, _successor_values(gap, successor), onward)
     zeros = np.zeros((positions, s2))
     ops = StepperOperators(
-        eigenvalues=out["eigenvalues"], modal_damping=out["modal_damping"], dynamic_modes=dynamic, slot_vectors=vectors,
-        slot_stiffness=zeros, slot_damping=zeros, slot_gap=gap, slot_gap_next=gap_next,
-        slot_exists=exists, slot_next=successor, slot_entering=entering, slot_static_load=zeros,
-        slot_loaded=zeros.astype(bool), slot_vectors_next=vectors_next, slot_stiffness_next=zeros,
-        slot_damping_next=zeros, brake=out["brake"], inertia_pinion=out["inertia_pinion"],
-        inertia_gear=out["inertia_gear"], transfer=transfer, transfer_displacement=transfer_displacement,
-        dte_row=out["dte_row"], mode_shapes=shapes, gear_ratio=ratio, torque=0.0, ste=np.zeros(positions),
-        mesh_damping_ratio=mesh_damping_ratio, pinion_drive=pinion_drive,
-        pinion_row=out["pinion_row"] if torque_drive else None)
+        eigenvalues=out["eigenvalues"],
+        modal_damping=out["modal_damping"],
+        dynamic_modes=dynamic,
+        slot_vectors=vectors,
+        slot_stiffness=zeros,
+        slot_damping=zeros,
+        slot_gap=gap,
+        slot_gap_next=gap_next,
+        slot_exists=exists,
+        slot_next=successor,
+        slot_entering=entering,
+        slot_static_load=zeros,
+        slot_loaded=zeros.astype(bool),
+        slot_vectors_next=vectors_next,
+        slot_stiffness_next=zeros,
+        slot_damping_next=zeros,
+        brake=out["brake"],
+        inertia_pinion=out["inertia_pinion"],
+        inertia_gear=out["inertia_gear"],
+        transfer=transfer,
+        transfer_displacement=transfer_displacement,
+        dte_row=out["dte_row"],
+        mode_shapes=shapes,
+        gear_ratio=ratio,
+        torque=0.0,
+        ste=np.zeros(positions),
+        mesh_damping_ratio=mesh_damping_ratio,
+        pinion_drive=pinion_drive,
+        pinion_row=out["pinion_row"] if torque_drive else None,
+    )
     return at_torque(ops, rom, torque)
 
 
@@ -291,9 +334,11 @@ def check_table_torque(rom: CoupledROM, torque: float) -> None:
     torque outside them (it would take the nearest table's) is refused, not clamped."""
     lo, hi = float(np.min(rom.torques)), float(np.max(rom.torques))
     if not (math.isfinite(torque) and lo - 1e-9 <= torque <= hi + 1e-9):
-        raise NlromInputError(f"torque {torque:g} N m: outside the ROM's stiffness table "
-                              f"({', '.join(f'{t:g}' for t in rom.torques)} N m); allowed: {lo:g} to {hi:g} N m, or "
-                              "add the torque to [contact] torques_Nm (the ROM is then rebuilt)")
+        raise NlromInputError(
+            f"torque {torque:g} N m: outside the ROM's stiffness table "
+            f"({', '.join(f'{t:g}' for t in rom.torques)} N m); allowed: {lo:g} to {hi:g} N m, or "
+            "add the torque to [contact] torques_Nm (the ROM is then rebuilt)"
+        )
 
 
 def at_torque(ops: StepperOperators, rom: CoupledROM, torque: float) -> StepperOperators:
@@ -307,8 +352,14 @@ def at_torque(ops: StepperOperators, rom: CoupledROM, torque: float) -> StepperO
     static_load = _interpolate_in_torque(rom.slot_load, rom.torques, torque).reshape(positions, s2)
     dashpot = np.zeros(positions)
     for z in range(positions):
-        omega, x = _mesh_mode(ops.eigenvalues[z], ops.slot_vectors[z], stiffness[z],
-                              np.flatnonzero(static_load[z, :per_flank] > 0), ops.dte_row[z], ops.brake[z])
+        omega, x = _mesh_mode(
+            ops.eigenvalues[z],
+            ops.slot_vectors[z],
+            stiffness[z],
+            np.flatnonzero(static_load[z, :per_flank] > 0),
+            ops.dte_row[z],
+            ops.brake[z],
+        )
         dashpot[z] = 2 * ops.mesh_damping_ratio * omega / (ops.dte_row[z] @ x) ** 2
     # the drive flank's dashpot is shared by its statically loaded pairs (a tip-corner pair that
     # stands open statically takes none), the coast flank's by all its pairs
@@ -317,9 +368,15 @@ def at_torque(ops: StepperOperators, rom: CoupledROM, torque: float) -> StepperO
     share = (share / np.maximum(share.sum(axis=2, keepdims=True), 1e-300)).reshape(positions, s2)
     damping = dashpot[:, None] * share
     ops = dataclasses.replace(
-        ops, slot_stiffness=stiffness, slot_stiffness_next=_successor_values(stiffness, ops.slot_next),
-        slot_damping=damping, slot_damping_next=_successor_values(damping, ops.slot_next),
-        slot_static_load=static_load, torque=torque, ste=_interpolate_in_torque(rom.ste[:, :, 0], rom.torques, torque))
+        ops,
+        slot_stiffness=stiffness,
+        slot_stiffness_next=_successor_values(stiffness, ops.slot_next),
+        slot_damping=damping,
+        slot_damping_next=_successor_values(damping, ops.slot_next),
+        slot_static_load=static_load,
+        torque=torque,
+        ste=_interpolate_in_torque(rom.ste[:, :, 0], rom.torques, torque),
+    )
     # "loaded" (its opening counts as contact loss, its re-closing as an impact): the model's own
     # static solution gives the pair LOADED_SHARE of T / r_bp at both ends of the position's
     # interval, z and z + 1 (a pair inside its tip relief unloads within the interval; the model
@@ -341,12 +398,13 @@ def static_state(ops: StepperOperators, position: int = 0) -> tuple[np.ndarray, 
     z = position
     exists = ops.slot_exists[z]
     active = exists.copy()
-    active[ops.slots // 2:] = False
+    active[ops.slots // 2 :] = False
     u_s, k, e = ops.slot_vectors[z], ops.slot_stiffness[z], ops.slot_gap[z]
     for _ in range(2 * ops.slots + 1):
         kk = k * active
-        eta = np.linalg.solve(np.diag(ops.eigenvalues[z]) + (u_s * kk) @ u_s.T,
-                              gear_brake_torque(ops) * ops.brake[z] - u_s @ (kk * e))
+        eta = np.linalg.solve(
+            np.diag(ops.eigenvalues[z]) + (u_s * kk) @ u_s.T, gear_brake_torque(ops) * ops.brake[z] - u_s @ (kk * e)
+        )
         compression = -(u_s.T @ eta) - e
         update = exists & (compression >= 0.0)
         if np.array_equal(update, active):
@@ -399,6 +457,16 @@ def mesh_mode_frequencies(ops: StepperOperators) -> np.ndarray:
     where a mesh harmonic meets it. All modes keep their inertia here (an independent check of
     the stepper's quasi-static split)."""
     half = ops.slots // 2
-    return np.array([_mesh_mode(ops.eigenvalues[z], ops.slot_vectors[z], ops.slot_stiffness[z],
-                                np.flatnonzero(ops.slot_static_load[z, :half] > 0), ops.dte_row[z], ops.brake[z])[0]
-                     for z in range(ops.positions)]) / (2 * np.pi)
+    return np.array(
+        [
+            _mesh_mode(
+                ops.eigenvalues[z],
+                ops.slot_vectors[z],
+                ops.slot_stiffness[z],
+                np.flatnonzero(ops.slot_static_load[z, :half] > 0),
+                ops.dte_row[z],
+                ops.brake[z],
+            )[0]
+            for z in range(ops.positions)
+        ]
+    ) / (2 * np.pi)

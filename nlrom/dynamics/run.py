@@ -10,6 +10,7 @@ with a checkpoint of the state after every chunk, and renamed when the run compl
 dies keeps what it computed and ``resume=True`` continues from the last checkpoint. A diverging
 state (NaN or a DTE beyond 100 x the backlash) stops the run with a clear error and keeps the file.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -24,8 +25,14 @@ import numpy as np
 
 from nlrom import __version__
 from nlrom.case import Case, NlromInputError
-from nlrom.dynamics.operators import (StepperOperators, at_torque, check_table_torque, slot_profile_gaps,
-                                      static_state, stepper_operators)
+from nlrom.dynamics.operators import (
+    StepperOperators,
+    at_torque,
+    check_table_torque,
+    slot_profile_gaps,
+    static_state,
+    stepper_operators,
+)
 from nlrom.dynamics.stepper import StepperState, integrate, run_steps
 from nlrom.reduction.rom import CoupledROM
 
@@ -37,8 +44,12 @@ RESULT_FORMAT_VERSION = 3
 TORQUE_DRIVE_RESOLVED_FACTOR = 3.0
 
 
-IMPACT_DATASETS = (("impact_time_s", "f8"), ("impact_slot", "i2"), ("impact_approach_m_s", "f8"),
-                   ("impact_rebound_m_s", "f8"))
+IMPACT_DATASETS = (
+    ("impact_time_s", "f8"),
+    ("impact_slot", "i2"),
+    ("impact_approach_m_s", "f8"),
+    ("impact_rebound_m_s", "f8"),
+)
 
 
 class RunDiverged(RuntimeError):
@@ -103,9 +114,9 @@ class Manoeuvre:
         times, speeds, alpha, angles = self._segments()
         i = np.clip(np.searchsorted(angles, angle, side="right") - 1, 0, len(alpha) - 1)
         rest, w, a = angle - angles[i], speeds[i], alpha[i]
-        small = np.abs(a) * np.maximum(rest, 0.0) < 1e-12 * w ** 2
+        small = np.abs(a) * np.maximum(rest, 0.0) < 1e-12 * w**2
         safe = np.where(small, 1.0, a)
-        tau = np.where(small, rest / w, (np.sqrt(np.maximum(w ** 2 + 2 * a * rest, 0.0)) - w) / safe)
+        tau = np.where(small, rest / w, (np.sqrt(np.maximum(w**2 + 2 * a * rest, 0.0)) - w) / safe)
         return times[i] + tau
 
 
@@ -115,8 +126,10 @@ def manoeuvre_from_case(case: Case, duration: float | None = None) -> Manoeuvre:
         speeds = m.speed_table or np.interp(m.time_table, [0.0, m.time_table[-1]], [m.speed_start, m.speed_end])
         return Manoeuvre.from_table(m.time_table, tuple(speeds), m.torque_table)
     if m.speed_start <= 0 or m.speed_end <= 0:
-        raise NlromInputError(f"{case.path}: [manoeuvre] speed_start_rpm / speed_end_rpm: the NL-ROM steps in pinion "
-                              "angle; allowed: speeds > 0")
+        raise NlromInputError(
+            f"{case.path}: [manoeuvre] speed_start_rpm / speed_end_rpm: the NL-ROM steps in pinion "
+            "angle; allowed: speeds > 0"
+        )
     return Manoeuvre(m.speed_start, m.speed_end, duration or m.duration)
 
 
@@ -125,8 +138,12 @@ def run_settings(case: Case) -> dict:
     drive from the case."""
     d = case.dynamics
     default = case.rom.cutoff_frequency * (TORQUE_DRIVE_RESOLVED_FACTOR if d.pinion_drive == "torque" else 1.0)
-    return {"rayleigh": (d.rayleigh_mass, d.rayleigh_stiffness), "mesh_damping_ratio": d.mesh_damping_ratio,
-            "resolved_frequency": d.resolved_frequency or default, "pinion_drive": d.pinion_drive}
+    return {
+        "rayleigh": (d.rayleigh_mass, d.rayleigh_stiffness),
+        "mesh_damping_ratio": d.mesh_damping_ratio,
+        "resolved_frequency": d.resolved_frequency or default,
+        "pinion_drive": d.pinion_drive,
+    }
 
 
 def run_campbell(case: Case, rom: CoupledROM, torque: float, harmonics: int = 6):
@@ -134,8 +151,9 @@ def run_campbell(case: Case, rom: CoupledROM, torque: float, harmonics: int = 6)
     boundary conditions and the speed range of its manoeuvre."""
     from nlrom.dynamics.campbell import campbell_diagram
 
-    return campbell_diagram(run_operators(case, rom, torque), speed_range_rpm(manoeuvre_from_case(case)),
-                            case.pinion.teeth, harmonics)
+    return campbell_diagram(
+        run_operators(case, rom, torque), speed_range_rpm(manoeuvre_from_case(case)), case.pinion.teeth, harmonics
+    )
 
 
 def speed_range_rpm(manoeuvre: Manoeuvre) -> tuple[float, float]:
@@ -148,9 +166,18 @@ def run_operators(case: Case, rom: CoupledROM, torque: float) -> StepperOperator
     """The stepper's operators for a run of ``case`` at pinion torque ``torque``: its damping,
     resolved band, profile modifications and boundary conditions."""
     settings = run_settings(case)
-    return _with_model_ste(case, stepper_operators(rom, torque, settings["rayleigh"], settings["mesh_damping_ratio"],
-                                                   settings["resolved_frequency"], slot_gaps=slot_profile_gaps(case, rom),
-                                                   pinion_drive=settings["pinion_drive"]))
+    return _with_model_ste(
+        case,
+        stepper_operators(
+            rom,
+            torque,
+            settings["rayleigh"],
+            settings["mesh_damping_ratio"],
+            settings["resolved_frequency"],
+            slot_gaps=slot_profile_gaps(case, rom),
+            pinion_drive=settings["pinion_drive"],
+        ),
+    )
 
 
 @dataclass(frozen=True)
@@ -182,27 +209,57 @@ def step_plan(case: Case, positions: int, manoeuvre: Manoeuvre, resolved_frequen
     largest divisor of the steps per mesh cycle that keeps that many samples."""
     d = case.dynamics
     slowest_position_rate = manoeuvre.slowest_speed / (2 * math.pi) * case.pinion.teeth * positions
-    substeps = d.steps_per_position or max(math.ceil(d.steps_per_period * resolved_frequency / slowest_position_rate),
-                                           math.ceil(d.samples_per_mesh_cycle / positions), 1)
+    substeps = d.steps_per_position or max(
+        math.ceil(d.steps_per_period * resolved_frequency / slowest_position_rate),
+        math.ceil(d.samples_per_mesh_cycle / positions),
+        1,
+    )
     per_cycle = positions * substeps
-    stride = max(q for q in range(1, per_cycle + 1) if per_cycle % q == 0 and per_cycle // q >= min(
-        d.samples_per_mesh_cycle, per_cycle))
+    stride = max(
+        q
+        for q in range(1, per_cycle + 1)
+        if per_cycle % q == 0 and per_cycle // q >= min(d.samples_per_mesh_cycle, per_cycle)
+    )
     return StepPlan(positions, substeps, stride, case.pinion.teeth)
 
 
-def _create(path: Path, case: Case, rom: CoupledROM, ops: StepperOperators, manoeuvre: Manoeuvre, plan: StepPlan,
-            total: int, resolved_frequency: float):
+def _create(
+    path: Path,
+    case: Case,
+    rom: CoupledROM,
+    ops: StepperOperators,
+    manoeuvre: Manoeuvre,
+    plan: StepPlan,
+    total: int,
+    resolved_frequency: float,
+):
     f = h5py.File(path, "w")
-    f.attrs.update(format_version=RESULT_FORMAT_VERSION, nlrom_version=__version__, case_name=case.name,
-                   case_hash=case.inputs_hash, rom_hash=rom.inputs_hash, torque_Nm=ops.torque,
-                   speed_start_rpm=manoeuvre.speed_start * 30 / math.pi, speed_end_rpm=manoeuvre.speed_end * 30 / math.pi,
-                   duration_s=manoeuvre.duration, positions=ops.positions, substeps=plan.substeps,
-                   record_stride=plan.stride, samples_per_mesh_cycle=plan.samples_per_mesh_cycle,
-                   resolved_frequency_Hz=resolved_frequency, dynamic_modes=int(ops.dynamic_modes[0].sum()),
-                   total_steps=total, steps_done=0,
-                   status="running", wall_s=0.0, pinion_teeth=case.pinion.teeth, gear_teeth=case.gear.teeth,
-                   backlash_line_of_action_um=rom.backlash_line_of_action * 1e6, pinion_drive=ops.pinion_drive,
-                   base_radius_pinion_m=rom.base_radius_pinion)
+    f.attrs.update(
+        format_version=RESULT_FORMAT_VERSION,
+        nlrom_version=__version__,
+        case_name=case.name,
+        case_hash=case.inputs_hash,
+        rom_hash=rom.inputs_hash,
+        torque_Nm=ops.torque,
+        speed_start_rpm=manoeuvre.speed_start * 30 / math.pi,
+        speed_end_rpm=manoeuvre.speed_end * 30 / math.pi,
+        duration_s=manoeuvre.duration,
+        positions=ops.positions,
+        substeps=plan.substeps,
+        record_stride=plan.stride,
+        samples_per_mesh_cycle=plan.samples_per_mesh_cycle,
+        resolved_frequency_Hz=resolved_frequency,
+        dynamic_modes=int(ops.dynamic_modes[0].sum()),
+        total_steps=total,
+        steps_done=0,
+        status="running",
+        wall_s=0.0,
+        pinion_teeth=case.pinion.teeth,
+        gear_teeth=case.gear.teeth,
+        backlash_line_of_action_um=rom.backlash_line_of_action * 1e6,
+        pinion_drive=ops.pinion_drive,
+        base_radius_pinion_m=rom.base_radius_pinion,
+    )
     from nlrom.dynamics.campbell import campbell_diagram
 
     diagram = campbell_diagram(ops, speed_range_rpm(manoeuvre), case.pinion.teeth)
@@ -210,19 +267,29 @@ def _create(path: Path, case: Case, rom: CoupledROM, ops: StepperOperators, mano
     f.attrs["campbell_participation"] = diagram.participation
     f.attrs["case_toml"] = Path(case.path).read_text() if Path(case.path).exists() else ""
     if manoeuvre.table_times:
-        f.attrs.update(time_table_s=manoeuvre.table_times,
-                       speed_table_rpm=np.asarray(manoeuvre.table_speeds) * 30 / math.pi)
+        f.attrs.update(
+            time_table_s=manoeuvre.table_times, speed_table_rpm=np.asarray(manoeuvre.table_speeds) * 30 / math.pi
+        )
     if manoeuvre.table_torques:
         f.attrs.update(torque_table_Nm=manoeuvre.table_torques, torque_Nm=max(manoeuvre.table_torques))
     s2 = ops.slots
     chunk = (min(max(total // plan.stride, 1), 65536),)
-    for name, dtype in (("time_s", "f8"), ("pinion_angle_rad", "f8"), ("speed_rpm", "f8"), ("dte_m", "f8"),
-                        ("ste_m", "f8"), ("position", "i4"), ("impacts", "i2")):
+    for name, dtype in (
+        ("time_s", "f8"),
+        ("pinion_angle_rad", "f8"),
+        ("speed_rpm", "f8"),
+        ("dte_m", "f8"),
+        ("ste_m", "f8"),
+        ("position", "i4"),
+        ("impacts", "i2"),
+    ):
         f.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=chunk, fletcher32=True)
-    f.create_dataset("contact_force_N", shape=(0, s2), maxshape=(None, s2), dtype="f4", chunks=chunk + (s2,),
-                     fletcher32=True)
-    f.create_dataset("contact_closed", shape=(0, s2), maxshape=(None, s2), dtype="i1", chunks=chunk + (s2,),
-                     fletcher32=True)
+    f.create_dataset(
+        "contact_force_N", shape=(0, s2), maxshape=(None, s2), dtype="f4", chunks=chunk + (s2,), fletcher32=True
+    )
+    f.create_dataset(
+        "contact_closed", shape=(0, s2), maxshape=(None, s2), dtype="i1", chunks=chunk + (s2,), fletcher32=True
+    )
     n = ops.eigenvalues.shape[1]
     for name in ("u", "v", "a"):  # every dataset carries a Fletcher-32 checksum, checked on read
         f.create_dataset(f"checkpoint/{name}", shape=(n,), dtype="f8", fletcher32=True)
@@ -262,18 +329,27 @@ def _with_model_ste(case: Case, ops: StepperOperators) -> StepperOperators:
     return dataclasses.replace(ops, ste=ste)
 
 
-def run_inputs(case: Case, rom: CoupledROM, torque: float, manoeuvre: Manoeuvre, settings: dict, restitution: float,
-               plan: StepPlan) -> dict:
+def run_inputs(
+    case: Case, rom: CoupledROM, torque: float, manoeuvre: Manoeuvre, settings: dict, restitution: float, plan: StepPlan
+) -> dict:
     """The hashes that make a run: a partial resumes only when every one of them is the same."""
     from nlrom.case import content_hash
 
     knots = [np.asarray(k).tolist() for k in manoeuvre.knots]
-    return {"case_hash": case.inputs_hash, "rom_hash": rom.inputs_hash, "torque_Nm": float(torque),
-            "manoeuvre_hash": content_hash({"knots": knots, "torques": list(manoeuvre.table_torques)}),
-            "dynamics_hash": content_hash({"settings": {k: (list(v) if isinstance(v, tuple) else v)
-                                                        for k, v in settings.items()},
-                                           "restitution": restitution, "plan": dataclasses.asdict(plan)}),
-            "format_version": RESULT_FORMAT_VERSION}
+    return {
+        "case_hash": case.inputs_hash,
+        "rom_hash": rom.inputs_hash,
+        "torque_Nm": float(torque),
+        "manoeuvre_hash": content_hash({"knots": knots, "torques": list(manoeuvre.table_torques)}),
+        "dynamics_hash": content_hash(
+            {
+                "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in settings.items()},
+                "restitution": restitution,
+                "plan": dataclasses.asdict(plan),
+            }
+        ),
+        "format_version": RESULT_FORMAT_VERSION,
+    }
 
 
 def _check_output_path(output: Path) -> None:
@@ -301,17 +377,30 @@ def _open_partial(partial: Path, inputs: dict, force: bool):
         if force:
             return None
         if different:
-            raise NlromInputError(f"--resume {partial}: made with another {', '.join(different)} than this run; "
-                                  "allowed: resume the same case, torque, manoeuvre, ROM and [dynamics] settings, "
-                                  "or --force to start again")
-        raise NlromInputError(f"--resume {partial}: its run {status}; resuming would repeat it: change the case "
-                              "([dynamics] steps_per_period, mesh_damping_ratio, resolved_frequency_Hz) and run with "
-                              "--force")
+            raise NlromInputError(
+                f"--resume {partial}: made with another {', '.join(different)} than this run; "
+                "allowed: resume the same case, torque, manoeuvre, ROM and [dynamics] settings, "
+                "or --force to start again"
+            )
+        raise NlromInputError(
+            f"--resume {partial}: its run {status}; resuming would repeat it: change the case "
+            "([dynamics] steps_per_period, mesh_damping_ratio, resolved_frequency_Hz) and run with "
+            "--force"
+        )
     return f
 
 
-def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | str, manoeuvre: Manoeuvre | None = None,
-             resume: bool = False, force: bool = False, progress: bool = True, restitution: float | None = None) -> Path:
+def simulate(
+    case: Case,
+    rom: CoupledROM,
+    torque: float | None,
+    output: Path | str,
+    manoeuvre: Manoeuvre | None = None,
+    resume: bool = False,
+    force: bool = False,
+    progress: bool = True,
+    restitution: float | None = None,
+) -> Path:
     """Run one manoeuvre at pinion torque ``torque`` (None: the manoeuvre's torque table) and
     write the HDF5 result ``output``. With a torque table the brake follows T(t) step by step
     and the contact springs and dashpots are re-evaluated at each pinion revolution's torque."""
@@ -338,20 +427,31 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
         done = int(f.attrs["steps_done"])
         chunks_kept = int(np.count_nonzero(f["chunk_end_step"][()] <= done))
         for name, ds in f.items():  # drop rows written after the last checkpoint
-            keep = (int(f.attrs["impacts_logged"]) if name.startswith("impact_") else
-                    chunks_kept if name.startswith("chunk_") else done // plan.stride)
+            keep = (
+                int(f.attrs["impacts_logged"])
+                if name.startswith("impact_")
+                else chunks_kept
+                if name.startswith("chunk_")
+                else done // plan.stride
+            )
             if isinstance(ds, h5py.Dataset) and ds.maxshape[0] is None and ds.shape[0] > keep:
                 ds.resize(keep, axis=0)
-        state = StepperState(*(f[f"checkpoint/{k}"][()] for k in ("u", "v", "a")),
-                             f["checkpoint/active"][()].astype(bool), f["checkpoint/engaged"][()].astype(bool))
+        state = StepperState(
+            *(f[f"checkpoint/{k}"][()] for k in ("u", "v", "a")),
+            f["checkpoint/active"][()].astype(bool),
+            f["checkpoint/engaged"][()].astype(bool),
+        )
     else:
         if output.exists() and not force:
-            raise NlromInputError(f"-o {output}: a finished result exists"
-                                  + ("; there is no partial run to resume" if resume else "")
-                                  + "; use --force to run again (the result is replaced only when the new one is complete)")
+            raise NlromInputError(
+                f"-o {output}: a finished result exists"
+                + ("; there is no partial run to resume" if resume else "")
+                + "; use --force to run again (the result is replaced only when the new one is complete)"
+            )
         if partial.exists() and not force:
-            raise NlromInputError(f"-o {output}: a partial run exists ({partial}); use --resume to continue it or "
-                                  "--force to start again")
+            raise NlromInputError(
+                f"-o {output}: a partial run exists ({partial}); use --resume to continue it or --force to start again"
+            )
         f = _create(partial, case, rom, ops, manoeuvre, plan, total, settings["resolved_frequency"])
         f.attrs.update(inputs)
         done = 0
@@ -380,36 +480,64 @@ def simulate(case: Case, rom: CoupledROM, torque: float | None, output: Path | s
                 if chunk_torque != ops.torque:  # a flat stretch of the table keeps its operators
                     ops = _with_model_ste(case, at_torque(ops, rom, chunk_torque))
                 brake = manoeuvre.torque_at(middles) * ops.gear_ratio
-            out, loss = integrate(ops, state, np.diff(times), manoeuvre.acceleration_at(middles), first=done,
-                                  substeps=plan.substeps, stride=plan.stride, restitution=e, brake_torque=brake)
-            ends = steps[plan.stride::plan.stride]  # the step count at each record
+            out, loss = integrate(
+                ops,
+                state,
+                np.diff(times),
+                manoeuvre.acceleration_at(middles),
+                first=done,
+                substeps=plan.substeps,
+                stride=plan.stride,
+                restitution=e,
+                brake_torque=brake,
+            )
+            ends = steps[plan.stride :: plan.stride]  # the step count at each record
             speed = manoeuvre.speed_at(times[ends - done])
             mesh_position = ends / plan.substeps
-            _append(f, {"time_s": times[ends - done], "pinion_angle_rad": ends * plan.angle_step,
-                        "speed_rpm": speed * 30 / math.pi, "dte_m": out["dte"],
-                        "ste_m": np.interp(mesh_position % ops.positions, np.arange(ops.positions + 1),
-                                           np.append(ops.ste, ops.ste[0])),
-                        "position": (np.floor(mesh_position).astype(np.int64) % ops.positions),
-                        "impacts": out["impacts"], "contact_force_N": out["force"], "contact_closed": out["closed"]})
+            _append(
+                f,
+                {
+                    "time_s": times[ends - done],
+                    "pinion_angle_rad": ends * plan.angle_step,
+                    "speed_rpm": speed * 30 / math.pi,
+                    "dte_m": out["dte"],
+                    "ste_m": np.interp(
+                        mesh_position % ops.positions, np.arange(ops.positions + 1), np.append(ops.ste, ops.ste[0])
+                    ),
+                    "position": (np.floor(mesh_position).astype(np.int64) % ops.positions),
+                    "impacts": out["impacts"],
+                    "contact_force_N": out["force"],
+                    "contact_closed": out["closed"],
+                },
+            )
             events = out["events"]
-            _append(f, {"impact_time_s": manoeuvre.time_at_angle(events[:, 0] * plan.angle_step),
-                        "impact_slot": events[:, 1].astype(np.int16), "impact_approach_m_s": events[:, 2],
-                        "impact_rebound_m_s": -e * events[:, 2]})
+            _append(
+                f,
+                {
+                    "impact_time_s": manoeuvre.time_at_angle(events[:, 0] * plan.angle_step),
+                    "impact_slot": events[:, 1].astype(np.int16),
+                    "impact_approach_m_s": events[:, 2],
+                    "impact_rebound_m_s": -e * events[:, 2],
+                },
+            )
             f.attrs["impacts_logged"] = f["impact_time_s"].shape[0]
             done += count
             _append(f, {"chunk_end_step": np.array([done]), "chunk_loss_steps": np.array([int(loss)])})
             bad = not np.all(np.isfinite(out["dte"])) or np.abs(out["dte"]).max() > 100 * max(
-                rom.backlash_line_of_action, 1e-6)
+                rom.backlash_line_of_action, 1e-6
+            )
             _checkpoint(f, state, done)
             f.attrs["contact_loss_steps"] = int(f.attrs["contact_loss_steps"]) + int(loss)
             f.attrs["wall_s"] = wall_before + time.perf_counter() - start_wall
             if bad:
                 f.attrs["status"] = "diverged"
                 f.flush()
-                raise RunDiverged(f"the run diverged at t = {times[-1]:.4f} s, {speed[-1] * 30 / math.pi:.0f} rpm "
-                                  f"(DTE not finite or beyond 100 x the backlash); kept {partial}. Change "
-                                  "[dynamics] steps_per_period (more steps), mesh_damping_ratio or resolved_frequency_Hz "
-                                  "and run with --force")
+                raise RunDiverged(
+                    f"the run diverged at t = {times[-1]:.4f} s, {speed[-1] * 30 / math.pi:.0f} rpm "
+                    f"(DTE not finite or beyond 100 x the backlash); kept {partial}. Change "
+                    "[dynamics] steps_per_period (more steps), mesh_damping_ratio or resolved_frequency_Hz "
+                    "and run with --force"
+                )
             f.flush()
             if bar is not None:
                 if bar.desc:

@@ -41,6 +41,7 @@ motion there (modal mass = identity).
 ``integrate(..., engine="python")`` runs its plain Python/numpy twin with the full Newmark
 matrix assembled and solved every step (:func:`_dense_solve`): the reference the tests compare with.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -186,8 +187,29 @@ def _dense_solve(diag, left_vectors, right_vectors, rhs):
 
 
 @kernel
-def _trial(h, lam, cdamp, dynamic, force, mesh_rate, gap, exists, unilateral, vec, k, c, u, v, a, active,
-           u_new, v_new, a_new, active_new, removed):
+def _trial(
+    h,
+    lam,
+    cdamp,
+    dynamic,
+    force,
+    mesh_rate,
+    gap,
+    exists,
+    unilateral,
+    vec,
+    k,
+    c,
+    u,
+    v,
+    a,
+    active,
+    u_new,
+    v_new,
+    a_new,
+    active_new,
+    removed,
+):
     """One Newmark step of length h from (u, v, a) with the contact-loss iteration ([Bruzzone-NLROM]
     Fig. 2): closed springs that end tensile are opened one at a time (the most tensile first)
     and the step is repeated. Writes the end state; ``removed`` flags the springs opened.
@@ -291,8 +313,16 @@ def run_steps(ops, steps, state, records):
     brake, inertia_pinion, inertia_gear = ops.brake, ops.inertia_pinion, ops.inertia_gear
     unilateral, advance = steps.unilateral, steps.advance
     dynamic_modes, dte_row, slot_exists, slot_loaded = ops.dynamic_modes, ops.dte_row, ops.slot_exists, ops.slot_loaded
-    tables = (ops.slot_vectors, ops.slot_vectors_next, ops.slot_stiffness, ops.slot_stiffness_next, ops.slot_damping,
-              ops.slot_damping_next, ops.slot_gap, ops.slot_gap_next)
+    tables = (
+        ops.slot_vectors,
+        ops.slot_vectors_next,
+        ops.slot_stiffness,
+        ops.slot_stiffness_next,
+        ops.slot_damping,
+        ops.slot_damping_next,
+        ops.slot_gap,
+        ops.slot_gap_next,
+    )
     n = u.shape[0]
     s2 = ops.slot_gap.shape[1]
     half = s2 // 2
@@ -319,8 +349,11 @@ def run_steps(ops, steps, state, records):
         j = g % substeps
         xi0 = j / substeps if advance else 0.0
         xi1 = (j + 1) / substeps if advance else 0.0
-        force = (brake_torque[i] * brake[z] + alpha_pinion[i] * inertia_pinion[z]
-                 + (alpha_pinion[i] / gear_ratio) * inertia_gear[z])
+        force = (
+            brake_torque[i] * brake[z]
+            + alpha_pinion[i] * inertia_pinion[z]
+            + (alpha_pinion[i] / gear_ratio) * inertia_gear[z]
+        )
         lam, cdamp, dynamic = ops.eigenvalues[z], ops.modal_damping[z], dynamic_modes[z]
         mesh_rate = dynamic * dte_row[z]
         left = 1.0  # fraction of the step still to integrate
@@ -328,8 +361,29 @@ def run_steps(ops, steps, state, records):
         for event in range(2 * s2 + 2):
             xs = xi1 - left * (xi1 - xi0)
             _geometry(tables, z, xi1, vec, k, c, e)
-            _trial(left * dt[i], lam, cdamp, dynamic, force, mesh_rate, e, slot_exists[z], unilateral, vec, k, c, u, v, a,
-                   active, u_new, v_new, a_new, active_new, removed)
+            _trial(
+                left * dt[i],
+                lam,
+                cdamp,
+                dynamic,
+                force,
+                mesh_rate,
+                e,
+                slot_exists[z],
+                unilateral,
+                vec,
+                k,
+                c,
+                u,
+                v,
+                a,
+                active,
+                u_new,
+                v_new,
+                a_new,
+                active_new,
+                removed,
+            )
             target, tau = -1, 2.0
             if unilateral and event < 2 * s2 + 1:
                 starts_known = False  # the compressions at the step start, only where a contact closes
@@ -355,8 +409,29 @@ def run_steps(ops, steps, state, records):
                 for _ in range(LOCATE_ITERATIONS):
                     x = xs + tau * left * (xi1 - xi0)
                     _geometry(tables, z, x, vec, k, c, e)
-                    _trial(tau * left * dt[i], lam, cdamp, dynamic, force, mesh_rate, e, slot_exists[z], unilateral, vec, k,
-                           c, u, v, a, active, u_new, v_new, a_new, active_new, removed)
+                    _trial(
+                        tau * left * dt[i],
+                        lam,
+                        cdamp,
+                        dynamic,
+                        force,
+                        mesh_rate,
+                        e,
+                        slot_exists[z],
+                        unilateral,
+                        vec,
+                        k,
+                        c,
+                        u,
+                        v,
+                        a,
+                        active,
+                        u_new,
+                        v_new,
+                        a_new,
+                        active_new,
+                        removed,
+                    )
                     d = -(vec[target] @ u_new) - e[target]
                     if abs(d) <= LOCATE_TOLERANCE * abs(d_start[target]):
                         break
@@ -416,10 +491,27 @@ def run_steps(ops, steps, state, records):
             active[:] = active_new
             engaged[:] = engaged_next
             z = nxt
-            force = (brake_torque[i] * brake[z] + alpha_pinion[i] * inertia_pinion[z]
-                     + (alpha_pinion[i] / gear_ratio) * inertia_gear[z])
-            _equilibrium_acceleration(ops.eigenvalues[z], ops.modal_damping[z], dynamic_modes[z], force,
-                                      dynamic_modes[z] * dte_row[z], e, slot_exists[z], vec, k, c, u, v, active, a)
+            force = (
+                brake_torque[i] * brake[z]
+                + alpha_pinion[i] * inertia_pinion[z]
+                + (alpha_pinion[i] / gear_ratio) * inertia_gear[z]
+            )
+            _equilibrium_acceleration(
+                ops.eigenvalues[z],
+                ops.modal_damping[z],
+                dynamic_modes[z],
+                force,
+                dynamic_modes[z] * dte_row[z],
+                e,
+                slot_exists[z],
+                vec,
+                k,
+                c,
+                u,
+                v,
+                active,
+                a,
+            )
         if record:
             records.dte[row] = dte_row[z] @ u
             records.impacts[row] = impacts
@@ -433,9 +525,20 @@ def modal_energy(eigenvalues, slot_vectors, slot_stiffness, u, v) -> float:
     return float(0.5 * v @ v + 0.5 * (eigenvalues * u) @ u + 0.5 * (slot_stiffness * contact) @ contact)
 
 
-def integrate(ops, state: StepperState, dt, alpha=None, first: int = 0, substeps: int = 1, stride: int = 1,
-              restitution: float = 0.6, brake_torque: float | None = None, advance: bool = True,
-              unilateral: bool = True, engine: str = "numba") -> tuple[dict, int]:
+def integrate(
+    ops,
+    state: StepperState,
+    dt,
+    alpha=None,
+    first: int = 0,
+    substeps: int = 1,
+    stride: int = 1,
+    restitution: float = 0.6,
+    brake_torque: float | None = None,
+    advance: bool = True,
+    unilateral: bool = True,
+    engine: str = "numba",
+) -> tuple[dict, int]:
     """Advance ``state`` in place by the steps ``dt`` (s) of a run on ``ops``
     (:class:`nlrom.dynamics.operators.StepperOperators`) with the pinion's angular acceleration
     ``alpha`` and the gear brake torque ``brake_torque`` (N m, scalar or per step; default
@@ -458,10 +561,19 @@ def integrate(ops, state: StepperState, dt, alpha=None, first: int = 0, substeps
     if brake_torque is None:
         brake_torque = ops.torque * ops.gear_ratio
     brake_torque = np.ascontiguousarray(np.broadcast_to(np.asarray(brake_torque, dtype=float), dt.shape))
-    records = Records(np.zeros(rows), np.zeros((rows, s2)), np.zeros((rows, s2), dtype=np.bool_),
-                      np.zeros(rows, dtype=np.int64), np.zeros((max(64, 4 * rows), 3)))
-    loss = kernel_run(KernelOperators.of(ops), Steps(first, dt, alpha, brake_torque, substeps, stride,
-                                                     float(restitution), advance, unilateral), state, records)
+    records = Records(
+        np.zeros(rows),
+        np.zeros((rows, s2)),
+        np.zeros((rows, s2), dtype=np.bool_),
+        np.zeros(rows, dtype=np.int64),
+        np.zeros((max(64, 4 * rows), 3)),
+    )
+    loss = kernel_run(
+        KernelOperators.of(ops),
+        Steps(first, dt, alpha, brake_torque, substeps, stride, float(restitution), advance, unilateral),
+        state,
+        records,
+    )
     out = records._asdict()
     out["events"] = records.events[: min(int(records.impacts.sum()), len(records.events))]
     return out, int(loss)

@@ -2,11 +2,17 @@
 
 Global DoF numbering: dof = node * dim + component (u, v[, w] interleaved per node).
 """
+
 import numpy as np
 import scipy.sparse as sp
 
-from nlrom.fe.elements import (element_mass_matrices, element_stiffness_matrices,
-                               get_element_type, jacobians, kernel_arguments)
+from nlrom.fe.elements import (
+    element_mass_matrices,
+    element_stiffness_matrices,
+    get_element_type,
+    jacobians,
+    kernel_arguments,
+)
 from nlrom.fe.material import elasticity_matrix, plane_strain_elasticity, validate_material
 
 
@@ -15,15 +21,13 @@ def element_dofs(elements: np.ndarray, dimension: int) -> np.ndarray:
     return (elements[:, :, None] * dimension + np.arange(dimension)).reshape(len(elements), -1)
 
 
-def assemble_matrix(element_matrices: np.ndarray, dofs: np.ndarray,
-                    dof_count: int) -> sp.csr_matrix:
+def assemble_matrix(element_matrices: np.ndarray, dofs: np.ndarray, dof_count: int) -> sp.csr_matrix:
     """Sum element matrices (n_elements, n, n) into a CSR matrix of size ``dof_count``:
     A[dofs[e, m], dofs[e, n]] += A_e[m, n]."""
     per_element = dofs.shape[1]
     rows = np.repeat(dofs, per_element, axis=1).ravel()
     columns = np.tile(dofs, (1, per_element)).ravel()
-    matrix = sp.coo_matrix((element_matrices.ravel(), (rows, columns)),
-                           shape=(dof_count, dof_count)).tocsr()
+    matrix = sp.coo_matrix((element_matrices.ravel(), (rows, columns)), shape=(dof_count, dof_count)).tocsr()
     matrix.sum_duplicates()
     return matrix
 
@@ -37,12 +41,10 @@ def mesh_coordinates(nodes, element_type) -> np.ndarray:
     nodes = np.asarray(nodes, dtype=float)
     dimension = element_type.dimension
     if nodes.ndim != 2 or nodes.shape[1] not in (2, 3) or nodes.shape[1] < dimension:
-        raise ValueError(f"nodes must have shape (n_nodes, {dimension}) for "
-                         f"{element_type.name}, got {nodes.shape}")
+        raise ValueError(f"nodes must have shape (n_nodes, {dimension}) for {element_type.name}, got {nodes.shape}")
     if nodes.shape[1] > dimension:
         if np.any(nodes[:, 2] != 0.0):
-            raise ValueError("2D mesh nodes have a non-zero z coordinate; "
-                             "a plane-stress mesh must lie in z = 0")
+            raise ValueError("2D mesh nodes have a non-zero z coordinate; a plane-stress mesh must lie in z = 0")
         nodes = nodes[:, :dimension]
     if not np.all(np.isfinite(nodes)):
         raise ValueError("nodes contain non-finite coordinates")
@@ -60,27 +62,33 @@ def validate_mesh(nodes, elements, element_type) -> tuple:
     coordinates = mesh_coordinates(nodes, element_type)
     elements = np.asarray(elements)
     if elements.ndim != 2 or elements.shape[1] != element_type.node_count:
-        raise ValueError(f"elements must have shape (n_elements, {element_type.node_count}) "
-                         f"for {element_type.name}, got {elements.shape}")
+        raise ValueError(
+            f"elements must have shape (n_elements, {element_type.node_count}) "
+            f"for {element_type.name}, got {elements.shape}"
+        )
     if not np.issubdtype(elements.dtype, np.integer):
         raise ValueError(f"elements must hold integer node indices, got {elements.dtype}")
     elements = elements.astype(np.int64)
     if len(elements) == 0:
         raise ValueError("mesh has no elements")
     if elements.min() < 0 or elements.max() >= len(coordinates):
-        raise ValueError(f"element node indices must lie in [0, {len(coordinates) - 1}], "
-                         f"got [{elements.min()}, {elements.max()}]")
+        raise ValueError(
+            f"element node indices must lie in [0, {len(coordinates) - 1}], got [{elements.min()}, {elements.max()}]"
+        )
     unused = np.setdiff1d(np.arange(len(coordinates)), elements)
     if len(unused):
-        raise ValueError(f"{len(unused)} nodes are used by no element (first: {unused[:5]}); "
-                         "remove them before assembly")
+        raise ValueError(
+            f"{len(unused)} nodes are used by no element (first: {unused[:5]}); remove them before assembly"
+        )
     for rule in (element_type.stiffness_rule, element_type.mass_rule):
         _, gradients = kernel_arguments(element_type, rule)
         determinant = np.linalg.det(jacobians(coordinates[elements], gradients))
         bad = np.flatnonzero(determinant.min(axis=1) <= 0.0)
         if len(bad):
-            raise ValueError(f"{len(bad)} {element_type.name} elements have a Jacobian "
-                             f"determinant <= 0 (inverted or clockwise; first: {bad[:5]})")
+            raise ValueError(
+                f"{len(bad)} {element_type.name} elements have a Jacobian "
+                f"determinant <= 0 (inverted or clockwise; first: {bad[:5]})"
+            )
     return coordinates, elements, element_type
 
 
@@ -98,8 +106,7 @@ def element_thickness(thickness, element_count: int, dimension: int) -> np.ndarr
     return thickness
 
 
-def assemble_stiffness_and_mass(nodes, elements, element_type, material,
-                                thickness=None, strain_fraction=None) -> tuple:
+def assemble_stiffness_and_mass(nodes, elements, element_type, material, thickness=None, strain_fraction=None) -> tuple:
     """Global stiffness K and consistent mass M of a linear elastic mesh (CSR, SI units).
 
     Parameters
@@ -125,8 +132,9 @@ def assemble_stiffness_and_mass(nodes, elements, element_type, material,
     element_coordinates = coordinates[elements]
     dofs = element_dofs(elements, dimension)
     dof_count = coordinates.size
-    element_stiffness = element_stiffness_matrices(element_coordinates, element_type,
-                                                   elasticity_matrix(material, dimension), thickness)
+    element_stiffness = element_stiffness_matrices(
+        element_coordinates, element_type, elasticity_matrix(material, dimension), thickness
+    )
     if strain_fraction is not None:
         if dimension != 2:
             raise ValueError("strain_fraction applies to 2D elements only")
@@ -136,12 +144,15 @@ def assemble_stiffness_and_mass(nodes, elements, element_type, material,
         blended = np.flatnonzero(psi > 0.0)
         if len(blended):
             strain = element_stiffness_matrices(
-                element_coordinates[blended], element_type,
-                plane_strain_elasticity(material.youngs_modulus, material.poisson_ratio), thickness[blended])
+                element_coordinates[blended],
+                element_type,
+                plane_strain_elasticity(material.youngs_modulus, material.poisson_ratio),
+                thickness[blended],
+            )
             weight = psi[blended, None, None]
             element_stiffness[blended] = (1.0 - weight) * element_stiffness[blended] + weight * strain
     stiffness = assemble_matrix(element_stiffness, dofs, dof_count)
     mass = assemble_matrix(
-        element_mass_matrices(element_coordinates, element_type, material.density * thickness),
-        dofs, dof_count)
+        element_mass_matrices(element_coordinates, element_type, material.density * thickness), dofs, dof_count
+    )
     return stiffness, mass

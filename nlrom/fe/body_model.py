@@ -3,6 +3,7 @@
 This is the entry point later stages (contact, reduction) and ``nlrom modes`` use:
 ``body_model(case, "gear")`` meshes (cached), assembles and ties the bore to the central node.
 """
+
 from __future__ import annotations
 
 import time
@@ -49,10 +50,16 @@ class BodyModes:
     modes_s: float
 
     def summary(self) -> dict:
-        return {"body": self.body, "hub": self.hub, "dofs": self.dofs,
-                "frequencies_Hz": [float(f) for f in self.frequencies_Hz], "mass_kg": self.mass_kg,
-                "polar_inertia_kg_m2": self.polar_inertia_kg_m2, "assembly_s": self.assembly_s,
-                "modes_s": self.modes_s}
+        return {
+            "body": self.body,
+            "hub": self.hub,
+            "dofs": self.dofs,
+            "frequencies_Hz": [float(f) for f in self.frequencies_Hz],
+            "mass_kg": self.mass_kg,
+            "polar_inertia_kg_m2": self.polar_inertia_kg_m2,
+            "assembly_s": self.assembly_s,
+            "modes_s": self.modes_s,
+        }
 
 
 def _check_choice(key: str, value, allowed) -> None:
@@ -67,8 +74,14 @@ def bearing_springs(case: Case, name: str, dim: int) -> list[float]:
     return [radial, radial] + ([axial] if dim == 3 else [])
 
 
-def body_model(case: Case, name: str, hub: str = "free-rotation", dim: int | None = None,
-               mesh_dir: Path | str = "meshes", mesh: BodyMesh | None = None) -> BodyModel:
+def body_model(
+    case: Case,
+    name: str,
+    hub: str = "free-rotation",
+    dim: int | None = None,
+    mesh_dir: Path | str = "meshes",
+    mesh: BodyMesh | None = None,
+) -> BodyModel:
     """Assemble one body and tie its bore to the central node (at the origin, axis z)."""
     _check_choice("--body", name, BODIES)
     _check_choice("--hub", hub, BOUNDARY_CONDITIONS)
@@ -77,19 +90,36 @@ def body_model(case: Case, name: str, hub: str = "free-rotation", dim: int | Non
     thickness, strain_fraction = None, None
     if mesh.dim == 2:
         thickness = mesh.element_thickness
-        strain_fraction = element_strain_fractions(mesh, case.mesh.plane_model, case.gears()[name].face_width,
-                                                   getattr(pair_geometry(case), name))
-    stiffness, mass = assemble_stiffness_and_mass(mesh.nodes, mesh.elements, mesh.element_type,
-                                                  case.material, thickness, strain_fraction)
+        strain_fraction = element_strain_fractions(
+            mesh, case.mesh.plane_model, case.gears()[name].face_width, getattr(pair_geometry(case), name)
+        )
+    stiffness, mass = assemble_stiffness_and_mass(
+        mesh.nodes, mesh.elements, mesh.element_type, case.material, thickness, strain_fraction
+    )
     central = reduce_to_central_node(
-        mesh.nodes, stiffness, mass, np.unique(mesh.node_groups["bore"]), np.zeros(mesh.dim),
-        boundary_condition=hub, bearing_stiffness=bearing_springs(case, name, mesh.dim) if hub == "bearing" else None)
-    return BodyModel(mesh=mesh, stiffness=stiffness, mass=mass, central=central, hub=hub,
-                     assembly_s=time.perf_counter() - start)
+        mesh.nodes,
+        stiffness,
+        mass,
+        np.unique(mesh.node_groups["bore"]),
+        np.zeros(mesh.dim),
+        boundary_condition=hub,
+        bearing_stiffness=bearing_springs(case, name, mesh.dim) if hub == "bearing" else None,
+    )
+    return BodyModel(
+        mesh=mesh, stiffness=stiffness, mass=mass, central=central, hub=hub, assembly_s=time.perf_counter() - start
+    )
 
 
-def body_modes(case: Case, name: str, hub: str = "free-rotation", count: int = 10, dim: int | None = None,
-               mesh_dir: Path | str = "meshes", progress=None, mesh: BodyMesh | None = None) -> BodyModes:
+def body_modes(
+    case: Case,
+    name: str,
+    hub: str = "free-rotation",
+    count: int = 10,
+    dim: int | None = None,
+    mesh_dir: Path | str = "meshes",
+    progress=None,
+    mesh: BodyMesh | None = None,
+) -> BodyModes:
     """The ``count`` lowest modes of one body (rigid rotation included when the hub is free)."""
     if count < 1:
         raise NlromInputError(f"--count = {count}: allowed: at least 1")
@@ -102,10 +132,16 @@ def body_modes(case: Case, name: str, hub: str = "free-rotation", count: int = 1
     nodal = model.central.full_displacements(result.mode_shapes)
     dim = model.mesh.dim
     return BodyModes(
-        body=name, hub=hub, dofs=model.central.stiffness.shape[0], frequencies_Hz=result.frequencies_hz,
-        nodal_modes=nodal.reshape(count, -1, dim), mass_kg=total_mass(model.mass, model.mesh.nodes),
+        body=name,
+        hub=hub,
+        dofs=model.central.stiffness.shape[0],
+        frequencies_Hz=result.frequencies_hz,
+        nodal_modes=nodal.reshape(count, -1, dim),
+        mass_kg=total_mass(model.mass, model.mesh.nodes),
         polar_inertia_kg_m2=polar_moment_of_inertia(model.mass, model.mesh.nodes, np.zeros(dim)),
-        assembly_s=model.assembly_s, modes_s=time.perf_counter() - start)
+        assembly_s=model.assembly_s,
+        modes_s=time.perf_counter() - start,
+    )
 
 
 def render_body_modes(modes: BodyModes, mesh: BodyMesh, folder: Path | str) -> list[Path]:
@@ -117,6 +153,14 @@ def render_body_modes(modes: BodyModes, mesh: BodyMesh, folder: Path | str) -> l
     paths = []
     for k, (freq, shape) in enumerate(zip(modes.frequencies_Hz, modes.nodal_modes), start=1):
         title = f"{modes.body} ({modes.hub}) mode {k}: {freq:.1f} Hz"
-        paths.append(render_mode(mesh.nodes, mesh.elements, mesh.element_type, shape, title,
-                                 folder / f"{modes.body}_{modes.hub}_mode{k:02d}.png"))
+        paths.append(
+            render_mode(
+                mesh.nodes,
+                mesh.elements,
+                mesh.element_type,
+                shape,
+                title,
+                folder / f"{modes.body}_{modes.hub}_mode{k:02d}.png",
+            )
+        )
     return paths

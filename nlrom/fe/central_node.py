@@ -8,6 +8,7 @@ q = [free (non-bore) node DoFs in node order, interleaved..., central DoFs], cen
 K_r = T^T K T, M_r = T^T M T. Boundary conditions on the central node remove held central DoFs
 (columns of T) and may add bearing springs; the gear axis is z.
 """
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,8 +17,7 @@ import scipy.sparse as sp
 from nlrom.fe.rigid_body import rigid_body_modes
 
 BOUNDARY_CONDITIONS = ("fixed", "free-rotation", "bearing")
-CENTRAL_DOF_NAMES = {2: ("u", "v", "theta_z"),
-                     3: ("u", "v", "w", "theta_x", "theta_y", "theta_z")}
+CENTRAL_DOF_NAMES = {2: ("u", "v", "theta_z"), 3: ("u", "v", "w", "theta_x", "theta_y", "theta_z")}
 
 
 def rigid_link_transformation(nodes, bore_nodes, centre) -> tuple:
@@ -29,8 +29,7 @@ def rigid_link_transformation(nodes, bore_nodes, centre) -> tuple:
     nodes = np.asarray(nodes, dtype=float)
     node_count, dimension = nodes.shape
     bore_nodes = np.asarray(bore_nodes)
-    if bore_nodes.ndim != 1 or len(bore_nodes) == 0 or not np.issubdtype(bore_nodes.dtype,
-                                                                          np.integer):
+    if bore_nodes.ndim != 1 or len(bore_nodes) == 0 or not np.issubdtype(bore_nodes.dtype, np.integer):
         raise ValueError("bore_nodes must be a non-empty 1D array of node indices")
     if bore_nodes.min() < 0 or bore_nodes.max() >= node_count:
         raise ValueError(f"bore_nodes must lie in [0, {node_count - 1}]")
@@ -45,16 +44,17 @@ def rigid_link_transformation(nodes, bore_nodes, centre) -> tuple:
 
     rigid = rigid_body_modes(nodes[bore_nodes], centre)  # (n_bore, dim, n_central)
     central_count = rigid.shape[2]
-    bore_rows = np.broadcast_to((bore_nodes[:, None] * dimension + components)[:, :, None],
-                                rigid.shape)
+    bore_rows = np.broadcast_to((bore_nodes[:, None] * dimension + components)[:, :, None], rigid.shape)
     bore_columns = np.broadcast_to(free_dof_count + np.arange(central_count), rigid.shape)
     nonzero = rigid != 0.0
 
     transformation = sp.coo_matrix(
-        (np.concatenate([np.ones(free_dof_count), rigid[nonzero]]),
-         (np.concatenate([free_rows, bore_rows[nonzero]]),
-          np.concatenate([free_columns, bore_columns[nonzero]]))),
-        shape=(node_count * dimension, free_dof_count + central_count)).tocsr()
+        (
+            np.concatenate([np.ones(free_dof_count), rigid[nonzero]]),
+            (np.concatenate([free_rows, bore_rows[nonzero]]), np.concatenate([free_columns, bore_columns[nonzero]])),
+        ),
+        shape=(node_count * dimension, free_dof_count + central_count),
+    ).tocsr()
     return transformation, free_nodes
 
 
@@ -65,8 +65,7 @@ def _positive_values(values, count, name):
     return values
 
 
-def kept_central_dofs(dimension, boundary_condition, bearing_stiffness=None,
-                      tilt_stiffness=None) -> tuple:
+def kept_central_dofs(dimension, boundary_condition, bearing_stiffness=None, tilt_stiffness=None) -> tuple:
     """Central DoFs left free by a boundary condition and the spring on each.
 
     - 'fixed': none.
@@ -78,8 +77,7 @@ def kept_central_dofs(dimension, boundary_condition, bearing_stiffness=None,
     Returns (indices into the central DoFs, spring stiffness per kept DoF).
     """
     if boundary_condition not in BOUNDARY_CONDITIONS:
-        raise ValueError(f"boundary_condition must be one of {BOUNDARY_CONDITIONS}, "
-                         f"got {boundary_condition!r}")
+        raise ValueError(f"boundary_condition must be one of {BOUNDARY_CONDITIONS}, got {boundary_condition!r}")
     rotation_z = len(CENTRAL_DOF_NAMES[dimension]) - 1
     if boundary_condition != "bearing":
         if bearing_stiffness is not None or tilt_stiffness is not None:
@@ -142,9 +140,16 @@ class CentralNodeModel:
         return full.T.reshape(full.shape[1], -1, self.dimension)
 
 
-def reduce_to_central_node(nodes, stiffness, mass, bore_nodes, centre,
-                           boundary_condition="free-rotation", bearing_stiffness=None,
-                           tilt_stiffness=None) -> CentralNodeModel:
+def reduce_to_central_node(
+    nodes,
+    stiffness,
+    mass,
+    bore_nodes,
+    centre,
+    boundary_condition="free-rotation",
+    bearing_stiffness=None,
+    tilt_stiffness=None,
+) -> CentralNodeModel:
     """Tie ``bore_nodes`` rigidly to a central node at ``centre`` and apply its BC.
 
     Parameters
@@ -161,12 +166,12 @@ def reduce_to_central_node(nodes, stiffness, mass, bore_nodes, centre,
     dimension = stiffness.shape[0] // len(nodes)
     if dimension == 2 and nodes.shape[1] == 3 and not np.any(nodes[:, 2]):
         nodes = nodes[:, :2]
-    if (nodes.shape[1] != dimension or stiffness.shape != (nodes.size, nodes.size)
-            or mass.shape != stiffness.shape):
-        raise ValueError(f"stiffness {stiffness.shape} and mass {mass.shape} do not match "
-                         f"{len(nodes)} nodes with {nodes.shape[1]} coordinates")
-    kept, springs = kept_central_dofs(dimension, boundary_condition, bearing_stiffness,
-                                      tilt_stiffness)
+    if nodes.shape[1] != dimension or stiffness.shape != (nodes.size, nodes.size) or mass.shape != stiffness.shape:
+        raise ValueError(
+            f"stiffness {stiffness.shape} and mass {mass.shape} do not match "
+            f"{len(nodes)} nodes with {nodes.shape[1]} coordinates"
+        )
+    kept, springs = kept_central_dofs(dimension, boundary_condition, bearing_stiffness, tilt_stiffness)
     full_transformation, free_nodes = rigid_link_transformation(nodes, bore_nodes, centre)
     free_dof_count = len(free_nodes) * dimension
     columns = np.concatenate([np.arange(free_dof_count), free_dof_count + kept])
@@ -175,7 +180,11 @@ def reduce_to_central_node(nodes, stiffness, mass, bore_nodes, centre,
     reduced_stiffness += sp.diags(np.concatenate([np.zeros(free_dof_count), springs]))
     reduced_mass = (transformation.T @ mass @ transformation).tocsr()
     return CentralNodeModel(
-        stiffness=reduced_stiffness.tocsr(), mass=reduced_mass, transformation=transformation,
-        free_nodes=free_nodes, bore_nodes=np.asarray(bore_nodes),
+        stiffness=reduced_stiffness.tocsr(),
+        mass=reduced_mass,
+        transformation=transformation,
+        free_nodes=free_nodes,
+        bore_nodes=np.asarray(bore_nodes),
         centre=np.asarray(centre, dtype=float),
-        central_dof_names=tuple(CENTRAL_DOF_NAMES[dimension][k] for k in kept))
+        central_dof_names=tuple(CENTRAL_DOF_NAMES[dimension][k] for k in kept),
+    )

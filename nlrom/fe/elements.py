@@ -12,6 +12,7 @@ arrays and writes into a preallocated output, element by element; ``engine="pyth
 elements at once, LAPACK inverse and determinant of the Jacobians), the reference the tests hold
 both engines to.
 """
+
 from dataclasses import dataclass
 from itertools import permutations
 
@@ -38,8 +39,7 @@ def _symmetric_rule(orbits, dimension, degree):
         for permuted in sorted(set(permutations(barycentric))):
             points.append(permuted[1:])
             weights.append(weight)
-    return QuadratureRule(np.array(points, dtype=float).reshape(-1, dimension),
-                          np.array(weights, dtype=float), degree)
+    return QuadratureRule(np.array(points, dtype=float).reshape(-1, dimension), np.array(weights, dtype=float), degree)
 
 
 _S15 = np.sqrt(15.0)
@@ -47,10 +47,14 @@ _S15 = np.sqrt(15.0)
 TRIANGLE_DEGREE_2 = _symmetric_rule([((2 / 3, 1 / 6, 1 / 6), 1 / 6)], 2, 2)
 # Radon 7-point rule, degree 5 (Zienkiewicz & Taylor vol. 1, table 6.3).
 TRIANGLE_DEGREE_5 = _symmetric_rule(
-    [((1 / 3, 1 / 3, 1 / 3), 9 / 80),
-     ((1 - 2 * (6 - _S15) / 21, (6 - _S15) / 21, (6 - _S15) / 21), (155 - _S15) / 2400),
-     ((1 - 2 * (6 + _S15) / 21, (6 + _S15) / 21, (6 + _S15) / 21), (155 + _S15) / 2400)],
-    2, 5)
+    [
+        ((1 / 3, 1 / 3, 1 / 3), 9 / 80),
+        ((1 - 2 * (6 - _S15) / 21, (6 - _S15) / 21, (6 - _S15) / 21), (155 - _S15) / 2400),
+        ((1 - 2 * (6 + _S15) / 21, (6 + _S15) / 21, (6 + _S15) / 21), (155 + _S15) / 2400),
+    ],
+    2,
+    5,
+)
 _A4 = (5.0 - np.sqrt(5.0)) / 20.0
 # 4-point rule, degree 2 (Zienkiewicz & Taylor vol. 1, table 6.4).
 TETRAHEDRON_DEGREE_2 = _symmetric_rule([((1 - 3 * _A4, _A4, _A4, _A4), 1 / 24)], 3, 2)
@@ -58,10 +62,14 @@ TETRAHEDRON_DEGREE_2 = _symmetric_rule([((1 - 3 * _A4, _A4, _A4, _A4), 1 / 24)],
 # simplices of arbitrary dimension", CMU report; also Keast 1986 family).
 _A14, _B14, _C14 = 0.0927352503108912, 0.3108859192633006, 0.4544962958743504
 TETRAHEDRON_DEGREE_5 = _symmetric_rule(
-    [((1 - 3 * _A14, _A14, _A14, _A14), 0.01224884051939366),
-     ((1 - 3 * _B14, _B14, _B14, _B14), 0.01878132095300264),
-     ((_C14, _C14, 0.5 - _C14, 0.5 - _C14), 0.007091003462846911)],
-    3, 5)
+    [
+        ((1 - 3 * _A14, _A14, _A14, _A14), 0.01224884051939366),
+        ((1 - 3 * _B14, _B14, _B14, _B14), 0.01878132095300264),
+        ((_C14, _C14, 0.5 - _C14, 0.5 - _C14), 0.007091003462846911),
+    ],
+    3,
+    5,
+)
 
 
 @dataclass(frozen=True)
@@ -117,8 +125,10 @@ class ElementType:
         gradients = self._barycentric_gradients()
         first, second = np.array(self.edges).T
         corners = (4.0 * barycentric - 1.0)[:, :, None] * gradients[None]
-        mids = 4.0 * (barycentric[:, second, None] * gradients[None, first]
-                      + barycentric[:, first, None] * gradients[None, second])
+        mids = 4.0 * (
+            barycentric[:, second, None] * gradients[None, first]
+            + barycentric[:, first, None] * gradients[None, second]
+        )
         return np.concatenate([corners, mids], axis=1)
 
     @property
@@ -138,11 +148,18 @@ class ElementType:
         return operator
 
 
-TRI6 = ElementType("tri6", 2, ((0, 1), (1, 2), (2, 0)), TRIANGLE_DEGREE_2, TRIANGLE_DEGREE_5,
-                   vtk_cell_type=22, meshio_name="triangle6")
-TET10 = ElementType("tet10", 3, ((0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3)),
-                    TETRAHEDRON_DEGREE_2, TETRAHEDRON_DEGREE_5,
-                    vtk_cell_type=24, meshio_name="tetra10")
+TRI6 = ElementType(
+    "tri6", 2, ((0, 1), (1, 2), (2, 0)), TRIANGLE_DEGREE_2, TRIANGLE_DEGREE_5, vtk_cell_type=22, meshio_name="triangle6"
+)
+TET10 = ElementType(
+    "tet10",
+    3,
+    ((0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3)),
+    TETRAHEDRON_DEGREE_2,
+    TETRAHEDRON_DEGREE_5,
+    vtk_cell_type=24,
+    meshio_name="tetra10",
+)
 ELEMENT_TYPES = {element.name: element for element in (TRI6, TET10)}
 
 
@@ -151,8 +168,7 @@ def get_element_type(element_type) -> ElementType:
     if isinstance(element_type, ElementType):
         return element_type
     if element_type not in ELEMENT_TYPES:
-        raise ValueError(f"element_type must be one of {sorted(ELEMENT_TYPES)}, "
-                         f"got {element_type!r}")
+        raise ValueError(f"element_type must be one of {sorted(ELEMENT_TYPES)}, got {element_type!r}")
     return ELEMENT_TYPES[element_type]
 
 
@@ -172,8 +188,7 @@ def _invert_jacobian(jacobian, inverse):
             r0, r1 = (j + 1) % 3, (j + 2) % 3
             c0, c1 = (i + 1) % 3, (i + 2) % 3
             inverse[i, j] = jacobian[r0, c0] * jacobian[r1, c1] - jacobian[r0, c1] * jacobian[r1, c0]
-    determinant = (jacobian[0, 0] * inverse[0, 0] + jacobian[0, 1] * inverse[1, 0]
-                   + jacobian[0, 2] * inverse[2, 0])
+    determinant = jacobian[0, 0] * inverse[0, 0] + jacobian[0, 1] * inverse[1, 0] + jacobian[0, 2] * inverse[2, 0]
     for i in range(3):
         for j in range(3):
             inverse[i, j] /= determinant
@@ -195,8 +210,9 @@ def _jacobian_at_point(coordinates, gradients_at_point, jacobian, inverse):
 
 
 @kernel
-def stiffness_kernel(element_coordinates, shape_gradients, weights, elasticity,
-                     strain_operator, thickness, stiffness_out):
+def stiffness_kernel(
+    element_coordinates, shape_gradients, weights, elasticity, strain_operator, thickness, stiffness_out
+):
     """Element stiffness K_e = t sum_q w_q det J_q B_q^T D B_q, written into ``stiffness_out``.
 
     B[s, a dim + i] = sum_j P[s, i, j] dN_a/dx_j, dN_a/dx_j = sum_k dN_a/dxi_k (J^-1)[k, j]
@@ -225,8 +241,7 @@ def stiffness_kernel(element_coordinates, shape_gradients, weights, elasticity,
         stiffness[:, :] = 0.0
         coordinates = element_coordinates[element]
         for point in range(weights.shape[0]):
-            determinant = _jacobian_at_point(coordinates, shape_gradients[point], jacobian,
-                                             inverse)
+            determinant = _jacobian_at_point(coordinates, shape_gradients[point], jacobian, inverse)
             for a in range(node_count):
                 for j in range(dimension):
                     total = 0.0
@@ -239,8 +254,7 @@ def stiffness_kernel(element_coordinates, shape_gradients, weights, elasticity,
                     for j in range(dimension):
                         if strain_operator[s, i, j] != 0.0:
                             for a in range(node_count):
-                                strain_displacement[s, a * dimension + i] += (
-                                    strain_operator[s, i, j] * gradients[a, j])
+                                strain_displacement[s, a * dimension + i] += strain_operator[s, i, j] * gradients[a, j]
             for s in range(voigt_count):
                 for m in range(dof_count):
                     total = 0.0
@@ -257,8 +271,7 @@ def stiffness_kernel(element_coordinates, shape_gradients, weights, elasticity,
 
 
 @kernel
-def mass_kernel(element_coordinates, shape_values, shape_gradients, weights,
-                density_thickness, mass_out):
+def mass_kernel(element_coordinates, shape_values, shape_gradients, weights, density_thickness, mass_out):
     """Consistent element mass M_e[a dim + i, b dim + j] = delta_ij rho t sum_q w_q det J_q
     N_a N_b (Zienkiewicz & Taylor vol. 1, eq. 17.20), written into ``mass_out``.
 
@@ -279,8 +292,7 @@ def mass_kernel(element_coordinates, shape_values, shape_gradients, weights,
         mass[:, :] = 0.0
         coordinates = element_coordinates[element]
         for point in range(weights.shape[0]):
-            determinant = _jacobian_at_point(coordinates, shape_gradients[point], jacobian,
-                                             inverse)
+            determinant = _jacobian_at_point(coordinates, shape_gradients[point], jacobian, inverse)
             factor = weights[point] * determinant * density_thickness[element]
             for a in range(node_count):
                 for b in range(node_count):
@@ -294,59 +306,82 @@ def jacobians(element_coordinates, shape_gradients) -> np.ndarray:
     return np.einsum("eai,qaj->eqij", element_coordinates, shape_gradients)
 
 
-def stiffness_einsum(element_coordinates, shape_gradients, weights, elasticity,
-                     strain_operator, thickness) -> np.ndarray:
+def stiffness_einsum(
+    element_coordinates, shape_gradients, weights, elasticity, strain_operator, thickness
+) -> np.ndarray:
     """``stiffness_kernel``'s K_e vectorised over the elements (einsum); returns (n_elements, n_dof, n_dof)."""
     element_count, node_count, dimension = element_coordinates.shape
     jacobian = jacobians(element_coordinates, shape_gradients)
     determinant = np.linalg.det(jacobian)
     gradients = np.einsum("qak,eqkj->eqaj", shape_gradients, np.linalg.inv(jacobian))
     strain_displacement = np.einsum("sij,eqaj->eqsai", strain_operator, gradients).reshape(
-        element_count, len(weights), strain_operator.shape[0], node_count * dimension)
-    return np.einsum("q,eq,e,eqsm,sr,eqrn->emn", weights, determinant, thickness,
-                     strain_displacement, elasticity, strain_displacement, optimize=True)
+        element_count, len(weights), strain_operator.shape[0], node_count * dimension
+    )
+    return np.einsum(
+        "q,eq,e,eqsm,sr,eqrn->emn",
+        weights,
+        determinant,
+        thickness,
+        strain_displacement,
+        elasticity,
+        strain_displacement,
+        optimize=True,
+    )
 
 
-def mass_einsum(element_coordinates, shape_values, shape_gradients, weights,
-                density_thickness) -> np.ndarray:
+def mass_einsum(element_coordinates, shape_values, shape_gradients, weights, density_thickness) -> np.ndarray:
     """``mass_kernel``'s M_e vectorised over the elements (einsum); returns (n_elements, n_dof, n_dof)."""
     element_count, node_count, dimension = element_coordinates.shape
     determinant = np.linalg.det(jacobians(element_coordinates, shape_gradients))
-    scalar_mass = np.einsum("q,eq,e,qa,qb->eab", weights, determinant, density_thickness,
-                            shape_values, shape_values, optimize=True)
+    scalar_mass = np.einsum(
+        "q,eq,e,qa,qb->eab", weights, determinant, density_thickness, shape_values, shape_values, optimize=True
+    )
     return np.einsum("eab,ij->eaibj", scalar_mass, np.eye(dimension)).reshape(
-        element_count, node_count * dimension, node_count * dimension)
+        element_count, node_count * dimension, node_count * dimension
+    )
 
 
 def kernel_arguments(element_type: ElementType, rule: QuadratureRule):
     """Shape values (n_q, node_count) and natural gradients (n_q, node_count, dim) at the
     points of ``rule``, as contiguous float64 arrays for the kernels."""
-    return (np.ascontiguousarray(element_type.shape_functions(rule.points)),
-            np.ascontiguousarray(element_type.shape_gradients(rule.points)))
+    return (
+        np.ascontiguousarray(element_type.shape_functions(rule.points)),
+        np.ascontiguousarray(element_type.shape_gradients(rule.points)),
+    )
 
 
-def element_stiffness_matrices(element_coordinates, element_type, elasticity,
-                               thickness, engine: str = "numba") -> np.ndarray:
+def element_stiffness_matrices(
+    element_coordinates, element_type, elasticity, thickness, engine: str = "numba"
+) -> np.ndarray:
     """Stiffness of every element (``stiffness_kernel``; ``engine`` ``'numba'`` or ``'python'``),
     shape (n_elements, n_dof, n_dof)."""
     element_type = get_element_type(element_type)
     _, gradients = kernel_arguments(element_type, element_type.stiffness_rule)
     out = np.empty((len(element_coordinates), element_type.dof_count, element_type.dof_count))
-    select(stiffness_kernel, engine)(np.ascontiguousarray(element_coordinates, dtype=float), gradients,
-                     element_type.stiffness_rule.weights, np.ascontiguousarray(elasticity),
-                     element_type.strain_operator, np.ascontiguousarray(thickness, dtype=float),
-                     out)
+    select(stiffness_kernel, engine)(
+        np.ascontiguousarray(element_coordinates, dtype=float),
+        gradients,
+        element_type.stiffness_rule.weights,
+        np.ascontiguousarray(elasticity),
+        element_type.strain_operator,
+        np.ascontiguousarray(thickness, dtype=float),
+        out,
+    )
     return out
 
 
-def element_mass_matrices(element_coordinates, element_type, density_thickness,
-                          engine: str = "numba") -> np.ndarray:
+def element_mass_matrices(element_coordinates, element_type, density_thickness, engine: str = "numba") -> np.ndarray:
     """Consistent mass of every element (``mass_kernel``; ``engine`` ``'numba'`` or ``'python'``),
     shape (n_elements, n_dof, n_dof)."""
     element_type = get_element_type(element_type)
     values, gradients = kernel_arguments(element_type, element_type.mass_rule)
     out = np.empty((len(element_coordinates), element_type.dof_count, element_type.dof_count))
-    select(mass_kernel, engine)(np.ascontiguousarray(element_coordinates, dtype=float), values, gradients,
-                element_type.mass_rule.weights,
-                np.ascontiguousarray(density_thickness, dtype=float), out)
+    select(mass_kernel, engine)(
+        np.ascontiguousarray(element_coordinates, dtype=float),
+        values,
+        gradients,
+        element_type.mass_rule.weights,
+        np.ascontiguousarray(density_thickness, dtype=float),
+        out,
+    )
     return out

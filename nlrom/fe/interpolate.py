@@ -1,4 +1,5 @@
 """Displacements at arbitrary points of a 2D tri6 mesh (for post-processing a static solution)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -8,8 +9,9 @@ from scipy.spatial import cKDTree
 def tri6_shape_values(l0, l1, l2) -> np.ndarray:
     """Quadratic triangle shape functions at barycentric (l0, l1, l2), VTK order
     (corners, then mid-edges 01, 12, 20): (..., 6)."""
-    return np.stack([l0 * (2 * l0 - 1), l1 * (2 * l1 - 1), l2 * (2 * l2 - 1), 4 * l0 * l1, 4 * l1 * l2, 4 * l2 * l0],
-                    axis=-1)
+    return np.stack(
+        [l0 * (2 * l0 - 1), l1 * (2 * l1 - 1), l2 * (2 * l2 - 1), 4 * l0 * l1, 4 * l1 * l2, 4 * l2 * l0], axis=-1
+    )
 
 
 def displacement_at(mesh, displacement: np.ndarray, points: np.ndarray, candidates: int = 12) -> np.ndarray:

@@ -1,4 +1,5 @@
 """Linear isotropic elastic material and its elasticity matrices (Voigt notation)."""
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,9 +51,7 @@ def plane_stress_elasticity(youngs_modulus: float, poisson_ratio: float) -> np.n
     (Zienkiewicz & Taylor, The Finite Element Method, vol. 1, eq. 6.8).
     """
     nu = poisson_ratio
-    return youngs_modulus / (1.0 - nu**2) * np.array(
-        [[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, (1.0 - nu) / 2.0]]
-    )
+    return youngs_modulus / (1.0 - nu**2) * np.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, (1.0 - nu) / 2.0]])
 
 
 def plane_strain_elasticity(youngs_modulus: float, poisson_ratio: float) -> np.ndarray:
@@ -68,8 +67,9 @@ def generalised_plane_elasticity(youngs_modulus: float, poisson_ratio: float, st
     The shear term is G in both, so in-plane shear (body torsion) does not depend on psi."""
     if not 0.0 <= strain_fraction <= 1.0:
         raise ValueError(f"plane-strain fraction must lie in [0, 1], got {strain_fraction}")
-    return ((1.0 - strain_fraction) * plane_stress_elasticity(youngs_modulus, poisson_ratio)
-            + strain_fraction * plane_strain_elasticity(youngs_modulus, poisson_ratio))
+    return (1.0 - strain_fraction) * plane_stress_elasticity(
+        youngs_modulus, poisson_ratio
+    ) + strain_fraction * plane_strain_elasticity(youngs_modulus, poisson_ratio)
 
 
 def solid_elasticity(youngs_modulus: float, poisson_ratio: float) -> np.ndarray:

@@ -4,6 +4,7 @@ Generalised eigenproblem K phi = omega^2 M phi, solved with ARPACK (scipy eigsh)
 shift-invert mode about sigma < 0: the eigenvalues nearest a negative shift are the smallest
 ones, rigid modes (omega = 0) included, and K - sigma M stays positive definite for a free body.
 """
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,8 +68,7 @@ def modal_analysis(stiffness, mass, mode_count: int, shift=None, progress=None) 
     stiffness, mass = sp.csc_matrix(stiffness), sp.csc_matrix(mass)
     dof_count = stiffness.shape[0]
     if stiffness.shape != (dof_count, dof_count) or mass.shape != stiffness.shape:
-        raise ValueError(f"stiffness {stiffness.shape} and mass {mass.shape} must be square "
-                         "and of the same size")
+        raise ValueError(f"stiffness {stiffness.shape} and mass {mass.shape} must be square and of the same size")
     if not 1 <= mode_count < dof_count:
         raise ValueError(f"mode_count must lie in [1, {dof_count - 1}], got {mode_count}")
     notify = progress if progress is not None else (lambda message: None)
@@ -88,8 +88,7 @@ def modal_analysis(stiffness, mass, mode_count: int, shift=None, progress=None) 
     inverse = spla.LinearOperator((dof_count, dof_count), matvec=solve, dtype=float)
     # a fixed start vector: ARPACK's random one makes runs differ, and rotates degenerate pairs
     start = np.random.default_rng(0).standard_normal(dof_count)
-    eigenvalues, shapes = spla.eigsh(stiffness, k=mode_count, M=mass, sigma=sigma,
-                                     OPinv=inverse, which="LM", v0=start)
+    eigenvalues, shapes = spla.eigsh(stiffness, k=mode_count, M=mass, sigma=sigma, OPinv=inverse, which="LM", v0=start)
     order = np.argsort(eigenvalues)
     eigenvalues, shapes = eigenvalues[order], shapes[:, order]
     # M-orthonormalise (ARPACK's B-orthogonality is only to its tolerance; within degenerate
@@ -99,9 +98,11 @@ def modal_analysis(stiffness, mass, mode_count: int, shift=None, progress=None) 
     largest = np.abs(shapes).argmax(axis=0)
     shapes *= np.sign(shapes[largest, np.arange(mode_count)])
     notify(f"{mode_count} modes after {solve_count} solves")
-    return ModalResult(eigenvalues=eigenvalues,
-                       frequencies_hz=np.sqrt(np.clip(eigenvalues, 0.0, None)) / (2 * np.pi),
-                       mode_shapes=shapes)
+    return ModalResult(
+        eigenvalues=eigenvalues,
+        frequencies_hz=np.sqrt(np.clip(eigenvalues, 0.0, None)) / (2 * np.pi),
+        mode_shapes=shapes,
+    )
 
 
 def modal_assurance_criterion(modes_a, modes_b, weighting=None) -> np.ndarray:
@@ -115,15 +116,16 @@ def modal_assurance_criterion(modes_a, modes_b, weighting=None) -> np.ndarray:
     weighted_a = a if weighting is None else weighting @ a
     weighted_b = b if weighting is None else weighting @ b
     cross = a.T @ weighted_b
-    return cross**2 / np.outer(np.einsum("ij,ij->j", a, weighted_a),
-                               np.einsum("ij,ij->j", b, weighted_b))
+    return cross**2 / np.outer(np.einsum("ij,ij->j", a, weighted_a), np.einsum("ij,ij->j", b, weighted_b))
 
 
 def _quadratic_form(matrix, field) -> float:
     vector = field.ravel()
     if matrix.shape != (vector.size, vector.size):
-        raise ValueError(f"mass matrix {matrix.shape} does not match {field.shape[0]} nodes "
-                         f"with {field.shape[1]} coordinates (pass 2D nodes without z)")
+        raise ValueError(
+            f"mass matrix {matrix.shape} does not match {field.shape[0]} nodes "
+            f"with {field.shape[1]} coordinates (pass 2D nodes without z)"
+        )
     return float(vector @ (matrix @ vector))
 
 

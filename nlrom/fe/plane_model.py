@@ -16,6 +16,7 @@ carry the torque as in-plane shear, whose modulus G is the same in both plane mo
 rule is derived, not fitted; docs/contact.md holds it against the 3D tet10 FE of the same bodies
 (b/m = 3, 5, 10), and ``plane_model = "stress"`` or ``"strain"`` gives the two bounds.
 """
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """Off-screen pyvista picture of one mode shape (no display needed)."""
+
 from pathlib import Path
 
 import numpy as np
@@ -31,8 +32,16 @@ def quiet_vtk() -> None:
     vtk.vtkLogger.SetStderrVerbosity(vtk.vtkLogger.VERBOSITY_OFF)
 
 
-def render_mode(nodes, elements, element_type, displacement, title, path,
-                amplitude_fraction=DEFAULT_AMPLITUDE_FRACTION, window_size=(1200, 900)) -> Path:
+def render_mode(
+    nodes,
+    elements,
+    element_type,
+    displacement,
+    title,
+    path,
+    amplitude_fraction=DEFAULT_AMPLITUDE_FRACTION,
+    window_size=(1200, 900),
+) -> Path:
     """Write a PNG of the deformed shape coloured by |u| over the undeformed outline.
 
     The displacement is scaled so its largest magnitude is ``amplitude_fraction`` of the
@@ -57,8 +66,9 @@ def render_mode(nodes, elements, element_type, displacement, title, path,
     undeformed = quadratic_grid(nodes, elements, element_type)
     displacement = np.asarray(displacement, dtype=float)
     if displacement.shape != (undeformed.n_points, element_type.dimension):
-        raise ValueError(f"displacement must have shape ({undeformed.n_points}, "
-                         f"{element_type.dimension}), got {displacement.shape}")
+        raise ValueError(
+            f"displacement must have shape ({undeformed.n_points}, {element_type.dimension}), got {displacement.shape}"
+        )
     vectors = np.zeros((undeformed.n_points, 3))
     vectors[:, : element_type.dimension] = displacement
     magnitude = np.linalg.norm(vectors, axis=1)
@@ -71,12 +81,11 @@ def render_mode(nodes, elements, element_type, displacement, title, path,
     deformed["displacement magnitude"] = magnitude
 
     outline = undeformed.extract_surface(algorithm="dataset_surface").extract_feature_edges(
-        boundary_edges=True, feature_edges=element_type.dimension == 3,
-        manifold_edges=False, non_manifold_edges=False)
+        boundary_edges=True, feature_edges=element_type.dimension == 3, manifold_edges=False, non_manifold_edges=False
+    )
     plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
     plotter.set_background("white")
-    plotter.add_mesh(deformed, scalars="displacement magnitude", cmap="viridis",
-                     scalar_bar_args={"color": "black"})
+    plotter.add_mesh(deformed, scalars="displacement magnitude", cmap="viridis", scalar_bar_args={"color": "black"})
     plotter.add_mesh(outline, color="black", line_width=1.5)
     plotter.add_title(title, color="black", font_size=12)
     if element_type.dimension == 2:

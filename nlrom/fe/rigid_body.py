@@ -1,4 +1,5 @@
 """Small-displacement rigid-body fields of a set of nodes."""
+
 import numpy as np
 
 

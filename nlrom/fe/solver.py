@@ -6,6 +6,7 @@ needs minutes and scales badly with the fill-in of 3D meshes. The 2D bodies (10^
 stay on SuperLU, which is fast there and bit-for-bit reproducible. pypardiso installs from
 wheels on x86_64 (it needs MKL); elsewhere SuperLU is the fallback.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -18,6 +18,7 @@ a rack point with normal n is touched when its normal passes through the pitch p
 meshing equation, e.g. Litvin & Fuentes, Gear Geometry and Applied Theory, 2004, ch. 6). The
 rack's straight flank generates the involute, its tip round the trochoidal root fillet.
 """
+
 from __future__ import annotations
 
 import math
@@ -112,7 +113,8 @@ def build_gear_geometry(name: str, spec: GearSpec, thinning: float) -> GearGeome
         raise GeometryError(
             f"{where} rack_tip_radius_factor = {spec.rack_tip_radius_factor:g}: the rack tip round "
             f"does not fit the rack tooth; allowed: up to {rho_max / m_n:.4f} for dedendum_factor "
-            f"{spec.dedendum_factor:g}")
+            f"{spec.dedendum_factor:g}"
+        )
     # straight-flank end of the rack, below the rolling line (transverse heights = normal)
     flank_end_depth = h_fp - x * m_n - rho * (1.0 - math.sin(alpha_n))
     undercut_limit = r * math.sin(alpha_t) ** 2
@@ -121,24 +123,43 @@ def build_gear_geometry(name: str, spec: GearSpec, thinning: float) -> GearGeome
         raise GeometryError(
             f"{where} profile_shift = {x:g}: the generating rack undercuts the teeth "
             f"(rack flank ends {flank_end_depth * 1e3:.4f} mm below the rolling line, limit "
-            f"r sin^2(alpha_t) = {undercut_limit * 1e3:.4f} mm); allowed: profile_shift >= {x_min:.4f}")
+            f"r sin^2(alpha_t) = {undercut_limit * 1e3:.4f} mm); allowed: profile_shift >= {x_min:.4f}"
+        )
     r_form = math.hypot(r_b, r * math.sin(alpha_t) - flank_end_depth / math.sin(alpha_t))
     if r_form >= r_a:
-        raise GeometryError(f"{where} addendum_factor = {spec.addendum_factor:g}: no involute flank "
-                            f"(form radius {r_form * 1e3:.4f} mm >= tip radius {r_a * 1e3:.4f} mm)")
+        raise GeometryError(
+            f"{where} addendum_factor = {spec.addendum_factor:g}: no involute flank "
+            f"(form radius {r_form * 1e3:.4f} mm >= tip radius {r_a * 1e3:.4f} mm)"
+        )
     geometry = GearGeometry(
-        name=name, teeth=spec.teeth, normal_module=m_n, normal_pressure_angle=alpha_n,
-        helix_angle=beta, transverse_module=m_t, transverse_pressure_angle=alpha_t,
-        base_helix_angle=beta_b, profile_shift=x, pitch_radius=r, base_radius=r_b,
-        tip_radius=r_a, root_radius=r_f, form_radius=r_form, reference_thickness=s_t,
-        thinning=thinning, tip_thickness=0.0, rack_addendum=h_fp, rack_tip_radius=rho,
-        face_width=spec.face_width)
+        name=name,
+        teeth=spec.teeth,
+        normal_module=m_n,
+        normal_pressure_angle=alpha_n,
+        helix_angle=beta,
+        transverse_module=m_t,
+        transverse_pressure_angle=alpha_t,
+        base_helix_angle=beta_b,
+        profile_shift=x,
+        pitch_radius=r,
+        base_radius=r_b,
+        tip_radius=r_a,
+        root_radius=r_f,
+        form_radius=r_form,
+        reference_thickness=s_t,
+        thinning=thinning,
+        tip_thickness=0.0,
+        rack_addendum=h_fp,
+        rack_tip_radius=rho,
+        face_width=spec.face_width,
+    )
     tip_thickness = float(geometry.thickness_at(r_a))
     if tip_thickness < MIN_TIP_THICKNESS_MODULES * m_n:
         raise GeometryError(
             f"{where} addendum_factor = {spec.addendum_factor:g}, profile_shift = {x:g}: pointed tip "
             f"(tip thickness {tip_thickness * 1e3:.4f} mm); allowed: at least "
-            f"{MIN_TIP_THICKNESS_MODULES:g} m_n = {MIN_TIP_THICKNESS_MODULES * m_n * 1e3:.4f} mm")
+            f"{MIN_TIP_THICKNESS_MODULES:g} m_n = {MIN_TIP_THICKNESS_MODULES * m_n * 1e3:.4f} mm"
+        )
     return GearGeometry(**{**geometry.__dict__, "tip_thickness": tip_thickness})
 
 
@@ -197,18 +218,19 @@ def tooth_profile(gear: GearGeometry, points_per_curve: int = 48) -> ToothProfil
     # straight flank: depth below the rolling line d = q - x m maps to the line of action
     alpha_t = gear.transverse_pressure_angle
     d_form = h_fp - x_m - rho * (1.0 - math.sin(alpha_n))
-    d_tip = math.sin(alpha_t) * (gear.pitch_radius * math.sin(alpha_t)
-                                 - math.sqrt(gear.tip_radius ** 2 - gear.base_radius ** 2))
+    d_tip = math.sin(alpha_t) * (
+        gear.pitch_radius * math.sin(alpha_t) - math.sqrt(gear.tip_radius**2 - gear.base_radius**2)
+    )
     depth = np.linspace(d_form, d_tip, points_per_curve)
     q_flank = depth + x_m
     y_flank = (c0 + depth * math.tan(alpha_n)) / cos_beta
     flank_normal_y, flank_normal_q = -math.cos(alpha_t), math.sin(alpha_t)
-    flank = _envelope(gear, q_flank, y_flank, np.full_like(depth, flank_normal_y),
-                      np.full_like(depth, flank_normal_q))
+    flank = _envelope(gear, q_flank, y_flank, np.full_like(depth, flank_normal_y), np.full_like(depth, flank_normal_q))
     flank[0] = fillet[-1]
     root_angle = min(float(np.arctan2(fillet[0, 1], fillet[0, 0])), math.pi / gear.teeth)
-    return ToothProfile(fillet=fillet, flank=flank, root_angle=root_angle,
-                        tip_half_angle=float(gear.half_angle_at(gear.tip_radius)))
+    return ToothProfile(
+        fillet=fillet, flank=flank, root_angle=root_angle, tip_half_angle=float(gear.half_angle_at(gear.tip_radius))
+    )
 
 
 def _involute_point(gear: GearGeometry, radius: float) -> np.ndarray:
@@ -227,7 +249,7 @@ def profile_area(gear: GearGeometry, profile: ToothProfile, inner_radius: float)
     area = 0.5 * float(np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
     tip = profile.tip_half_angle
     # circular segment between the tip chord and the tip arc, and the two root arcs
-    area += 0.5 * gear.tip_radius ** 2 * (2 * tip - math.sin(2 * tip))
+    area += 0.5 * gear.tip_radius**2 * (2 * tip - math.sin(2 * tip))
     root = 2.0 * (math.pi / gear.teeth - profile.root_angle)
-    area += 0.5 * gear.root_radius ** 2 * root
-    return area - 0.5 * inner_radius ** 2 * gear.angular_pitch
+    area += 0.5 * gear.root_radius**2 * root
+    return area - 0.5 * inner_radius**2 * gear.angular_pitch

@@ -1,4 +1,5 @@
 """Involute function, its inverse, and the invariant of a family of involute flanks."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -26,6 +26,7 @@ xi_A, the pinion tip after xi_E) and at the mating flank point it faces
 (:meth:`PairGeometry.load_rolls`). Without it a loaded pair enters the mesh with the whole
 deflection of the others as an overlap, in one step.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -81,8 +82,11 @@ class PairGeometry:
         at least the window's gap, so that it never appears (or leaves) already touching."""
         if self.corner_window_start == 0 and self.corner_window_end == 0:
             return self
-        return dataclasses.replace(self, corner_window_start=self.corner_window_start + margin,
-                                   corner_window_end=self.corner_window_end + margin)
+        return dataclasses.replace(
+            self,
+            corner_window_start=self.corner_window_start + margin,
+            corner_window_end=self.corner_window_end + margin,
+        )
 
     def clipped_roll(self, xi):
         """xi on the nominal path, its nearer end in a corner window (the flank end that the
@@ -116,7 +120,8 @@ class PairGeometry:
         a_w, ys = self.working_pressure_angle, 1.0 if flank == "drive" else -1.0
         end = min(max(xi, self.active_start), self.active_end)
         point = self.pinion.base_radius * np.array([math.cos(a_w), -ys * math.sin(a_w)]) + end * np.array(
-            [math.sin(a_w), ys * math.cos(a_w)])
+            [math.sin(a_w), ys * math.cos(a_w)]
+        )
         if xi < self.active_start:  # the gear turned back (counter-clockwise on the drive line)
             centre, turn = np.array([self.centre_distance, 0.0]), (self.active_start - xi) / self.gear.base_radius
         elif xi > self.active_end:  # the pinion turned on (counter-clockwise on the drive line)
@@ -175,14 +180,16 @@ class PairGeometry:
         Drive: r_b2 phi_g = r_b1 phi_p + r_b1 (eta_b1 - inv a_w) + r_b2 (eta_b2 - inv a_w).
         Coast: the gear turned on (forward) by j_bt / r_b2."""
         p, g, inv_w = self.pinion, self.gear, involute(self.working_pressure_angle)
-        offset = (p.base_radius * (p.base_half_angle - inv_w)
-                  + g.base_radius * (g.base_half_angle - inv_w)) / g.base_radius
+        offset = (
+            p.base_radius * (p.base_half_angle - inv_w) + g.base_radius * (g.base_half_angle - inv_w)
+        ) / g.base_radius
         if flank == "coast":
             offset += self.backlash_line_of_action / g.base_radius
         return pinion_angle * p.base_radius / g.base_radius + offset
 
-    def contact_points(self, position: float, flank: str = "drive",
-                       axial_positions=(0.0,), nominal: bool = False) -> list[ContactPoint]:
+    def contact_points(
+        self, position: float, flank: str = "drive", axial_positions=(0.0,), nominal: bool = False
+    ) -> list[ContactPoint]:
         """Contact points of all tooth pairs in contact at mesh position ``position``, with the
         corner windows (module docstring) unless ``nominal``.
 
@@ -221,10 +228,17 @@ class PairGeometry:
         direction = np.array([math.sin(a_w), ys * math.cos(a_w)])
         point = t1 + xi * direction
         return ContactPoint(
-            flank=flank, pinion_tooth=pinion_tooth, gear_tooth=gear_tooth, axial_position=float(w),
-            line_of_action_distance=float(xi), pinion_radius=math.hypot(p.base_radius, xi),
-            pinion_roll_angle=xi / p.base_radius, gear_radius=math.hypot(g.base_radius, along_gear),
-            gear_roll_angle=along_gear / g.base_radius, point=(float(point[0]), float(point[1])))
+            flank=flank,
+            pinion_tooth=pinion_tooth,
+            gear_tooth=gear_tooth,
+            axial_position=float(w),
+            line_of_action_distance=float(xi),
+            pinion_radius=math.hypot(p.base_radius, xi),
+            pinion_roll_angle=xi / p.base_radius,
+            gear_radius=math.hypot(g.base_radius, along_gear),
+            gear_roll_angle=along_gear / g.base_radius,
+            point=(float(point[0]), float(point[1])),
+        )
 
     def gear_to_pair_frame(self, local_points: np.ndarray, gear_angle: float) -> np.ndarray:
         """Gear-local points -> pair frame: O2 + R(pi - phi_g) x_l."""
@@ -234,8 +248,9 @@ class PairGeometry:
         return np.stack([self.centre_distance + c * x - s * y, s * x + c * y], axis=-1)
 
 
-def corner_contact(flank_base_radius, corner_base_radius, centre_distance, pressure_angle, corner_end,
-                   roll) -> tuple[np.ndarray, np.ndarray]:
+def corner_contact(
+    flank_base_radius, corner_base_radius, centre_distance, pressure_angle, corner_end, roll
+) -> tuple[np.ndarray, np.ndarray]:
     """Rigid separation of a tip corner from the mating flank before the corner's end of the
     nominal path, and the roll distance of the flank point it faces, in the frame of the flank
     body (centre at the origin, turning counter-clockwise; the corner body at (a, 0), turning
@@ -259,17 +274,24 @@ def corner_contact(flank_base_radius, corner_base_radius, centre_distance, press
     x = centre_distance + np.cos(turn) * end[0] - np.sin(turn) * end[1]
     y = np.sin(turn) * end[0] + np.cos(turn) * end[1]
     gap = flank_base_radius * (flank_invariant(x, y, flank_base_radius) + pressure_angle) - u
-    return gap, np.sqrt(np.maximum(x * x + y * y - flank_base_radius ** 2, 0.0)) - gap
+    return gap, np.sqrt(np.maximum(x * x + y * y - flank_base_radius**2, 0.0)) - gap
 
 
-def corner_window(flank_base_radius, corner_base_radius, centre_distance, pressure_angle, corner_end,
-                  gap: float, longest: float) -> float:
+def corner_window(
+    flank_base_radius, corner_base_radius, centre_distance, pressure_angle, corner_end, gap: float, longest: float
+) -> float:
     """Roll d before ``corner_end`` at which the corner separation reaches ``gap`` (at most
     ``longest``; 0 for gap 0)."""
     if gap <= 0:
         return 0.0
-    separation = lambda d: float(corner_contact(flank_base_radius, corner_base_radius, centre_distance,
-                                                pressure_angle, corner_end, corner_end - d)[0]) - gap
+    separation = lambda d: (
+        float(
+            corner_contact(
+                flank_base_radius, corner_base_radius, centre_distance, pressure_angle, corner_end, corner_end - d
+            )[0]
+        )
+        - gap
+    )
     if separation(longest) <= 0:
         return longest
     return float(scipy.optimize.brentq(separation, 0.0, longest, xtol=1e-12))
@@ -280,7 +302,8 @@ def working_pressure_angle_from_shifts(case: Case) -> float:
     p, g = case.pinion, case.gear
     alpha_t = math.atan(math.tan(p.pressure_angle) / math.cos(p.helix_angle))
     value = involute(alpha_t) + 2 * math.tan(p.pressure_angle) * (p.profile_shift + g.profile_shift) / (
-        p.teeth + g.teeth)
+        p.teeth + g.teeth
+    )
     return inverse_involute(value)
 
 
@@ -297,66 +320,89 @@ def pair_geometry(case: Case) -> PairGeometry:
     a = case.pair.centre_distance or a0
     cos_w = (r1 + r2) * math.cos(alpha_t) / a
     if cos_w >= 1.0:
-        raise GeometryError(f"[pair] centre_distance_mm = {a * 1e3:g}: below the base-circle sum; "
-                            f"allowed: above {(r1 + r2) * math.cos(alpha_t) * 1e3:.4f} mm")
+        raise GeometryError(
+            f"[pair] centre_distance_mm = {a * 1e3:g}: below the base-circle sum; "
+            f"allowed: above {(r1 + r2) * math.cos(alpha_t) * 1e3:.4f} mm"
+        )
     alpha_w = math.acos(cos_w)
     # unthinned thickness on the working pitch circles and the backlash they leave
     rw1, rw2 = r1 * math.cos(alpha_t) / cos_w, r2 * math.cos(alpha_t) / cos_w
+
     def working_thickness(spec, r, rw):
         s_ref = m_t * (math.pi / 2 + 2 * spec.profile_shift * math.tan(alpha_n))
         return 2 * rw * (s_ref / (2 * r) + involute(alpha_t) - involute(alpha_w))
-    geometric_backlash = 2 * math.pi * rw1 / p_spec.teeth - working_thickness(p_spec, r1, rw1) - \
-        working_thickness(g_spec, r2, rw2)
+
+    geometric_backlash = (
+        2 * math.pi * rw1 / p_spec.teeth - working_thickness(p_spec, r1, rw1) - working_thickness(g_spec, r2, rw2)
+    )
     if geometric_backlash < -1e-12:
-        raise GeometryError(f"[pair] centre_distance_mm = {a * 1e3:g}: the teeth interfere; allowed: at "
-                            f"least the zero-backlash distance {a0 * 1e3:.4f} mm")
+        raise GeometryError(
+            f"[pair] centre_distance_mm = {a * 1e3:g}: the teeth interfere; allowed: at "
+            f"least the zero-backlash distance {a0 * 1e3:.4f} mm"
+        )
     extra = case.pair.backlash - geometric_backlash  # made by thinning, measured on working circles
     share = case.pair.backlash_share_pinion
     pinion = build_gear_geometry("pinion", p_spec, share * extra * r1 / rw1)
     gear = build_gear_geometry("gear", g_spec, (1 - share) * extra * r2 / rw2)
 
     length = a * math.sin(alpha_w)
-    xi_end = math.sqrt(pinion.tip_radius ** 2 - pinion.base_radius ** 2)
-    xi_start = length - math.sqrt(gear.tip_radius ** 2 - gear.base_radius ** 2)
+    xi_end = math.sqrt(pinion.tip_radius**2 - pinion.base_radius**2)
+    xi_start = length - math.sqrt(gear.tip_radius**2 - gear.base_radius**2)
     contact_ratio = (xi_end - xi_start) / pinion.base_pitch
     face = min(p_spec.face_width, g_spec.face_width)
     overlap = face * math.sin(abs(beta)) / (math.pi * p_spec.module)
     _check_meshing(pinion, gear, a, length, xi_start, xi_end, contact_ratio)
     gap, longest = case.contact.corner_contact_gap, 0.5 * pinion.base_pitch
     return PairGeometry(
-        pinion=pinion, gear=gear, centre_distance=a, working_pressure_angle=alpha_w,
-        zero_backlash_centre_distance=a0, backlash=case.pair.backlash,
-        transverse_contact_ratio=contact_ratio, overlap_ratio=overlap, face_width=face,
-        line_of_action_length=length, active_start=xi_start, active_end=xi_end,
+        pinion=pinion,
+        gear=gear,
+        centre_distance=a,
+        working_pressure_angle=alpha_w,
+        zero_backlash_centre_distance=a0,
+        backlash=case.pair.backlash,
+        transverse_contact_ratio=contact_ratio,
+        overlap_ratio=overlap,
+        face_width=face,
+        line_of_action_length=length,
+        active_start=xi_start,
+        active_end=xi_end,
         corner_window_start=corner_window(pinion.base_radius, gear.base_radius, a, alpha_w, xi_start, gap, longest),
-        corner_window_end=corner_window(gear.base_radius, pinion.base_radius, a, alpha_w, length - xi_end, gap,
-                                        longest))
+        corner_window_end=corner_window(
+            gear.base_radius, pinion.base_radius, a, alpha_w, length - xi_end, gap, longest
+        ),
+    )
 
 
 def _check_meshing(pinion, gear, a, length, xi_start, xi_end, contact_ratio) -> None:
     """Contact ratio >= 1, no involute or fillet interference, tip-to-root clearance."""
     if contact_ratio < 1.0:
-        raise GeometryError(f"[pinion]/[gear] addendum_factor: transverse contact ratio "
-                            f"{contact_ratio:.4f} < 1, the pair cannot mesh continuously; "
-                            f"allowed: contact ratio >= 1 (raise the addendum factors)")
-    pinion_form = math.sqrt(pinion.form_radius ** 2 - pinion.base_radius ** 2)
-    gear_form = math.sqrt(gear.form_radius ** 2 - gear.base_radius ** 2)
+        raise GeometryError(
+            f"[pinion]/[gear] addendum_factor: transverse contact ratio "
+            f"{contact_ratio:.4f} < 1, the pair cannot mesh continuously; "
+            f"allowed: contact ratio >= 1 (raise the addendum factors)"
+        )
+    pinion_form = math.sqrt(pinion.form_radius**2 - pinion.base_radius**2)
+    gear_form = math.sqrt(gear.form_radius**2 - gear.base_radius**2)
     if xi_start < pinion_form - 1e-12:
         raise GeometryError(
             f"[gear] addendum_factor: interference, the gear tip reaches the pinion below its form "
             f"circle (start of active profile at {math.hypot(pinion.base_radius, max(xi_start, 0)) * 1e3:.4f}"
             f" mm, pinion form radius {pinion.form_radius * 1e3:.4f} mm); allowed: gear tip radius up to "
-            f"{math.hypot(gear.base_radius, length - pinion_form) * 1e3:.4f} mm")
+            f"{math.hypot(gear.base_radius, length - pinion_form) * 1e3:.4f} mm"
+        )
     if length - xi_end < gear_form - 1e-12:
         raise GeometryError(
             f"[pinion] addendum_factor: interference, the pinion tip reaches the gear below its form "
             f"circle (gear form radius {gear.form_radius * 1e3:.4f} mm); allowed: pinion tip radius up "
-            f"to {math.hypot(pinion.base_radius, length - gear_form) * 1e3:.4f} mm")
+            f"to {math.hypot(pinion.base_radius, length - gear_form) * 1e3:.4f} mm"
+        )
     for tip, root in ((pinion, gear), (gear, pinion)):
         clearance = a - tip.tip_radius - root.root_radius
         if clearance < 0:
-            raise GeometryError(f"[{tip.name}] addendum_factor: the {tip.name} tip cuts the {root.name} "
-                                f"root (tip-to-root clearance {clearance * 1e3:.4f} mm); allowed: >= 0")
+            raise GeometryError(
+                f"[{tip.name}] addendum_factor: the {tip.name} tip cuts the {root.name} "
+                f"root (tip-to-root clearance {clearance * 1e3:.4f} mm); allowed: >= 0"
+            )
 
 
 def profiles(pair: PairGeometry, points_per_curve: int = 48):

@@ -11,6 +11,7 @@ Singh's SDOF model (unlike the 6-DOF pair, whose damping is gated by contact).
 The integrator is a fixed-step RK4 with the crossings of x = +-1 located inside the step by
 regula falsi (same scheme as :mod:`nlrom.lumped.kernels`, written for the two-state system).
 """
+
 from __future__ import annotations
 
 import math
@@ -44,7 +45,12 @@ def _restoring(x, mode):
 @kernel
 def _derivative(tau, x, v, mode, p):
     c = math.cos(p[FREQUENCY] * tau)
-    a = p[MEAN_FORCE] + p[FORCE_AMPLITUDE] * c - 2.0 * p[ZETA] * v - (1.0 + p[STIFFNESS_MODULATION] * c) * _restoring(x, mode)
+    a = (
+        p[MEAN_FORCE]
+        + p[FORCE_AMPLITUDE] * c
+        - 2.0 * p[ZETA] * v
+        - (1.0 + p[STIFFNESS_MODULATION] * c) * _restoring(x, mode)
+    )
     return v, a
 
 
@@ -107,29 +113,46 @@ def integrate_clearance(x0, v0, tau0, dtau, n_steps, p, out):
         out[step, 0], out[step, 1] = x, v
 
 
-def clearance_parameters(zeta: float, mean_force: float, force_amplitude: float, frequency: float,
-                         stiffness_modulation: float = 0.0) -> np.ndarray:
+def clearance_parameters(
+    zeta: float, mean_force: float, force_amplitude: float, frequency: float, stiffness_modulation: float = 0.0
+) -> np.ndarray:
     p = np.zeros(5)
     p[ZETA], p[MEAN_FORCE], p[FORCE_AMPLITUDE] = zeta, mean_force, force_amplitude
     p[STIFFNESS_MODULATION], p[FREQUENCY] = stiffness_modulation, frequency
     return p
 
 
-def simulate_clearance(params: np.ndarray, periods: float, steps_per_period: int = 200, x0: float = None,
-                       v0: float = 0.0, tau0: float = 0.0, engine: str = "numba") -> tuple[np.ndarray, np.ndarray]:
+def simulate_clearance(
+    params: np.ndarray,
+    periods: float,
+    steps_per_period: int = 200,
+    x0: float = None,
+    v0: float = 0.0,
+    tau0: float = 0.0,
+    engine: str = "numba",
+) -> tuple[np.ndarray, np.ndarray]:
     """(tau, states) over ``periods`` excitation periods 2 pi / Omega; x0 defaults to the
     static position 1 + F_m. ``engine``: ``'numba'`` or ``'python'`` (:mod:`nlrom.engine`)."""
     period = 2 * math.pi / params[FREQUENCY]
     n = int(round(periods * steps_per_period))
     out = np.empty((n + 1, 2))
-    select(integrate_clearance, engine)(1.0 + params[MEAN_FORCE] if x0 is None else x0, v0, tau0, period / steps_per_period, n,
-                        params, out)
+    select(integrate_clearance, engine)(
+        1.0 + params[MEAN_FORCE] if x0 is None else x0, v0, tau0, period / steps_per_period, n, params, out
+    )
     return tau0 + np.arange(n + 1) * period / steps_per_period, out
 
 
-def frequency_sweep(frequencies, zeta: float = 0.05, mean_force: float = 0.1, force_amplitude: float = 0.1,
-                    settle_periods: int = 80, measure_periods: int = 20, steps_per_period: int = 256,
-                    stiffness_modulation: float = 0.0, engine: str = "numba") -> dict:
+def frequency_sweep(
+    frequencies,
+    zeta: float = 0.05,
+    mean_force: float = 0.1,
+    force_amplitude: float = 0.1,
+    settle_periods: int = 80,
+    measure_periods: int = 20,
+    steps_per_period: int = 256,
+    stiffness_modulation: float = 0.0,
+    engine: str = "numba",
+) -> dict:
     """Quasi-static frequency sweep of the clearance oscillator in the order given.
 
     At each Omega the run starts from the end state of the previous one (phase continued), so
@@ -140,8 +163,7 @@ def frequency_sweep(frequencies, zeta: float = 0.05, mean_force: float = 0.1, fo
     ``engine``: ``'numba'`` or ``'python'`` (:mod:`nlrom.engine`)."""
     integrate = select(integrate_clearance, engine)
     x, v, tau, omega_prev = 1.0 + mean_force, 0.0, 0.0, 0.0
-    rows = {k: [] for k in ("frequency", "amplitude", "mean", "maximum", "minimum", "gap_fraction",
-                            "poincare_spread")}
+    rows = {k: [] for k in ("frequency", "amplitude", "mean", "maximum", "minimum", "gap_fraction", "poincare_spread")}
     for omega in frequencies:
         p = clearance_parameters(zeta, mean_force, force_amplitude, float(omega), stiffness_modulation)
         period = 2 * math.pi / omega
@@ -151,7 +173,7 @@ def frequency_sweep(frequencies, zeta: float = 0.05, mean_force: float = 0.1, fo
         n = (settle_periods + measure_periods) * steps_per_period
         out = np.empty((n + 1, 2))
         integrate(x, v, tau0, period / steps_per_period, n, p, out)
-        tail = out[settle_periods * steps_per_period:, 0]
+        tail = out[settle_periods * steps_per_period :, 0]
         strobe = tail[::steps_per_period]
         rows["frequency"].append(float(omega))
         rows["amplitude"].append(0.5 * float(tail.max() - tail.min()))

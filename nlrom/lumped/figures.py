@@ -1,5 +1,6 @@
 """Matplotlib figures (Agg) of the lumped studies: run-up envelope and order spectrogram, mesh
 stiffness, RMS map, bifurcation, Lyapunov sweep, amplitude cloud and spectrum."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -27,9 +28,11 @@ def runup_figure(runup, path) -> None:
             ax.axvline(loss[1], color="C3", lw=0.8, ls="--", label="contact-loss band" if ax is top else None)
     top.set_ylabel("DTE - static DTE (um)")
     top.legend(loc="upper left", fontsize=8)
-    top.set_title(f"{result.model.name}: run-{'up' if result.acceleration >= 0 else 'down'}, "
-                  f"b = {result.model.half_backlash * 1e6:.2f} um, "
-                  f"T_p = {result.model.pinion_torque:g} N m")
+    top.set_title(
+        f"{result.model.name}: run-{'up' if result.acceleration >= 0 else 'down'}, "
+        f"b = {result.model.half_backlash * 1e6:.2f} um, "
+        f"T_p = {result.model.pinion_torque:g} N m"
+    )
     bottom.plot(runup.speed_bins_rpm, runup.acceleration_rms, color="C2")
     bottom.set_ylabel("RMS d2 lambda/dt2 (m/s2)")
     bottom.set_xlabel("pinion speed (rpm)")
@@ -75,8 +78,14 @@ def rms_map_figure(summary: dict, path) -> None:
         for i, s in enumerate(speeds):
             if lo <= s <= hi and (i == mode or shares[i] > 0.05):
                 ax.axvline(s, color="0.7", ls=":", lw=0.8)
-                ax.text(s, ax.get_ylim()[1] * 0.95, f"f{i + 1}/{order}" if order != "1" else f"f{i + 1}",
-                        fontsize=7, ha="center", color="0.4")
+                ax.text(
+                    s,
+                    ax.get_ylim()[1] * 0.95,
+                    f"f{i + 1}/{order}" if order != "1" else f"f{i + 1}",
+                    fontsize=7,
+                    ha="center",
+                    color="0.4",
+                )
     ax.set_xlabel("pinion speed (rpm)")
     ax.set_ylabel("RMS a (m/s2)")
     ax.set_title(f"RMS line-of-action acceleration, excitation: {summary.get('excitation', 'stiffness')}")
@@ -145,7 +154,12 @@ def runup_spectrogram_figure(runup, path) -> None:
     plt = pyplot()
     result = runup.result
     _, acceleration = result.force_and_acceleration()
-    fig = order_spectrogram(result.time, acceleration, result.pinion_speed, result.model.pinion_teeth,
-                            f"{result.model.name}: order spectrogram of the simulated DTE acceleration")
+    fig = order_spectrogram(
+        result.time,
+        acceleration,
+        result.pinion_speed,
+        result.model.pinion_teeth,
+        f"{result.model.name}: order spectrogram of the simulated DTE acceleration",
+    )
     fig.savefig(path, dpi=110, format="png")
     plt.close(fig)

@@ -44,6 +44,7 @@ F = k f(lambda - e) + c_m (lambda' - e'). In [Friction-5DOF]'s non-dimensional f
 omega_n t, displacements / b) this is the term f_aT Omega_h^2 cos(Omega_h tau) of the relative
 coordinate, f_aT = e_a / b.
 """
+
 from __future__ import annotations
 
 import math
@@ -57,13 +58,20 @@ def with_friction(model, pair, friction_scale: float = 1.0, static_error_amplitu
     from nlrom.case import NlromInputError
 
     if not pair.transverse_contact_ratio < 4:
-        raise NlromInputError(f"transverse contact ratio {pair.transverse_contact_ratio:.3f}: the friction model "
-                              "handles up to 4 pairs; allowed: < 4")
+        raise NlromInputError(
+            f"transverse contact ratio {pair.transverse_contact_ratio:.3f}: the friction model "
+            "handles up to 4 pairs; allowed: < 4"
+        )
     if friction_scale < 0 or static_error_amplitude < 0:
         raise NlromInputError("friction scale and STE amplitude: allowed: >= 0")
-    return model.with_changes(friction_scale=float(friction_scale), static_error_amplitude=float(static_error_amplitude),
-                              contact_ratio=pair.transverse_contact_ratio, path_start=pair.active_start,
-                              base_pitch=pair.base_pitch, line_of_action_length=pair.line_of_action_length)
+    return model.with_changes(
+        friction_scale=float(friction_scale),
+        static_error_amplitude=float(static_error_amplitude),
+        contact_ratio=pair.transverse_contact_ratio,
+        path_start=pair.active_start,
+        base_pitch=pair.base_pitch,
+        line_of_action_length=pair.line_of_action_length,
+    )
 
 
 def buckingham(sliding_speed):
@@ -83,8 +91,17 @@ def pair_contacts(model, tau: float, pinion_speed: float) -> list[dict]:
         s_p = model.path_start + model.base_pitch * (tau + j)
         s_g = model.line_of_action_length - s_p
         v = pinion_speed * (s_p - ratio * s_g)
-        rows.append({"pair": j, "s_p": s_p, "s_g": s_g, "sliding_speed": v, "mu": float(buckingham(v)),
-                     "eta": float(np.sign(v)), "share": 1.0 / len(active)})
+        rows.append(
+            {
+                "pair": j,
+                "s_p": s_p,
+                "s_g": s_g,
+                "sliding_speed": v,
+                "mu": float(buckingham(v)),
+                "eta": float(np.sign(v)),
+                "share": 1.0 / len(active),
+            }
+        )
     return rows
 
 
@@ -93,8 +110,10 @@ def friction_generalised_force(model, tau: float, pinion_speed: float, normal_fo
     friction scale (N); numpy twin of the kernel."""
     me = model.equivalent_mass
     g_p, g_g = me * model.pinion_base_radius / model.pinion_inertia, me * model.gear_base_radius / model.gear_inertia
-    total = sum(r["share"] * r["mu"] * r["eta"] * (g_p * r["s_p"] + g_g * r["s_g"])
-                for r in pair_contacts(model, tau, pinion_speed))
+    total = sum(
+        r["share"] * r["mu"] * r["eta"] * (g_p * r["s_p"] + g_g * r["s_g"])
+        for r in pair_contacts(model, tau, pinion_speed)
+    )
     return model.friction_scale * normal_force * total
 
 
@@ -114,8 +133,11 @@ def nondimensional_parameters(model) -> dict:
     omega_n = math.sqrt(k.mean * math.cos(model.base_helix_angle) ** 2 / model.equivalent_mass)
     b = model.half_backlash
     force = model.load_force() / math.cos(model.base_helix_angle)
-    return {"omega_n_rad_s": omega_n, "half_backlash_m": b,
-            "mean_load_ratio": force / (k.mean * b) if b > 0 else math.inf,
-            "stiffness_fluctuation": float(k.harmonic_amplitudes[0] / k.mean) if k.harmonics else 0.0,
-            "static_error_amplitude_ratio": model.static_error_amplitude / b if b > 0 else math.inf,
-            "mesh_damping_ratio": model.mesh_damping_ratio}
+    return {
+        "omega_n_rad_s": omega_n,
+        "half_backlash_m": b,
+        "mean_load_ratio": force / (k.mean * b) if b > 0 else math.inf,
+        "stiffness_fluctuation": float(k.harmonic_amplitudes[0] / k.mean) if k.harmonics else 0.0,
+        "static_error_amplitude_ratio": model.static_error_amplitude / b if b > 0 else math.inf,
+        "mesh_damping_ratio": model.mesh_damping_ratio,
+    }

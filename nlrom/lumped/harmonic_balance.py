@@ -21,6 +21,7 @@ length continuation (tangent predictor, Newton corrector on [R; t . (y - y_pred)
 Stability is not computed: a time integration picks the stable solutions, and the test
 compares each with the nearest harmonic-balance solution at the same Omega.
 """
+
 from __future__ import annotations
 
 import math
@@ -31,8 +32,7 @@ import numpy as np
 class ClearanceHarmonicBalance:
     """Residual and Jacobian of the clearance oscillator in H harmonics, N time samples."""
 
-    def __init__(self, zeta: float, mean_force: float, force_amplitude: float, harmonics: int = 16,
-                 samples: int = 512):
+    def __init__(self, zeta: float, mean_force: float, force_amplitude: float, harmonics: int = 16, samples: int = 512):
         if samples <= 2 * harmonics:
             raise ValueError("need samples > 2 harmonics")
         self.zeta, self.mean_force, self.force_amplitude = zeta, mean_force, force_amplitude
@@ -60,13 +60,13 @@ class ClearanceHarmonicBalance:
         x = self.synthesis @ c
         g = np.where(x > 1, x - 1, np.where(x < -1, x + 1, 0.0))
         d = self.derivative
-        return (omega ** 2 * d @ d + 2 * self.zeta * omega * d) @ c + self.projection @ g - self.force
+        return (omega**2 * d @ d + 2 * self.zeta * omega * d) @ c + self.projection @ g - self.force
 
     def jacobian(self, c, omega):
         x = self.synthesis @ c
         slope = (np.abs(x) > 1).astype(float)
         d = self.derivative
-        jc = omega ** 2 * d @ d + 2 * self.zeta * omega * d + self.projection @ (slope[:, None] * self.synthesis)
+        jc = omega**2 * d @ d + 2 * self.zeta * omega * d + self.projection @ (slope[:, None] * self.synthesis)
         jw = (2 * omega * d @ d + 2 * self.zeta * d) @ c
         return jc, jw
 
@@ -83,7 +83,7 @@ class ClearanceHarmonicBalance:
     def linear_guess(self, omega):
         """Response in permanent drive contact: x = 1 + F_m + F_a Re(e^{i theta} / (1 - W^2 + 2 i zeta W))."""
         c = np.zeros(self.size)
-        h = 1.0 / complex(1 - omega ** 2, 2 * self.zeta * omega)
+        h = 1.0 / complex(1 - omega**2, 2 * self.zeta * omega)
         c[0] = 1 + self.mean_force
         c[1], c[self.harmonics + 1] = self.force_amplitude * h.real, -self.force_amplitude * h.imag
         return c
@@ -92,8 +92,11 @@ class ClearanceHarmonicBalance:
         """(max - min) / 2 of x(theta) on a fine grid."""
         theta = np.linspace(0, 2 * math.pi, 2049)
         n = np.arange(1, self.harmonics + 1)
-        x = c[0] + np.cos(np.outer(theta, n)) @ c[1:self.harmonics + 1] + np.sin(np.outer(theta, n)) @ c[
-            self.harmonics + 1:]
+        x = (
+            c[0]
+            + np.cos(np.outer(theta, n)) @ c[1 : self.harmonics + 1]
+            + np.sin(np.outer(theta, n)) @ c[self.harmonics + 1 :]
+        )
         return 0.5 * float(x.max() - x.min())
 
     def branch(self, omega_start: float, omega_end: float, step: float = 0.01, max_points: int = 5000):

@@ -42,6 +42,7 @@ where the gear tip circle r_ag cuts it (xi_E = a sin a_w - sqrt(r_ag^2 - r_bg^2)
 The construction is transverse: a helical tooth enters across the face gradually; [Du2020]
 applies the transverse result to its helical pair, and nlrom does the same.
 """
+
 from __future__ import annotations
 
 import math
@@ -79,14 +80,25 @@ class MeshInImpact:
         return self.force_per_speed * pinion_speed
 
     def summary(self, pinion_speed: float | None = None) -> dict:
-        out = {"deflection_um": self.deflection * 1e6, "first_contact_angle_deg": math.degrees(self.first_contact_angle),
-               "duration_angle_deg": math.degrees(self.duration_angle), "duration_fraction": self.duration_fraction,
-               "normal_angle_deg": math.degrees(self.normal_angle), "velocity_per_speed_m": self.velocity_per_speed,
-               "effective_mass_kg": self.effective_mass, "compliance_m_per_N": self.compliance,
-               "force_per_speed_N_s": self.force_per_speed}
+        out = {
+            "deflection_um": self.deflection * 1e6,
+            "first_contact_angle_deg": math.degrees(self.first_contact_angle),
+            "duration_angle_deg": math.degrees(self.duration_angle),
+            "duration_fraction": self.duration_fraction,
+            "normal_angle_deg": math.degrees(self.normal_angle),
+            "velocity_per_speed_m": self.velocity_per_speed,
+            "effective_mass_kg": self.effective_mass,
+            "compliance_m_per_N": self.compliance,
+            "force_per_speed_N_s": self.force_per_speed,
+        }
         if pinion_speed is not None:
-            out.update({"duration_s": self.duration(pinion_speed), "force_N": self.force(pinion_speed),
-                        "impact_velocity_m_s": self.velocity_per_speed * pinion_speed})
+            out.update(
+                {
+                    "duration_s": self.duration(pinion_speed),
+                    "force_N": self.force(pinion_speed),
+                    "impact_velocity_m_s": self.velocity_per_speed * pinion_speed,
+                }
+            )
         return out
 
 
@@ -96,15 +108,22 @@ def _rotate(point, centre, angle):
     return (centre[0] + c * x - s * y, centre[1] + s * x + c * y)
 
 
-def engagement_geometry(r_bp: float, r_bg: float, r_ag: float, centre_distance: float, pressure_angle: float,
-                        deflection: float, pinion_teeth: int) -> dict:
+def engagement_geometry(
+    r_bp: float,
+    r_bg: float,
+    r_ag: float,
+    centre_distance: float,
+    pressure_angle: float,
+    deflection: float,
+    pinion_teeth: int,
+) -> dict:
     """theta_D, Delta phi_p, D, theta_s, r'_g and v_s / omega_p for a transverse deflection
     ``deflection`` (see the module docstring); plain geometry, no case needed."""
     a, aw = centre_distance, pressure_angle
     u = r_bp / r_bg
     t1 = (r_bp * math.cos(aw), -r_bp * math.sin(aw))
     d = (math.sin(aw), math.cos(aw))
-    xi_e = a * math.sin(aw) - math.sqrt(r_ag ** 2 - r_bg ** 2)
+    xi_e = a * math.sin(aw) - math.sqrt(r_ag**2 - r_bg**2)
     e = (t1[0] + xi_e * d[0], t1[1] + xi_e * d[1])
     og = (a, 0.0)
     lag = deflection / r_bg
@@ -134,9 +153,15 @@ def engagement_geometry(r_bp: float, r_bg: float, r_ag: float, centre_distance: 
     n = (-math.sin(tangent_angle), math.cos(tangent_angle))  # flank normal, counter-clockwise sense
     arm_g = abs((point[0] - og[0]) * n[1] - (point[1] - og[1]) * n[0])
     end = deflection / r_bp
-    return {"first_contact_angle": theta_d, "duration_angle": end - theta_d,
-            "duration_fraction": pinion_teeth * (end - theta_d) / (2 * math.pi), "first_contact_point": point,
-            "normal_angle": normal_angle, "gear_arm": arm_g, "velocity_per_speed": r_bp - u * arm_g}
+    return {
+        "first_contact_angle": theta_d,
+        "duration_angle": end - theta_d,
+        "duration_fraction": pinion_teeth * (end - theta_d) / (2 * math.pi),
+        "first_contact_point": point,
+        "normal_angle": normal_angle,
+        "gear_arm": arm_g,
+        "velocity_per_speed": r_bp - u * arm_g,
+    }
 
 
 def mesh_in_impact(model, case, pair=None) -> MeshInImpact:
@@ -147,17 +172,34 @@ def mesh_in_impact(model, case, pair=None) -> MeshInImpact:
     cos2 = math.cos(model.base_helix_angle) ** 2
     k_r = float(model.drive_stiffness.one_cycle(2048)[1].min()) * cos2  # transverse, before mesh-in
     deflection = torque / model.pinion_base_radius / k_r
-    geometry = engagement_geometry(model.pinion_base_radius, model.gear_base_radius, pair.gear.tip_radius,
-                                   pair.centre_distance, pair.working_pressure_angle, deflection, model.pinion_teeth)
+    geometry = engagement_geometry(
+        model.pinion_base_radius,
+        model.gear_base_radius,
+        pair.gear.tip_radius,
+        pair.centre_distance,
+        pair.working_pressure_angle,
+        deflection,
+        model.pinion_teeth,
+    )
     single = iso6336_mesh_stiffness(case, pair)["single_stiffness_N_per_mm_um"] * pair.face_width * 1e9
     q_s, q_r = 1.0 / single, 1.0 / k_r
     compliance = q_s + q_r * math.cos(geometry["normal_angle"]) ** 2
     i_p, i_g, arm = model.pinion_inertia, model.gear_inertia, geometry["gear_arm"]
-    mass = i_p * i_g / (i_p * arm ** 2 + i_g * model.pinion_base_radius ** 2)
+    mass = i_p * i_g / (i_p * arm**2 + i_g * model.pinion_base_radius**2)
     force = geometry["velocity_per_speed"] * math.sqrt(mass / compliance)
-    return MeshInImpact(deflection, geometry["first_contact_angle"], geometry["duration_angle"],
-                        geometry["duration_fraction"], geometry["first_contact_point"], geometry["normal_angle"],
-                        arm, geometry["velocity_per_speed"], mass, compliance, force)
+    return MeshInImpact(
+        deflection,
+        geometry["first_contact_angle"],
+        geometry["duration_angle"],
+        geometry["duration_fraction"],
+        geometry["first_contact_point"],
+        geometry["normal_angle"],
+        arm,
+        geometry["velocity_per_speed"],
+        mass,
+        compliance,
+        force,
+    )
 
 
 def sawtooth(tau, fraction: float):
@@ -181,6 +223,7 @@ def with_excitation(model, case, excitation: str, pair=None):
     impact = mesh_in_impact(base, case, pair)
     out = base.with_changes(impact_force_per_speed=impact.force_per_speed, impact_fraction=impact.duration_fraction)
     if excitation == "impact":
-        out = out.with_changes(drive_stiffness=base.drive_stiffness.constant(),
-                               back_stiffness=base.back_stiffness.constant())
+        out = out.with_changes(
+            drive_stiffness=base.drive_stiffness.constant(), back_stiffness=base.back_stiffness.constant()
+        )
     return out

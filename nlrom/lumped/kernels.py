@@ -32,6 +32,7 @@ the step's start), the state is advanced to just across the edge, the mode switc
 rest of the step integrated in the new mode, so the output grid stays uniform. A crossing and
 return inside one step (grazing) is not seen; the step must resolve the motion.
 """
+
 import math
 
 import numpy as np
@@ -315,5 +316,6 @@ def record_forces(times, states, modes, params, stiffness, out_force, out_accele
     for i in range(times.shape[0]):
         out_force[i] = mesh_force(times[i], states[i], modes[i], params, stiffness)
         rhs(times[i], states[i], modes[i], params, stiffness, derivative)
-        out_acceleration[i] = params[COS_BETA] * (derivative[5] - derivative[7] + derivative[9]) + \
-            params[SIN_BETA] * (derivative[6] - derivative[8])
+        out_acceleration[i] = params[COS_BETA] * (derivative[5] - derivative[7] + derivative[9]) + params[SIN_BETA] * (
+            derivative[6] - derivative[8]
+        )

@@ -11,6 +11,7 @@ The weights make a state with mixed units (m, m/s) dimensionless; d0 must be sma
 the attractor and large against round-off (1e-8 of the weighted scale is the usual choice).
 For non-autonomous systems (mesh stiffness, excitation) ``advance`` receives the start time.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,9 +28,16 @@ class LyapunovResult:
     interval: float
 
 
-def largest_lyapunov_exponent(advance: Callable[[np.ndarray, float, float], np.ndarray], state0, interval: float,
-                              intervals: int, separation: float = 1e-8, transient_intervals: int = 0,
-                              weights=None, t0: float = 0.0) -> LyapunovResult:
+def largest_lyapunov_exponent(
+    advance: Callable[[np.ndarray, float, float], np.ndarray],
+    state0,
+    interval: float,
+    intervals: int,
+    separation: float = 1e-8,
+    transient_intervals: int = 0,
+    weights=None,
+    t0: float = 0.0,
+) -> LyapunovResult:
     """Benettin's estimate of the largest exponent.
 
     Parameters
@@ -69,9 +77,15 @@ def gear_pair_advance(model, speed: float, time_step: float):
     from nlrom.lumped.model import simulate
 
     def advance(state, t_start, duration):
-        result = simulate(model, duration, time_step, speed_start=speed, state0=state,
-                          record_every=int(round(duration / time_step)),
-                          phase_start=model.pinion_teeth * speed * t_start)
+        result = simulate(
+            model,
+            duration,
+            time_step,
+            speed_start=speed,
+            state0=state,
+            record_every=int(round(duration / time_step)),
+            phase_start=model.pinion_teeth * speed * t_start,
+        )
         return result.state[-1]
 
     return advance

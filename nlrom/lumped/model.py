@@ -44,6 +44,7 @@ theta (rotation) of the pinion (p) and the gear (g). Derivation (D'Alembert, che
   backlash b along the tooth normal is j_bt cos(beta_b) / 2 (j_bt the transverse backlash on
   the line of action from the geometry) unless ``[lumped] half_backlash_um`` is given.
 """
+
 from __future__ import annotations
 
 import math
@@ -97,25 +98,33 @@ class HelicalPairModel:
     def equivalent_mass(self) -> float:
         """m_e = I_p I_g / (I_p R_g^2 + I_g R_p^2) ([Du2020])."""
         ip, ig, rp, rg = self.pinion_inertia, self.gear_inertia, self.pinion_base_radius, self.gear_base_radius
-        return ip * ig / (ip * rg ** 2 + ig * rp ** 2)
+        return ip * ig / (ip * rg**2 + ig * rp**2)
 
     @property
     def mesh_damping(self) -> float:
-        return (2 * self.mesh_damping_ratio * math.sqrt(self.drive_stiffness.mean * self.equivalent_mass)
-                / math.cos(self.base_helix_angle))
+        return (
+            2
+            * self.mesh_damping_ratio
+            * math.sqrt(self.drive_stiffness.mean * self.equivalent_mass)
+            / math.cos(self.base_helix_angle)
+        )
 
     def bearing_damping(self) -> tuple[float, float, float, float]:
         """(c_py, c_pz, c_gy, c_gz) = 2 zeta_b sqrt(k m)."""
         z = self.bearing_damping_ratio
-        return (2 * z * math.sqrt(self.pinion_radial_stiffness * self.pinion_mass),
-                2 * z * math.sqrt(self.pinion_axial_stiffness * self.pinion_mass),
-                2 * z * math.sqrt(self.gear_radial_stiffness * self.gear_mass),
-                2 * z * math.sqrt(self.gear_axial_stiffness * self.gear_mass))
+        return (
+            2 * z * math.sqrt(self.pinion_radial_stiffness * self.pinion_mass),
+            2 * z * math.sqrt(self.pinion_axial_stiffness * self.pinion_mass),
+            2 * z * math.sqrt(self.gear_radial_stiffness * self.gear_mass),
+            2 * z * math.sqrt(self.gear_axial_stiffness * self.gear_mass),
+        )
 
     def load_force(self, acceleration: float = 0.0) -> float:
         """F_load = T_p / R_p + I_g alpha R_p / R_g^2 (transverse; gear load T_g = T_p R_g / R_p)."""
-        return (self.pinion_torque / self.pinion_base_radius
-                + self.gear_inertia * acceleration * self.pinion_base_radius / self.gear_base_radius ** 2)
+        return (
+            self.pinion_torque / self.pinion_base_radius
+            + self.gear_inertia * acceleration * self.pinion_base_radius / self.gear_base_radius**2
+        )
 
     def parameter_vector(self, speed_start: float, acceleration: float, phase_start: float = 0.0) -> np.ndarray:
         p = np.zeros(K.PARAMETER_COUNT)
@@ -133,8 +142,11 @@ class HelicalPairModel:
         if self.friction_scale:
             me = self.equivalent_mass
             p[K.FRICTION_SCALE], p[K.CONTACT_RATIO] = self.friction_scale, self.contact_ratio
-            p[K.PATH_START], p[K.BASE_PITCH], p[K.LOA_LENGTH] = self.path_start, self.base_pitch, \
-                self.line_of_action_length
+            p[K.PATH_START], p[K.BASE_PITCH], p[K.LOA_LENGTH] = (
+                self.path_start,
+                self.base_pitch,
+                self.line_of_action_length,
+            )
             p[K.PINION_ARM_FACTOR] = me * self.pinion_base_radius / self.pinion_inertia
             p[K.GEAR_ARM_FACTOR] = me * self.gear_base_radius / self.gear_inertia
             p[K.SPEED_RATIO] = self.pinion_base_radius / self.gear_base_radius
@@ -155,10 +167,19 @@ class HelicalPairModel:
         K = diag(k_py, k_pz, 0, k_gy, k_gz, 0) + k_m a a^T, C likewise with c_m; a = mesh_vector."""
         k_mesh = self.drive_stiffness.mean if mesh_stiffness is None else mesh_stiffness
         a = self.mesh_vector()
-        mass = np.diag([self.pinion_mass, self.pinion_mass, self.pinion_inertia,
-                        self.gear_mass, self.gear_mass, self.gear_inertia])
-        stiffness = np.diag([self.pinion_radial_stiffness, self.pinion_axial_stiffness, 0.0,
-                             self.gear_radial_stiffness, self.gear_axial_stiffness, 0.0]) + k_mesh * np.outer(a, a)
+        mass = np.diag(
+            [self.pinion_mass, self.pinion_mass, self.pinion_inertia, self.gear_mass, self.gear_mass, self.gear_inertia]
+        )
+        stiffness = np.diag(
+            [
+                self.pinion_radial_stiffness,
+                self.pinion_axial_stiffness,
+                0.0,
+                self.gear_radial_stiffness,
+                self.gear_axial_stiffness,
+                0.0,
+            ]
+        ) + k_mesh * np.outer(a, a)
         c_py, c_pz, c_gy, c_gz = self.bearing_damping()
         damping = np.diag([c_py, c_pz, 0.0, c_gy, c_gz, 0.0]) + self.mesh_damping * np.outer(a, a)
         return mass, stiffness, damping
@@ -174,8 +195,12 @@ class HelicalPairModel:
     def static_state(self, acceleration: float = 0.0, phase: float | None = None) -> np.ndarray:
         """Static equilibrium in drive contact (10-state vector) at k1(phase), or at the mean
         stiffness k1m when ``phase`` is None."""
-        for name in ("pinion_radial_stiffness", "pinion_axial_stiffness", "gear_radial_stiffness",
-                     "gear_axial_stiffness"):
+        for name in (
+            "pinion_radial_stiffness",
+            "pinion_axial_stiffness",
+            "gear_radial_stiffness",
+            "gear_axial_stiffness",
+        ):
             if getattr(self, name) <= 0:
                 raise NlromInputError(f"[lumped] {name}_N_per_m = 0: no static position; allowed: > 0")
         cb, sb = math.cos(self.base_helix_angle), math.sin(self.base_helix_angle)
@@ -194,15 +219,23 @@ class HelicalPairModel:
         theta_g = -m_e R_g x / I_g (zero vibratory rigid-body rotation)."""
         me = self.equivalent_mass
         x = np.asarray(relative_displacement)
-        return me * self.pinion_base_radius * x / self.pinion_inertia, -me * self.gear_base_radius * x / self.gear_inertia
+        return (
+            me * self.pinion_base_radius * x / self.pinion_inertia,
+            -me * self.gear_base_radius * x / self.gear_inertia,
+        )
 
     def with_changes(self, **changes) -> "HelicalPairModel":
         return replace(self, **changes)
 
 
-def helical_pair_model(case: Case, torque: float | None = None, half_backlash: float | None = None,
-                       drive: MeshStiffness | None = None, back: MeshStiffness | None = None,
-                       pair=None) -> HelicalPairModel:
+def helical_pair_model(
+    case: Case,
+    torque: float | None = None,
+    half_backlash: float | None = None,
+    drive: MeshStiffness | None = None,
+    back: MeshStiffness | None = None,
+    pair=None,
+) -> HelicalPairModel:
     """The lumped pair of a case, composed here and nowhere else: stiffness (the case's
     ``stiffness_source`` unless ``drive`` is given; ``back`` defaults to the source's back side,
     or to ``drive``) -> base model (masses, backlash, torque: see the module docstring for every
@@ -215,47 +248,68 @@ def helical_pair_model(case: Case, torque: float | None = None, half_backlash: f
     model = _base_model(case, pair, drive, back or drive, torque, half_backlash)
     lumped = case.lumped
     if lumped.static_error_amplitude_ratio or lumped.tooth_friction != "none":
-        model = with_friction(model, pair, friction_scale=1.0 if lumped.tooth_friction == "buckingham" else 0.0,
-                              static_error_amplitude=lumped.static_error_amplitude_ratio * model.half_backlash)
+        model = with_friction(
+            model,
+            pair,
+            friction_scale=1.0 if lumped.tooth_friction == "buckingham" else 0.0,
+            static_error_amplitude=lumped.static_error_amplitude_ratio * model.half_backlash,
+        )
     if lumped.excitation != "stiffness":
         model = with_excitation(model, case, lumped.excitation, pair)
     return model
 
 
-def _base_model(case: Case, pair, drive: MeshStiffness, back: MeshStiffness, torque: float | None,
-                half_backlash: float | None) -> HelicalPairModel:
+def _base_model(
+    case: Case, pair, drive: MeshStiffness, back: MeshStiffness, torque: float | None, half_backlash: float | None
+) -> HelicalPairModel:
     """The pair without friction, STE or impact."""
     lumped = case.lumped
     rho = case.material.density
 
     def cylinder(gear, mass, inertia):
         r = gear.pitch_radius
-        m = rho * math.pi * r ** 2 * gear.face_width if mass is None else mass
-        return m, (0.5 * m * r ** 2 if inertia is None else inertia)
+        m = rho * math.pi * r**2 * gear.face_width if mass is None else mass
+        return m, (0.5 * m * r**2 if inertia is None else inertia)
 
     m_p, i_p = cylinder(pair.pinion, lumped.pinion_mass, lumped.pinion_inertia)
     m_g, i_g = cylinder(pair.gear, lumped.gear_mass, lumped.gear_inertia)
     beta_b = pair.pinion.base_helix_angle
     if half_backlash is None:
-        half_backlash = (lumped.half_backlash if lumped.half_backlash is not None
-                         else pair.backlash_line_of_action * math.cos(beta_b) / 2)
+        half_backlash = (
+            lumped.half_backlash
+            if lumped.half_backlash is not None
+            else pair.backlash_line_of_action * math.cos(beta_b) / 2
+        )
     if torque is None and not case.manoeuvre.torques and lumped.mean_load_ratio is not None:
         # [Friction-5DOF]: f_m = F / (k_m b) with F the normal mesh force; T_p = F cos(beta_b) R_bp
         torque = lumped.mean_load_ratio * drive.mean * half_backlash * math.cos(beta_b) * pair.pinion.base_radius
         if not torque > 0:
-            raise NlromInputError(f"{case.path}: [lumped] mean_load_ratio with a zero half backlash gives no "
-                                  "torque; allowed: half_backlash_um > 0 or [manoeuvre] torques_Nm")
-    torque, = study_torques(case, torque, purpose="run")
+            raise NlromInputError(
+                f"{case.path}: [lumped] mean_load_ratio with a zero half backlash gives no "
+                "torque; allowed: half_backlash_um > 0 or [manoeuvre] torques_Nm"
+            )
+    (torque,) = study_torques(case, torque, purpose="run")
     return HelicalPairModel(
-        pinion_mass=m_p, gear_mass=m_g, pinion_inertia=i_p, gear_inertia=i_g,
-        pinion_base_radius=pair.pinion.base_radius, gear_base_radius=pair.gear.base_radius,
-        base_helix_angle=beta_b, half_backlash=half_backlash, pinion_teeth=case.pinion.teeth,
+        pinion_mass=m_p,
+        gear_mass=m_g,
+        pinion_inertia=i_p,
+        gear_inertia=i_g,
+        pinion_base_radius=pair.pinion.base_radius,
+        gear_base_radius=pair.gear.base_radius,
+        base_helix_angle=beta_b,
+        half_backlash=half_backlash,
+        pinion_teeth=case.pinion.teeth,
         pinion_radial_stiffness=lumped.pinion_radial_bearing_stiffness,
         pinion_axial_stiffness=lumped.pinion_axial_bearing_stiffness,
         gear_radial_stiffness=lumped.gear_radial_bearing_stiffness,
         gear_axial_stiffness=lumped.gear_axial_bearing_stiffness,
-        bearing_damping_ratio=lumped.bearing_damping_ratio, mesh_damping_ratio=lumped.mesh_damping_ratio,
-        drive_stiffness=drive, back_stiffness=back, pinion_torque=torque, name=case.name)
+        bearing_damping_ratio=lumped.bearing_damping_ratio,
+        mesh_damping_ratio=lumped.mesh_damping_ratio,
+        drive_stiffness=drive,
+        back_stiffness=back,
+        pinion_torque=torque,
+        name=case.name,
+    )
 
 
 @dataclass
@@ -287,14 +341,23 @@ class LumpedResult:
     def force_and_acceleration(self, engine: str = "numba") -> tuple[np.ndarray, np.ndarray]:
         """Normal mesh force F (N) and d2 lambda/dt2 (m/s^2) at the records."""
         force, acceleration = np.empty(len(self.time)), np.empty(len(self.time))
-        select(K.record_forces, engine)(self.time, self.state, self.mode, self.params, self.model.stiffness_rows(),
-                              force, acceleration)
+        select(K.record_forces, engine)(
+            self.time, self.state, self.mode, self.params, self.model.stiffness_rows(), force, acceleration
+        )
         return force, acceleration
 
 
-def simulate(model: HelicalPairModel, duration: float, time_step: float, speed_start: float = 0.0,
-             acceleration: float = 0.0, state0: np.ndarray | None = None, record_every: int = 1,
-             phase_start: float = 0.0, engine: str = "numba") -> LumpedResult:
+def simulate(
+    model: HelicalPairModel,
+    duration: float,
+    time_step: float,
+    speed_start: float = 0.0,
+    acceleration: float = 0.0,
+    state0: np.ndarray | None = None,
+    record_every: int = 1,
+    phase_start: float = 0.0,
+    engine: str = "numba",
+) -> LumpedResult:
     """Integrate the pair for ``duration`` s with fixed steps (pinion speed Omega_0 + alpha t).
 
     ``state0`` defaults to the static equilibrium at k1(phi_0); ``engine`` is ``'numba'`` or ``'python'``
@@ -307,7 +370,7 @@ def simulate(model: HelicalPairModel, duration: float, time_step: float, speed_s
     state = model.static_state(acceleration, phase_start) if state0 is None else np.asarray(state0, float).copy()
     out_time, out_state = np.empty(n_records), np.empty((n_records, K.STATE_SIZE))
     out_mode = np.empty(n_records, dtype=np.int64)
-    events = select(K.integrate, engine)(state, 0.0, time_step, n_steps, record_every, params,
-                                         model.stiffness_rows(), out_time, out_state, out_mode)
-    return LumpedResult(model, out_time, out_state, out_mode, int(events), speed_start, acceleration,
-                        time_step, params)
+    events = select(K.integrate, engine)(
+        state, 0.0, time_step, n_steps, record_every, params, model.stiffness_rows(), out_time, out_state, out_mode
+    )
+    return LumpedResult(model, out_time, out_state, out_mode, int(events), speed_start, acceleration, time_step, params)

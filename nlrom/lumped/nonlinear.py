@@ -19,6 +19,7 @@ so the sweeps go to :func:`nlrom.lumped.parallel.parallel_map`.
 * **Largest Lyapunov exponent** by Benettin's renormalisation
   (:func:`nlrom.lumped.lyapunov.largest_lyapunov_exponent`), one interval per period.
 """
+
 from __future__ import annotations
 
 import math
@@ -54,9 +55,13 @@ class ClearanceSystem:
     def params(self, omega: float) -> np.ndarray:
         from nlrom.lumped.clearance import clearance_parameters
 
-        return clearance_parameters(self.zeta, self.mean_force,
-                                    self.force_amplitude + self.error_amplitude * omega ** 2, omega,
-                                    self.stiffness_modulation)
+        return clearance_parameters(
+            self.zeta,
+            self.mean_force,
+            self.force_amplitude + self.error_amplitude * omega**2,
+            omega,
+            self.stiffness_modulation,
+        )
 
     def with_fluctuation(self, fluctuation: float) -> "ClearanceSystem":
         return replace(self, stiffness_modulation=fluctuation)
@@ -77,8 +82,15 @@ class ClearanceSystem:
         from nlrom.lumped.clearance import integrate_clearance
 
         out = np.empty((n_steps + 1, 2))
-        integrate_clearance(float(state[0]), float(state[1]), t0, self.period(omega) / self.steps_per_period,
-                            n_steps, self.params(omega), out)
+        integrate_clearance(
+            float(state[0]),
+            float(state[1]),
+            t0,
+            self.period(omega) / self.steps_per_period,
+            n_steps,
+            self.params(omega),
+            out,
+        )
         return out
 
     def advance(self, state, t0, duration, omega):
@@ -87,7 +99,7 @@ class ClearanceSystem:
 
     def trace(self, state, t0, periods, omega):
         out = self._run(state, t0, periods * self.steps_per_period, omega)
-        return out[:, 0], out[::self.steps_per_period]
+        return out[:, 0], out[:: self.steps_per_period]
 
 
 @dataclass(frozen=True)
@@ -151,8 +163,15 @@ class PairSystem:
 
         speed = self.speed(omega)
         dt = self.period(omega) / self.steps_per_period
-        return simulate(self.model, periods * self.period(omega), dt, speed_start=speed, state0=state,
-                        record_every=record_every, phase_start=self.model.pinion_teeth * speed * t0)
+        return simulate(
+            self.model,
+            periods * self.period(omega),
+            dt,
+            speed_start=speed,
+            state0=state,
+            record_every=record_every,
+            phase_start=self.model.pinion_teeth * speed * t0,
+        )
 
     def advance(self, state, t0, duration, omega):
         periods = duration / self.period(omega)
@@ -161,7 +180,7 @@ class PairSystem:
 
     def trace(self, state, t0, periods, omega):
         result = self._simulate(state, t0, periods, omega, 1)
-        return result.dte, result.state[::self.steps_per_period]
+        return result.dte, result.state[:: self.steps_per_period]
 
 
 def distinct_points(section: np.ndarray, scale: float, relative: float = 1e-4, floor: float = 1e-12) -> int:
@@ -190,16 +209,25 @@ def sweep_point(point: SweepPoint) -> dict:
     state = system.advance(system.initial_state(), 0.0, transient * period, omega)
     t0 = transient * period
     observable, states = system.trace(state, t0, point.sample_periods, omega)
-    section = observable[::system.steps_per_period][:point.sample_periods]
+    section = observable[:: system.steps_per_period][: point.sample_periods]
     spread = float(observable.max() - observable.min())
-    out = {"omega": omega, "section": section, "amplitude": 0.5 * spread,
-           "maximum": float(observable.max()),
-           "distinct_points": distinct_points(section, spread, floor=1e-9 * max(abs(float(observable.mean())), 1e-30))}
+    out = {
+        "omega": omega,
+        "section": section,
+        "amplitude": 0.5 * spread,
+        "maximum": float(observable.max()),
+        "distinct_points": distinct_points(section, spread, floor=1e-9 * max(abs(float(observable.mean())), 1e-30)),
+    }
     if point.lyapunov_intervals:
         advance = lambda s, t, d: system.advance(s, t, d, omega)  # noqa: E731
-        result = largest_lyapunov_exponent(advance, states[-1], period, point.lyapunov_intervals,
-                                           weights=system.weights(omega),
-                                           t0=t0 + point.sample_periods * period)
+        result = largest_lyapunov_exponent(
+            advance,
+            states[-1],
+            period,
+            point.lyapunov_intervals,
+            weights=system.weights(omega),
+            t0=t0 + point.sample_periods * period,
+        )
         out["largest_exponent"] = result.exponent
     return out
 
@@ -209,39 +237,64 @@ def _sweep(system, omegas, transient_periods, sample_periods, lyapunov_intervals
     return parallel_map(sweep_point, points, workers)
 
 
-def bifurcation(system, omegas, transient_periods: int = 200, sample_periods: int = 60,
-                workers: int = DEFAULT_WORKERS) -> dict:
+def bifurcation(
+    system, omegas, transient_periods: int = 200, sample_periods: int = 60, workers: int = DEFAULT_WORKERS
+) -> dict:
     """Bifurcation diagram: the Poincare section (observable once per period) at each Omega_h."""
     rows = _sweep(system, omegas, transient_periods, sample_periods, 0, workers)
-    return {"omega": [r["omega"] for r in rows], "samples": [r["section"].tolist() for r in rows],
-            "distinct_points": [r["distinct_points"] for r in rows], "amplitude": [r["amplitude"] for r in rows],
-            "observable": system.observable, "transient_periods": transient_periods,
-            "sample_periods": sample_periods}
+    return {
+        "omega": [r["omega"] for r in rows],
+        "samples": [r["section"].tolist() for r in rows],
+        "distinct_points": [r["distinct_points"] for r in rows],
+        "amplitude": [r["amplitude"] for r in rows],
+        "observable": system.observable,
+        "transient_periods": transient_periods,
+        "sample_periods": sample_periods,
+    }
 
 
-def lyapunov_sweep(system, omegas, transient_periods: int = 200, intervals: int = 400, sample_periods: int = 20,
-                   workers: int = DEFAULT_WORKERS) -> dict:
+def lyapunov_sweep(
+    system,
+    omegas,
+    transient_periods: int = 200,
+    intervals: int = 400,
+    sample_periods: int = 20,
+    workers: int = DEFAULT_WORKERS,
+) -> dict:
     """Largest Lyapunov exponent at each Omega_h (one renormalisation per period), with the
     Poincare periodicity beside it."""
     rows = _sweep(system, omegas, transient_periods, sample_periods, intervals, workers)
-    return {"omega": [r["omega"] for r in rows], "largest_exponent": [r["largest_exponent"] for r in rows],
-            "distinct_points": [r["distinct_points"] for r in rows], "exponent_unit": system.time_unit,
-            "intervals": intervals}
+    return {
+        "omega": [r["omega"] for r in rows],
+        "largest_exponent": [r["largest_exponent"] for r in rows],
+        "distinct_points": [r["distinct_points"] for r in rows],
+        "exponent_unit": system.time_unit,
+        "intervals": intervals,
+    }
 
 
-def amplitude_cloud(system, omegas, fluctuations, transient_periods: int = 150, sample_periods: int = 30,
-                    workers: int = DEFAULT_WORKERS) -> dict:
+def amplitude_cloud(
+    system, omegas, fluctuations, transient_periods: int = 150, sample_periods: int = 30, workers: int = DEFAULT_WORKERS
+) -> dict:
     """Amplitude over the (Omega_h, stiffness fluctuation k_k) plane: ``amplitude[i][j]`` at
     fluctuation i and Omega_h j."""
-    points = [SweepPoint(system.with_fluctuation(float(k)), float(w), transient_periods, sample_periods)
-              for k in fluctuations for w in omegas]
+    points = [
+        SweepPoint(system.with_fluctuation(float(k)), float(w), transient_periods, sample_periods)
+        for k in fluctuations
+        for w in omegas
+    ]
     rows = parallel_map(sweep_point, points, workers)
     n = len(omegas)
     amplitude = [[rows[i * n + j]["amplitude"] for j in range(n)] for i in range(len(fluctuations))]
     periodicity = [[rows[i * n + j]["distinct_points"] for j in range(n)] for i in range(len(fluctuations))]
-    return {"omega": [float(w) for w in omegas], "stiffness_fluctuation": [float(k) for k in fluctuations],
-            "amplitude": amplitude, "distinct_points": periodicity, "observable": system.observable,
-            "amplitude_definition": "half peak-to-peak of the observable over the sampled periods"}
+    return {
+        "omega": [float(w) for w in omegas],
+        "stiffness_fluctuation": [float(k) for k in fluctuations],
+        "amplitude": amplitude,
+        "distinct_points": periodicity,
+        "observable": system.observable,
+        "amplitude_definition": "half peak-to-peak of the observable over the sampled periods",
+    }
 
 
 def torsional_system_from_case(case, torque: float | None = None) -> ClearanceSystem:
@@ -263,6 +316,10 @@ def torsional_system_from_case(case, torque: float | None = None) -> ClearanceSy
     else:
         force = model.pinion_torque / (model.pinion_base_radius * math.cos(model.base_helix_angle))
         mean_force = force / (k.mean * model.half_backlash)
-    return ClearanceSystem(zeta=case.lumped.mesh_damping_ratio, mean_force=mean_force, force_amplitude=0.0,
-                           stiffness_modulation=fluctuation,
-                           error_amplitude=case.lumped.static_error_amplitude_ratio)
+    return ClearanceSystem(
+        zeta=case.lumped.mesh_damping_ratio,
+        mean_force=mean_force,
+        force_amplitude=0.0,
+        stiffness_modulation=fluctuation,
+        error_amplitude=case.lumped.static_error_amplitude_ratio,
+    )

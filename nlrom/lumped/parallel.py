@@ -10,6 +10,7 @@ worker), so two workers use two cores and no more; the lumped kernels are serial
 run is deterministic and the same code runs in and out of the pool, so the results are
 bit-identical to a serial run (``workers=1`` runs in this process); a test holds this.
 """
+
 from __future__ import annotations
 
 import multiprocessing
@@ -39,8 +40,15 @@ def parallel_map(function: Callable, items: Iterable, workers: int = DEFAULT_WOR
     os.environ["NUMBA_NUM_THREADS"] = "1"  # inherited by the spawned interpreters before numba loads
     try:
         with dask.config.set({"multiprocessing.context": context}):
-            return list(dask.compute(*tasks, scheduler="processes", num_workers=min(workers, len(items)),
-                                     initializer=_worker_init, chunksize=max(1, len(items) // (8 * workers))))
+            return list(
+                dask.compute(
+                    *tasks,
+                    scheduler="processes",
+                    num_workers=min(workers, len(items)),
+                    initializer=_worker_init,
+                    chunksize=max(1, len(items) // (8 * workers)),
+                )
+            )
     finally:
         if previous is None:
             os.environ.pop("NUMBA_NUM_THREADS", None)

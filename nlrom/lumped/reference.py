@@ -12,6 +12,7 @@ Fourier series. The contact mode is frozen between events; ``solve_ivp`` locates
 as terminal events and the integration restarts in the new mode. It therefore checks the
 reduction to the relative coordinate, the force law and the event handling of the kernels.
 """
+
 from __future__ import annotations
 
 
@@ -26,27 +27,51 @@ def to_full_state(model: HelicalPairModel, state: np.ndarray) -> np.ndarray:
     full = np.zeros(12)
     for offset_full, offset in ((0, 0), (6, 5)):
         th_p, th_g = model.rotations(state[offset + 4])
-        full[offset_full:offset_full + 6] = (state[offset], state[offset + 1], th_p, state[offset + 2],
-                                   state[offset + 3], th_g)
+        full[offset_full : offset_full + 6] = (
+            state[offset],
+            state[offset + 1],
+            th_p,
+            state[offset + 2],
+            state[offset + 3],
+            th_g,
+        )
     return full
 
 
-def solve_ivp_reference(model: HelicalPairModel, duration: float, state0: np.ndarray, t_eval: np.ndarray,
-                        speed_start: float = 0.0, acceleration: float = 0.0, rtol: float = 1e-9,
-                        method: str = "DOP853", max_step: float = np.inf) -> tuple[np.ndarray, list]:
+def solve_ivp_reference(
+    model: HelicalPairModel,
+    duration: float,
+    state0: np.ndarray,
+    t_eval: np.ndarray,
+    speed_start: float = 0.0,
+    acceleration: float = 0.0,
+    rtol: float = 1e-9,
+    method: str = "DOP853",
+    max_step: float = np.inf,
+) -> tuple[np.ndarray, list]:
     """lambda(t_eval) and the times of the gap-edge events, by ``solve_ivp`` with restarts."""
     from scipy.integrate import solve_ivp
 
     mass, _, _ = model.matrices_6dof(0.0)
-    k_b = np.diag([model.pinion_radial_stiffness, model.pinion_axial_stiffness, 0.0,
-                   model.gear_radial_stiffness, model.gear_axial_stiffness, 0.0])
+    k_b = np.diag(
+        [
+            model.pinion_radial_stiffness,
+            model.pinion_axial_stiffness,
+            0.0,
+            model.gear_radial_stiffness,
+            model.gear_axial_stiffness,
+            0.0,
+        ]
+    )
     c_py, c_pz, c_gy, c_gz = model.bearing_damping()
     c_b = np.diag([c_py, c_pz, 0.0, c_gy, c_gz, 0.0])
     a = model.mesh_vector()
     inverse_mass = 1.0 / np.diag(mass)
     r_p, r_g = model.pinion_base_radius, model.gear_base_radius
     gear_torque = model.pinion_torque * r_g / r_p
-    motor_torque = gear_torque * r_p / r_g + (model.pinion_inertia + model.gear_inertia * (r_p / r_g) ** 2) * acceleration
+    motor_torque = (
+        gear_torque * r_p / r_g + (model.pinion_inertia + model.gear_inertia * (r_p / r_g) ** 2) * acceleration
+    )
     # rotations are measured from the rigid rotation, which has accelerations alpha, alpha R_p/R_g
     external = np.zeros(6)
     external[2] = motor_torque - model.pinion_inertia * acceleration
@@ -67,6 +92,7 @@ def solve_ivp_reference(model: HelicalPairModel, duration: float, state0: np.nda
                 k = float(stiffness.evaluate(phase(t)))
                 force = k * (a @ q - mode * b) + c_m * (a @ v)
             return np.concatenate([v, inverse_mass * (external - c_b @ v - k_b @ q - a * force)])
+
         return rhs
 
     def mode_of(lam):
@@ -75,6 +101,7 @@ def solve_ivp_reference(model: HelicalPairModel, duration: float, state0: np.nda
     def edge_event(value, direction):
         def event(t, y):
             return a @ y[:6] - value
+
         event.terminal, event.direction = True, direction
         return event
 
@@ -92,10 +119,19 @@ def solve_ivp_reference(model: HelicalPairModel, duration: float, state0: np.nda
         else:
             event_list = [edge_event(b, 1), edge_event(-b, -1)]
         inside = (t_eval >= t) & (t_eval <= duration)
-        sol = solve_ivp(make_rhs(mode), (t, duration), y, method=method, rtol=rtol, atol=scale * rtol,
-                        t_eval=t_eval[inside], events=event_list, max_step=max_step)
+        sol = solve_ivp(
+            make_rhs(mode),
+            (t, duration),
+            y,
+            method=method,
+            rtol=rtol,
+            atol=scale * rtol,
+            t_eval=t_eval[inside],
+            events=event_list,
+            max_step=max_step,
+        )
         if np.size(sol.t):
-            out[np.flatnonzero(inside)[:sol.t.size]] = a @ sol.y[:6]
+            out[np.flatnonzero(inside)[: sol.t.size]] = a @ sol.y[:6]
         if sol.status != 1:
             break
         hit = next(i for i, te in enumerate(sol.t_events) if te.size)

@@ -20,6 +20,7 @@ each mode's share of mesh strain energy k_m (a . phi)^2 / (phi^T K phi), which s
 modes the mesh excites (the "fundamental natural frequency" of [Du2020] is the mode with the
 largest share).
 """
+
 from __future__ import annotations
 
 import math
@@ -40,8 +41,9 @@ def mesh_mode_shares(model) -> tuple[np.ndarray, np.ndarray]:
     mass, stiffness, _ = model.matrices_6dof()
     values, vectors = eigh(stiffness, mass)
     a = model.mesh_vector()
-    shares = np.array([model.drive_stiffness.mean * float(a @ v) ** 2 / float(v @ stiffness @ v)
-                       for v in vectors.T[1:]])
+    shares = np.array(
+        [model.drive_stiffness.mean * float(a @ v) ** 2 / float(v @ stiffness @ v) for v in vectors.T[1:]]
+    )
     return np.sqrt(np.clip(values[1:], 0, None)) / (2 * math.pi), shares
 
 
@@ -51,8 +53,7 @@ def slowest_decay_rate(model) -> float:
 
     mass, stiffness, damping = model.matrices_6dof()
     n = mass.shape[0]
-    a = np.block([[np.zeros((n, n)), np.eye(n)],
-                  [-np.linalg.solve(mass, stiffness), -np.linalg.solve(mass, damping)]])
+    a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(mass, stiffness), -np.linalg.solve(mass, damping)]])
     values = eig(a)[0]
     elastic = values[np.abs(values) > 1.0]
     return float(np.min(-elastic.real))
@@ -88,8 +89,9 @@ def steady_run(run: SteadyRun):
     settle = max(run.settle_periods, int(math.ceil(run.settle_decay / decay / period)))
     first = simulate(model, settle * period, dt, speed_start=speed, record_every=settle * steps)
     phase = model.pinion_teeth * speed * settle * period
-    second = simulate(model, run.measure_periods * period, dt, speed_start=speed, state0=first.state[-1],
-                      phase_start=phase)
+    second = simulate(
+        model, run.measure_periods * period, dt, speed_start=speed, state0=first.state[-1], phase_start=phase
+    )
     return first, second
 
 
@@ -100,9 +102,13 @@ def steady_response(run: SteadyRun) -> dict:
     _, acceleration = second.force_and_acceleration()
     samples = acceleration[1:]  # an integer number of periods, the first record is the last one's twin
     dte = second.dte
-    return {"rms": float(np.sqrt(np.mean(samples ** 2))), "dte_half_peak_to_peak": 0.5 * float(dte.max() - dte.min()),
-            "events": int(first.events + second.events), "time_step": second.time_step,
-            "gap_fraction": float(np.mean(second.mode != 1))}
+    return {
+        "rms": float(np.sqrt(np.mean(samples**2))),
+        "dte_half_peak_to_peak": 0.5 * float(dte.max() - dte.min()),
+        "events": int(first.events + second.events),
+        "time_step": second.time_step,
+        "gap_fraction": float(np.mean(second.mode != 1)),
+    }
 
 
 @dataclass
@@ -127,18 +133,21 @@ class RmsMap:
 
     def summary(self) -> dict:
         key = _torque_key
-        out = {"speeds_rpm": [float(s) for s in self.speeds_rpm],
-               "rms": {key(t): [float(v) for v in self.rms[t]] for t in self.torques},
-               "rms_quantity": "RMS of d2 lambda/dt2 along the tooth normal ([Du2020] a), steady state",
-               "rms_unit": "m/s^2",
-               "peak_speed_rpm": {key(t): float(self.speeds_rpm[int(np.argmax(self.rms[t]))]) for t in self.torques},
-               "dte_half_peak_to_peak_um": {key(t): [float(v * 1e6) for v in self.dte_half_peak_to_peak[t]]
-                                           for t in self.torques},
-               "gap_edge_crossings": {key(t): [int(v) for v in self.events[t]] for t in self.torques},
-               "natural_frequencies_Hz": [float(f) for f in self.natural_frequencies],
-               "mesh_energy_shares": [float(s) for s in self.mesh_shares],
-               "resonance_speeds_rpm": {str(k): v for k, v in self.resonance_speeds_rpm().items()},
-               "excitation": self.excitation}
+        out = {
+            "speeds_rpm": [float(s) for s in self.speeds_rpm],
+            "rms": {key(t): [float(v) for v in self.rms[t]] for t in self.torques},
+            "rms_quantity": "RMS of d2 lambda/dt2 along the tooth normal ([Du2020] a), steady state",
+            "rms_unit": "m/s^2",
+            "peak_speed_rpm": {key(t): float(self.speeds_rpm[int(np.argmax(self.rms[t]))]) for t in self.torques},
+            "dte_half_peak_to_peak_um": {
+                key(t): [float(v * 1e6) for v in self.dte_half_peak_to_peak[t]] for t in self.torques
+            },
+            "gap_edge_crossings": {key(t): [int(v) for v in self.events[t]] for t in self.torques},
+            "natural_frequencies_Hz": [float(f) for f in self.natural_frequencies],
+            "mesh_energy_shares": [float(s) for s in self.mesh_shares],
+            "resonance_speeds_rpm": {str(k): v for k, v in self.resonance_speeds_rpm().items()},
+            "excitation": self.excitation,
+        }
         if self.impacts:
             out["impact"] = {key(t): v for t, v in self.impacts.items()}
         return out
@@ -148,8 +157,16 @@ def _torque_key(torque: float) -> str:
     return f"{torque:g}"
 
 
-def rms_map(case, speeds_rpm=None, torques=None, workers: int = DEFAULT_WORKERS, settle_periods: int = 60,
-            measure_periods: int = 40, steps_per_period: int = 40, model_for=None) -> RmsMap:
+def rms_map(
+    case,
+    speeds_rpm=None,
+    torques=None,
+    workers: int = DEFAULT_WORKERS,
+    settle_periods: int = 60,
+    measure_periods: int = 40,
+    steps_per_period: int = 40,
+    model_for=None,
+) -> RmsMap:
     """Steady RMS acceleration over ``speeds_rpm`` (default: 40 speeds over the case's
     manoeuvre range) for each torque (default: the case's ``[manoeuvre] torques_Nm``).
 
@@ -164,8 +181,10 @@ def rms_map(case, speeds_rpm=None, torques=None, workers: int = DEFAULT_WORKERS,
         lo, hi = case.manoeuvre.speed_start * RPM, case.manoeuvre.speed_end * RPM
         lo = max(lo, 0.05 * hi)
         if not hi > lo:
-            raise NlromInputError(f"{case.path}: [manoeuvre] speed_end_rpm must exceed speed_start_rpm for an "
-                                  "RMS map (or give the speeds)")
+            raise NlromInputError(
+                f"{case.path}: [manoeuvre] speed_end_rpm must exceed speed_start_rpm for an "
+                "RMS map (or give the speeds)"
+            )
         speeds_rpm = np.linspace(lo, hi, 40)
     speeds_rpm = np.asarray(speeds_rpm, float)
     if speeds_rpm.size == 0 or not np.all(speeds_rpm > 0):
@@ -175,19 +194,35 @@ def rms_map(case, speeds_rpm=None, torques=None, workers: int = DEFAULT_WORKERS,
     runs = []
     for t in torques:
         sigma = slowest_decay_rate(models[t])
-        runs += [SteadyRun(models[t], float(s) / RPM, settle_periods, measure_periods, steps_per_period,
-                           decay_rate=sigma) for s in speeds_rpm]
+        runs += [
+            SteadyRun(models[t], float(s) / RPM, settle_periods, measure_periods, steps_per_period, decay_rate=sigma)
+            for s in speeds_rpm
+        ]
     results = parallel_map(steady_response, runs, workers)
     n = len(speeds_rpm)
     actual = [models[t].pinion_torque for t in torques]
-    rms = {a: np.array([r["rms"] for r in results[i * n:(i + 1) * n]]) for i, a in enumerate(actual)}
-    pp = {a: np.array([r["dte_half_peak_to_peak"] for r in results[i * n:(i + 1) * n]]) for i, a in enumerate(actual)}
-    events = {a: np.array([r["events"] for r in results[i * n:(i + 1) * n]]) for i, a in enumerate(actual)}
+    rms = {a: np.array([r["rms"] for r in results[i * n : (i + 1) * n]]) for i, a in enumerate(actual)}
+    pp = {a: np.array([r["dte_half_peak_to_peak"] for r in results[i * n : (i + 1) * n]]) for i, a in enumerate(actual)}
+    events = {a: np.array([r["events"] for r in results[i * n : (i + 1) * n]]) for i, a in enumerate(actual)}
     first = models[torques[0]]
     frequencies, shares = mesh_mode_shares(first)
-    return RmsMap(speeds_rpm, tuple(actual), rms, pp, events, frequencies, shares,
-                  excitation=getattr(case.lumped, "excitation", "stiffness"), case_name=case.name,
-                  pinion_teeth=first.pinion_teeth,
-                  impacts={models[t].pinion_torque: {"duration_fraction": models[t].impact_fraction,
-                                                     "force_per_speed_N_s": models[t].impact_force_per_speed}
-                           for t in torques if models[t].impact_force_per_speed > 0})
+    return RmsMap(
+        speeds_rpm,
+        tuple(actual),
+        rms,
+        pp,
+        events,
+        frequencies,
+        shares,
+        excitation=getattr(case.lumped, "excitation", "stiffness"),
+        case_name=case.name,
+        pinion_teeth=first.pinion_teeth,
+        impacts={
+            models[t].pinion_torque: {
+                "duration_fraction": models[t].impact_fraction,
+                "force_per_speed_N_s": models[t].impact_force_per_speed,
+            }
+            for t in torques
+            if models[t].impact_force_per_speed > 0
+        },
+    )

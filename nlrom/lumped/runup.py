@@ -25,6 +25,7 @@ decides how far *below* the entry speed the nonlinear branch survives, which onl
 (``direction='down'``: the manoeuvre played backwards, from its end speed at -alpha) reaches
 before it jumps down.
 """
+
 from __future__ import annotations
 
 import math
@@ -61,8 +62,7 @@ def speed_law_from_case(case: Case) -> SpeedLaw:
     if alpha is None:
         return SpeedLaw(man.speed_start, rise / man.duration, man.duration)
     if alpha <= 0:
-        raise NlromInputError(f"{case.path}: [lumped] speed_acceleration_rad_s2 = {alpha:g}: must be > 0 "
-                              "for a ramp")
+        raise NlromInputError(f"{case.path}: [lumped] speed_acceleration_rad_s2 = {alpha:g}: must be > 0 for a ramp")
     return SpeedLaw(man.speed_start, alpha, rise / alpha)
 
 
@@ -97,9 +97,11 @@ class RunUp:
         while hi < len(envelope) - 1 and valid[hi + 1] and envelope[hi + 1] >= level:
             hi += 1
         width = self.speed_bins_rpm[1] - self.speed_bins_rpm[0] if len(self.speed_bins_rpm) > 1 else 0.0
-        return {"peak_speed_rpm": float(self.speed_bins_rpm[i]),
-                "band_rpm": [float(self.speed_bins_rpm[lo] - width / 2), float(self.speed_bins_rpm[hi] + width / 2)],
-                "peak_amplitude": float(envelope[i] * 1e6)}
+        return {
+            "peak_speed_rpm": float(self.speed_bins_rpm[i]),
+            "band_rpm": [float(self.speed_bins_rpm[lo] - width / 2), float(self.speed_bins_rpm[hi] + width / 2)],
+            "peak_amplitude": float(envelope[i] * 1e6),
+        }
 
     def contact_loss_band(self) -> list[float] | None:
         """[first, last] pinion speed (rpm) of the records out of drive-side contact in the
@@ -130,33 +132,36 @@ class RunUp:
         r = self.result
         model = r.model
         out = self.peak()
-        out.update({
-            "amplitude_quantity": "half peak-to-peak of the dynamic DTE lambda - lambda_static(phi) along the "
-                                  "tooth normal, per speed bin",
-            "amplitude_unit": "um",
-            "band_definition": "contiguous bins around the peak with amplitude >= peak / sqrt(2) (-3 dB)",
-            "contact_loss_band_rpm": self.contact_loss_band(),
-            "contact_loss_band_definition": "first to last record out of drive-side contact (gap or back flank) "
-                                            "in the contiguous bins around the peak that lose contact; null if "
-                                            "the peak bin keeps contact",
-            "sweep_direction": "up" if r.acceleration >= 0 else "down",
-            "peak_acceleration_rms_m_s2": float(np.nanmax(self.acceleration_rms)),
-            "speed_at_peak_acceleration_rpm": float(self.speed_bins_rpm[int(np.nanargmax(self.acceleration_rms))]),
-            "speeds_rpm": [float(s) for s in self.speed_bins_rpm],
-            "dte_amplitude_um": [float(a * 1e6) for a in self.dte_amplitude],
-            "acceleration_rms_m_s2": [float(a) for a in self.acceleration_rms],
-            "natural_frequencies_Hz": [float(f) for f in model.natural_frequencies()],
-            "resonance_speeds_rpm": [float(f * 2 * math.pi / model.pinion_teeth * RPM)
-                                     for f in model.natural_frequencies()],
-            "half_backlash_um": model.half_backlash * 1e6,
-            "mesh_stiffness_mean_N_per_m": model.drive_stiffness.mean,
-            "stiffness_source": model.drive_stiffness.source,
-            "torque_Nm": model.pinion_torque,
-            "time_step_s": r.time_step,
-            "contact_loss_events": r.events,
-            "back_contact_records": int(np.count_nonzero(r.mode == -1)),
-            "gap_records": int(np.count_nonzero(r.mode == 0)),
-        })
+        out.update(
+            {
+                "amplitude_quantity": "half peak-to-peak of the dynamic DTE lambda - lambda_static(phi) along the "
+                "tooth normal, per speed bin",
+                "amplitude_unit": "um",
+                "band_definition": "contiguous bins around the peak with amplitude >= peak / sqrt(2) (-3 dB)",
+                "contact_loss_band_rpm": self.contact_loss_band(),
+                "contact_loss_band_definition": "first to last record out of drive-side contact (gap or back flank) "
+                "in the contiguous bins around the peak that lose contact; null if "
+                "the peak bin keeps contact",
+                "sweep_direction": "up" if r.acceleration >= 0 else "down",
+                "peak_acceleration_rms_m_s2": float(np.nanmax(self.acceleration_rms)),
+                "speed_at_peak_acceleration_rpm": float(self.speed_bins_rpm[int(np.nanargmax(self.acceleration_rms))]),
+                "speeds_rpm": [float(s) for s in self.speed_bins_rpm],
+                "dte_amplitude_um": [float(a * 1e6) for a in self.dte_amplitude],
+                "acceleration_rms_m_s2": [float(a) for a in self.acceleration_rms],
+                "natural_frequencies_Hz": [float(f) for f in model.natural_frequencies()],
+                "resonance_speeds_rpm": [
+                    float(f * 2 * math.pi / model.pinion_teeth * RPM) for f in model.natural_frequencies()
+                ],
+                "half_backlash_um": model.half_backlash * 1e6,
+                "mesh_stiffness_mean_N_per_m": model.drive_stiffness.mean,
+                "stiffness_source": model.drive_stiffness.source,
+                "torque_Nm": model.pinion_torque,
+                "time_step_s": r.time_step,
+                "contact_loss_events": r.events,
+                "back_contact_records": int(np.count_nonzero(r.mode == -1)),
+                "gap_records": int(np.count_nonzero(r.mode == 0)),
+            }
+        )
         return out
 
 
@@ -170,7 +175,7 @@ def envelope(result: LumpedResult, speed_bins: int = 200) -> RunUp:
     """Bin a run-up by pinion speed (see the module docstring)."""
     model = result.model
     speed = result.pinion_speed
-    phase = model.pinion_teeth * (result.speed_start * result.time + 0.5 * result.acceleration * result.time ** 2)
+    phase = model.pinion_teeth * (result.speed_start * result.time + 0.5 * result.acceleration * result.time**2)
     dynamic = result.dte - static_dte(model, phase, result.acceleration)
     _, acceleration = result.force_and_acceleration()
     edges = np.linspace(speed.min(), speed.max(), speed_bins + 1)
@@ -180,7 +185,7 @@ def envelope(result: LumpedResult, speed_bins: int = 200) -> RunUp:
     order = np.argsort(index, kind="stable")
     splits = np.searchsorted(index[order], np.arange(speed_bins + 1))
     for b in range(speed_bins):
-        sel = order[splits[b]:splits[b + 1]]
+        sel = order[splits[b] : splits[b + 1]]
         if sel.size >= 2:
             amplitude[b] = 0.5 * (dynamic[sel].max() - dynamic[sel].min())
             rms[b] = math.sqrt(float(np.mean(acceleration[sel] ** 2)))
@@ -188,9 +193,18 @@ def envelope(result: LumpedResult, speed_bins: int = 200) -> RunUp:
     return RunUp(result, centres, amplitude, rms, dynamic)
 
 
-def run_up(case: Case, torque: float | None = None, half_backlash: float | None = None,
-           model: HelicalPairModel | None = None, steps_per_period: int = 50, time_step: float | None = None,
-           speed_bins: int = 200, record_every: int = 2, engine: str = "numba", direction: str = "up") -> RunUp:
+def run_up(
+    case: Case,
+    torque: float | None = None,
+    half_backlash: float | None = None,
+    model: HelicalPairModel | None = None,
+    steps_per_period: int = 50,
+    time_step: float | None = None,
+    speed_bins: int = 200,
+    record_every: int = 2,
+    engine: str = "numba",
+    direction: str = "up",
+) -> RunUp:
     """Linear run-up of the case's manoeuvre from the static equilibrium; returns the envelope.
 
     ``direction='down'`` plays the manoeuvre backwards (from its end speed at -alpha to its
@@ -202,7 +216,8 @@ def run_up(case: Case, torque: float | None = None, half_backlash: float | None 
     if direction not in ("up", "down"):
         raise NlromInputError(f"run-up direction {direction!r}: allowed 'up' or 'down'")
     dt = time_step or default_time_step(model, max(law.speed_start, law.speed_end), steps_per_period)
-    start, acceleration = ((law.speed_start, law.acceleration) if direction == "up"
-                           else (law.speed_end, -law.acceleration))
+    start, acceleration = (
+        (law.speed_start, law.acceleration) if direction == "up" else (law.speed_end, -law.acceleration)
+    )
     result = simulate(model, law.duration, dt, start, acceleration, record_every=record_every, engine=engine)
     return envelope(result, speed_bins)

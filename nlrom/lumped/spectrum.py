@@ -20,6 +20,7 @@ the mesh harmonics n f_m fall exactly on FFT bins (rectangular window, no leakag
   parametric work adds to it. Back-side contact shows as the loop's second branch ([Backside-6DOF]'s
   "kink").
 """
+
 from __future__ import annotations
 
 import math
@@ -31,11 +32,19 @@ from nlrom.lumped.rms_map import SteadyRun, slowest_decay_rate, steady_run
 RPM = 30.0 / math.pi
 
 
-def steady_spectrum(model, speed: float, measure_periods: int = 64, settle_periods: int = 60,
-                    steps_per_period: int = 40, harmonics: int = 20, peaks: int = 10):
+def steady_spectrum(
+    model,
+    speed: float,
+    measure_periods: int = 64,
+    settle_periods: int = 60,
+    steps_per_period: int = 40,
+    harmonics: int = 20,
+    peaks: int = 10,
+):
     """(summary, measured run); see the module docstring; ``speed`` in rad/s."""
-    run = SteadyRun(model, speed, settle_periods, measure_periods, steps_per_period,
-                    decay_rate=slowest_decay_rate(model))
+    run = SteadyRun(
+        model, speed, settle_periods, measure_periods, steps_per_period, decay_rate=slowest_decay_rate(model)
+    )
     first, result = steady_run(run)
     force, acceleration = result.force_and_acceleration()
     a = acceleration[:-1]  # whole periods
@@ -50,32 +59,49 @@ def steady_spectrum(model, speed: float, measure_periods: int = 64, settle_perio
     mesh_amplitudes = [float(2 * abs(spectrum[k])) for k in mesh_bins]
     limit = min(len(spectrum), (harmonics + 1) * measure_periods)
     magnitude = 2 * np.abs(spectrum[:limit])
-    candidates = [k for k in range(1, limit - 1)
-                  if k % measure_periods and magnitude[k] >= magnitude[k - 1] and magnitude[k] >= magnitude[k + 1]]
+    candidates = [
+        k
+        for k in range(1, limit - 1)
+        if k % measure_periods and magnitude[k] >= magnitude[k - 1] and magnitude[k] >= magnitude[k + 1]
+    ]
     candidates.sort(key=lambda k: -magnitude[k])
     natural = model.natural_frequencies()
     other = []
     for k in candidates[:peaks]:
         f = float(frequencies[k])
-        combos = [(abs(f - (h * f_mesh + m * fi)), h, m, i) for h in range(0, harmonics + 1) for i, fi in
-                  enumerate(natural) for m in (-1, 1)]
+        combos = [
+            (abs(f - (h * f_mesh + m * fi)), h, m, i)
+            for h in range(0, harmonics + 1)
+            for i, fi in enumerate(natural)
+            for m in (-1, 1)
+        ]
         _, h, m, i = min(combos)
-        other.append({"frequency_Hz": f, "amplitude_m_s2": float(magnitude[k]),
-                      "nearest_combination": f"{h} f_m {'+' if m > 0 else '-'} f_{i + 1}"})
+        other.append(
+            {
+                "frequency_Hz": f,
+                "amplitude_m_s2": float(magnitude[k]),
+                "nearest_combination": f"{h} f_m {'+' if m > 0 else '-'} f_{i + 1}",
+            }
+        )
     steps = int(round(1 / (f_mesh * dt)))
-    lam, fm = result.dte[-steps - 1:], force[-steps - 1:]
+    lam, fm = result.dte[-steps - 1 :], force[-steps - 1 :]
     cb, sb = math.cos(model.base_helix_angle), math.sin(model.base_helix_angle)
-    st = result.state[-steps - 1:]
+    st = result.state[-steps - 1 :]
     rate = cb * (st[:, 5] - st[:, 7] + st[:, 9]) + sb * (st[:, 6] - st[:, 8])
     power = fm * rate  # closed integral F dlambda = integral F lambda' dt over one period
     loop_area = float(np.sum(0.5 * (power[1:] + power[:-1])) * dt)
     top = min(len(frequencies), limit)
-    return {"speed_rpm": speed * RPM, "mesh_frequency_Hz": f_mesh, "frequency_resolution_Hz": float(df),
-            "frequencies_Hz": frequencies[:top].tolist(), "psd_m2_s4_per_Hz": psd[:top].tolist(),
-            "mesh_harmonics_m_s2": mesh_amplitudes, "other_peaks": other,
-            "natural_frequencies_Hz": [float(f) for f in natural],
-            "gap_edge_crossings": int(first.events + result.events),
-            "back_contact_fraction": float(np.mean(result.mode == -1)),
-            "gap_fraction": float(np.mean(result.mode == 0)),
-            "hysteresis": {"dte_um": (lam * 1e6).tolist(), "force_N": fm.tolist(), "loop_area_J": loop_area}}, \
-        result
+    return {
+        "speed_rpm": speed * RPM,
+        "mesh_frequency_Hz": f_mesh,
+        "frequency_resolution_Hz": float(df),
+        "frequencies_Hz": frequencies[:top].tolist(),
+        "psd_m2_s4_per_Hz": psd[:top].tolist(),
+        "mesh_harmonics_m_s2": mesh_amplitudes,
+        "other_peaks": other,
+        "natural_frequencies_Hz": [float(f) for f in natural],
+        "gap_edge_crossings": int(first.events + result.events),
+        "back_contact_fraction": float(np.mean(result.mode == -1)),
+        "gap_fraction": float(np.mean(result.mode == 0)),
+        "hysteresis": {"dte_um": (lam * 1e6).tolist(), "force_N": fm.tolist(), "loop_area_J": loop_area},
+    }, result

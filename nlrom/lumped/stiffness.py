@@ -4,6 +4,7 @@ and the back side of symmetric teeth placed by the coast geometry. The sources t
 in :mod:`nlrom.stiffness` (ISO 6336 with the GVSB shape, the potential energy method) and
 :mod:`nlrom.contact.ltca` (the FE LTCA).
 """
+
 from __future__ import annotations
 
 import math
@@ -13,7 +14,13 @@ import numpy as np
 
 from nlrom.case import SCHEMA, Case, NlromInputError, study_torques
 from nlrom.stiffness.iso6336 import iso6336_gvsb_stiffness
-from nlrom.stiffness.series import DEFAULT_HARMONICS, MeshStiffness, from_samples, from_sine_series, reversed_and_shifted
+from nlrom.stiffness.series import (
+    DEFAULT_HARMONICS,
+    MeshStiffness,
+    from_samples,
+    from_sine_series,
+    reversed_and_shifted,
+)
 
 #: the sources the case schema offers (``[lumped] stiffness_source``): one list, the schema's
 IMPLEMENTED_SOURCES = next(k.choices for k in SCHEMA["lumped"] if k.name == "stiffness_source")
@@ -38,14 +45,20 @@ def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, Mesh
     where = f"{case.path}: [lumped]"
     if source == "fourier":
         if lumped.mesh_stiffness_mean is None:
-            raise NlromInputError(f"{where} mesh_stiffness_mean_N_per_m: missing; required for "
-                                  "stiffness_source = 'fourier'")
-        drive = from_sine_series(lumped.mesh_stiffness_mean, lumped.mesh_stiffness_harmonics,
-                                 lumped.mesh_stiffness_phases, "fourier (case)")
+            raise NlromInputError(
+                f"{where} mesh_stiffness_mean_N_per_m: missing; required for stiffness_source = 'fourier'"
+            )
+        drive = from_sine_series(
+            lumped.mesh_stiffness_mean, lumped.mesh_stiffness_harmonics, lumped.mesh_stiffness_phases, "fourier (case)"
+        )
         if lumped.backside_stiffness_mean is None:
             return drive, drive
-        back = from_sine_series(lumped.backside_stiffness_mean, lumped.backside_stiffness_harmonics,
-                                lumped.backside_stiffness_phases, "fourier back side (case)")
+        back = from_sine_series(
+            lumped.backside_stiffness_mean,
+            lumped.backside_stiffness_harmonics,
+            lumped.backside_stiffness_phases,
+            "fourier back side (case)",
+        )
         return drive, back
     if source == "iso6336":
         drive = iso6336_gvsb_stiffness(case, pair)
@@ -58,12 +71,15 @@ def mesh_stiffness_from_case(case: Case, pair=None) -> tuple[MeshStiffness, Mesh
         return fe_ltca_stiffness(case)
     if source == "ltca_fit":
         return ltca_fit_stiffness(case)
-    raise NlromInputError(f"{where} stiffness_source = {source!r}: not available in the lumped models yet; "
-                          f"allowed: one of {', '.join(repr(s) for s in IMPLEMENTED_SOURCES)}")
+    raise NlromInputError(
+        f"{where} stiffness_source = {source!r}: not available in the lumped models yet; "
+        f"allowed: one of {', '.join(repr(s) for s in IMPLEMENTED_SOURCES)}"
+    )
 
 
-def fe_ltca_stiffness(case: Case, torque: float | None = None,
-                      harmonics: int = DEFAULT_HARMONICS) -> tuple[MeshStiffness, MeshStiffness]:
+def fe_ltca_stiffness(
+    case: Case, torque: float | None = None, harmonics: int = DEFAULT_HARMONICS
+) -> tuple[MeshStiffness, MeshStiffness]:
     """(k1, k2) from the FE LTCA (:func:`nlrom.contact.ltca.mesh_stiffness_study`) at the run
     torque (default: :func:`nlrom.case.study_torques` for a run), secant F / STE
     of the drive and coast flanks over one mesh cycle (tau = phi / 2 pi, tau = 0 where drive pair
@@ -72,7 +88,7 @@ def fe_ltca_stiffness(case: Case, torque: float | None = None,
     from nlrom.contact.ltca import mesh_stiffness_study
     from nlrom.geometry import pair_geometry
 
-    torque, = study_torques(case, torque, purpose="run")
+    (torque,) = study_torques(case, torque, purpose="run")
     study = mesh_stiffness_study(case, [torque], FE_LTCA_POSITIONS)
     to_normal = 1.0 / math.cos(pair_geometry(case).pinion.base_helix_angle) ** 2
     drive = from_samples(study.drive.secant_stiffness[0] * to_normal, harmonics, f"FE LTCA drive, {torque:g} N m")
@@ -100,30 +116,37 @@ def ltca_load_fit(case: Case, positions: int = FE_LTCA_POSITIONS) -> LoadFit:
 
     torques = sorted(study_torques(case, purpose="table"))
     if len(torques) < 3:
-        raise NlromInputError(f"{case.path}: LTCA torques {torques} N m: stiffness_source = 'ltca_fit' needs at "
-                              "least three loads for the fit c1 + c2 P + c3 P^(2/3); allowed: three or more "
-                              "[contact] torques_Nm")
+        raise NlromInputError(
+            f"{case.path}: LTCA torques {torques} N m: stiffness_source = 'ltca_fit' needs at "
+            "least three loads for the fit c1 + c2 P + c3 P^(2/3); allowed: three or more "
+            "[contact] torques_Nm"
+        )
     study = mesh_stiffness_study(case, torques, positions)
     loads = np.array(torques) / pair_geometry(case).pinion.base_radius
     basis = np.column_stack([np.ones_like(loads), loads, loads ** (2.0 / 3.0)])
-    coefficients = np.stack([np.linalg.lstsq(basis, flank.ste, rcond=None)[0].T for flank in (study.drive, study.coast)])
+    coefficients = np.stack(
+        [np.linalg.lstsq(basis, flank.ste, rcond=None)[0].T for flank in (study.drive, study.coast)]
+    )
     return LoadFit(loads=loads, coefficients=coefficients)
 
 
-def ltca_fit_stiffness(case: Case, torque: float | None = None,
-                       harmonics: int = DEFAULT_HARMONICS) -> tuple[MeshStiffness, MeshStiffness]:
+def ltca_fit_stiffness(
+    case: Case, torque: float | None = None, harmonics: int = DEFAULT_HARMONICS
+) -> tuple[MeshStiffness, MeshStiffness]:
     """(k1, k2) = P / Z(P) at the run torque from [Du2020]'s load fit of the FE LTCA, turned to
     the tooth normal by 1 / cos^2(beta_b); the fit gives the stiffness at any load from a few
     LTCA runs."""
     from nlrom.geometry import pair_geometry
 
     pair = pair_geometry(case)
-    torque, = study_torques(case, torque, purpose="run")
+    (torque,) = study_torques(case, torque, purpose="run")
     load = torque / pair.pinion.base_radius
     drive_ste, coast_ste = ltca_load_fit(case).ste(load)
     to_normal = 1.0 / math.cos(pair.pinion.base_helix_angle) ** 2
-    return (from_samples(load / drive_ste * to_normal, harmonics, f"LTCA fit drive, {torque:g} N m"),
-            from_samples(load / coast_ste * to_normal, harmonics, f"LTCA fit coast, {torque:g} N m"))
+    return (
+        from_samples(load / drive_ste * to_normal, harmonics, f"LTCA fit drive, {torque:g} N m"),
+        from_samples(load / coast_ste * to_normal, harmonics, f"LTCA fit coast, {torque:g} N m"),
+    )
 
 
 def coast_phase_offset(pair) -> float:
@@ -148,4 +171,6 @@ def coast_geometry_back_side(drive: MeshStiffness, pair) -> MeshStiffness:
     as k1, different phases: the distinct k2(t) of [Backside-6DOF] for gears without flank-specific
     micro-geometry."""
     delta = coast_phase_offset(pair)
-    return reversed_and_shifted(drive, delta, drive.source + f" back side reversed, offset {math.degrees(delta):.1f} deg")
+    return reversed_and_shifted(
+        drive, delta, drive.source + f" back side reversed, offset {math.degrees(delta):.1f} deg"
+    )

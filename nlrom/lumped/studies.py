@@ -1,4 +1,5 @@
 """Small studies on the lumped models whose numbers the CLI prints."""
+
 from __future__ import annotations
 
 import math
@@ -21,9 +22,12 @@ def stiffness_summary(case: Case, samples: int = 2048) -> dict:
         "max_N_per_m": float(k.max()),
         "source": drive.source,
         "direction": "normal to the teeth in the plane of action",
-        "back_side": {"mean_N_per_m": back.mean, "peak_to_peak_N_per_m": back.peak_to_peak(samples),
-                      "harmonics_N_per_m": [float(a) for a in back.harmonic_amplitudes],
-                      "same_as_drive": back == drive},
+        "back_side": {
+            "mean_N_per_m": back.mean,
+            "peak_to_peak_N_per_m": back.peak_to_peak(samples),
+            "harmonics_N_per_m": [float(a) for a in back.harmonic_amplitudes],
+            "same_as_drive": back == drive,
+        },
     }
     if case.lumped.stiffness_source in ("iso6336", "pem"):
         from nlrom.stiffness.iso6336 import iso6336_mesh_stiffness
@@ -32,8 +36,12 @@ def stiffness_summary(case: Case, samples: int = 2048) -> dict:
     return out
 
 
-def backlash_study(case: Case, half_backlash_um=(4.0, 8.0, 10.0, 12.0), mesh_mode_rpm: float | None = 7500.0,
-                   torque: float | None = None) -> dict:
+def backlash_study(
+    case: Case,
+    half_backlash_um=(4.0, 8.0, 10.0, 12.0),
+    mesh_mode_rpm: float | None = 7500.0,
+    torque: float | None = None,
+) -> dict:
     """[Backside-6DOF] backlash study: run-ups for each half backlash b, Model A (k2 = the drive shape
     run backwards and placed by the coast geometry, :func:`coast_geometry_back_side`) and
     Model B (k2 = k1).
@@ -61,10 +69,21 @@ def backlash_study(case: Case, half_backlash_um=(4.0, 8.0, 10.0, 12.0), mesh_mod
     if mesh_mode_rpm is not None:
         target = case.pinion.teeth * mesh_mode_rpm / 60.0
         scale = (float(base.natural_frequencies().max()) / target) ** 2
-    scaled = base.with_changes(pinion_mass=base.pinion_mass * scale, gear_mass=base.gear_mass * scale,
-                               pinion_inertia=base.pinion_inertia * scale, gear_inertia=base.gear_inertia * scale)
-    keys = ("peak_speed_rpm", "band_rpm", "contact_loss_band_rpm", "peak_amplitude", "peak_acceleration_rms_m_s2",
-            "contact_loss_events", "back_contact_records")
+    scaled = base.with_changes(
+        pinion_mass=base.pinion_mass * scale,
+        gear_mass=base.gear_mass * scale,
+        pinion_inertia=base.pinion_inertia * scale,
+        gear_inertia=base.gear_inertia * scale,
+    )
+    keys = (
+        "peak_speed_rpm",
+        "band_rpm",
+        "contact_loss_band_rpm",
+        "peak_amplitude",
+        "peak_acceleration_rms_m_s2",
+        "contact_loss_events",
+        "back_contact_records",
+    )
     out = {"half_backlash_um": list(half_backlash_um), "mass_scale": scale, "models": {}, "run_down": {}}
     for label, k2 in (("A", back), ("B", drive)):
         for direction, table in (("up", out["models"]), ("down", out["run_down"])):

@@ -1,4 +1,5 @@
 """gmsh tooth-and-web meshes of both bodies, cyclic-symmetric, cached by an inputs hash."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -28,8 +29,15 @@ class MeshReport:
 def mesh_inputs_hash(case: Case, pair: PairGeometry, name: str, dim: int) -> str:
     """Hash of everything a body mesh depends on: its gear geometry, blank and mesh settings."""
     gear = getattr(pair, name)
-    return content_hash({"gear": dataclasses.asdict(gear), "spec": dataclasses.asdict(case.gears()[name]),
-                         "mesh": dataclasses.asdict(case.mesh), "dim": dim, "version": FORMAT_VERSION})
+    return content_hash(
+        {
+            "gear": dataclasses.asdict(gear),
+            "spec": dataclasses.asdict(case.gears()[name]),
+            "mesh": dataclasses.asdict(case.mesh),
+            "dim": dim,
+            "version": FORMAT_VERSION,
+        }
+    )
 
 
 def build_body_mesh(case: Case, pair: PairGeometry, name: str, dim: int, verbose: bool = False) -> BodyMesh:
@@ -41,15 +49,18 @@ def build_body_mesh(case: Case, pair: PairGeometry, name: str, dim: int, verbose
     return body_mesh_3d(name, sector, spec, case.mesh, gear)
 
 
-def body_meshes(case: Case, dim: int | None = None, mesh_dir: Path | str = "meshes",
-                formats=DEFAULT_FORMATS, verbose: bool = False) -> dict[str, MeshReport]:
+def body_meshes(
+    case: Case, dim: int | None = None, mesh_dir: Path | str = "meshes", formats=DEFAULT_FORMATS, verbose: bool = False
+) -> dict[str, MeshReport]:
     """Meshes of pinion and gear, read from ``mesh_dir/<case>/`` when the inputs are unchanged,
     else built and written there (cache .npz plus the exchange ``formats``)."""
     dim = dim or case.mesh.dim
     check_formats(formats)  # before any file is written
     pair = pair_geometry(case)
     folder_exists = (Path(mesh_dir) / case.name).exists()
-    if not folder_exists or not all((Path(mesh_dir) / case.name / f"{b}_{dim}d.npz").exists() for b in ("pinion", "gear")):
+    if not folder_exists or not all(
+        (Path(mesh_dir) / case.name / f"{b}_{dim}d.npz").exists() for b in ("pinion", "gear")
+    ):
         check_memory(case, dim)  # refuse what would exhaust the machine before meshing
     folder = Path(mesh_dir) / case.name
     folder.mkdir(parents=True, exist_ok=True)
@@ -67,9 +78,13 @@ def body_meshes(case: Case, dim: int | None = None, mesh_dir: Path | str = "mesh
         quality = element_quality(body)
         if quality.min() <= 0:
             raise MeshError(f"[mesh] the {name} mesh has inverted elements (minimum quality {quality.min():.3g})")
-        reports[name] = MeshReport(body=body, files=[stem.with_suffix("." + f) for f in formats],
-                                   seconds=time.perf_counter() - start, cached=cached,
-                                   min_quality=float(quality.min()))
+        reports[name] = MeshReport(
+            body=body,
+            files=[stem.with_suffix("." + f) for f in formats],
+            seconds=time.perf_counter() - start,
+            cached=cached,
+            min_quality=float(quality.min()),
+        )
     return reports
 
 

@@ -7,6 +7,7 @@ the exact permutation ``k + j n -> k + ((j + 1) mod z) n`` (:attr:`BodyMesh.toot
 Element node order is VTK's (tri6: corners, then mid-edges 01, 12, 20; tet10: corners, then
 01, 12, 20, 03, 13, 23), with positive orientation.
 """
+
 from __future__ import annotations
 
 import math
@@ -69,20 +70,37 @@ def _assemble_body(name, dim, element_type, own_nodes, cells, region, thickness,
     permutation = (count + n_own) % (teeth * n_own)
     node_groups = {g: _globalise(v, n_own, teeth) for g, v in curve_nodes.items()}
     boundary = {g: _globalise(v, n_own, teeth) for g, v in edges.items()}
-    return BodyMesh(name=name, dim=dim, element_type=element_type, nodes=nodes, elements=elements,
-                    element_region=np.tile(region, teeth), element_thickness=np.tile(thickness, teeth),
-                    teeth=teeth, nodes_per_sector=n_own, tooth_permutation=permutation,
-                    node_groups=node_groups, boundary=boundary)
+    return BodyMesh(
+        name=name,
+        dim=dim,
+        element_type=element_type,
+        nodes=nodes,
+        elements=elements,
+        element_region=np.tile(region, teeth),
+        element_thickness=np.tile(thickness, teeth),
+        teeth=teeth,
+        nodes_per_sector=n_own,
+        tooth_permutation=permutation,
+        node_groups=node_groups,
+        boundary=boundary,
+    )
 
 
 def _tooth_groups(sector: SectorMesh) -> tuple[dict, dict]:
     """Sector curve groups -> the per-tooth groups (both fillets form the root fillet)."""
     curves, edges = sector.curve_nodes, sector.edges
-    nodes = {"drive_flank": curves["drive_flank"], "coast_flank": curves["coast_flank"],
-             "root_fillet": np.concatenate([curves["coast_fillet"][::-1], curves["drive_fillet"][1:]]),
-             "bore": curves["bore"]}
-    cells = {"drive_flank": edges["drive_flank"], "coast_flank": edges["coast_flank"],
-             "root_fillet": np.vstack([edges["coast_fillet"], edges["drive_fillet"]]), "bore": edges["bore"]}
+    nodes = {
+        "drive_flank": curves["drive_flank"],
+        "coast_flank": curves["coast_flank"],
+        "root_fillet": np.concatenate([curves["coast_fillet"][::-1], curves["drive_fillet"][1:]]),
+        "bore": curves["bore"],
+    }
+    cells = {
+        "drive_flank": edges["drive_flank"],
+        "coast_flank": edges["coast_flank"],
+        "root_fillet": np.vstack([edges["coast_fillet"], edges["drive_fillet"]]),
+        "bore": edges["bore"],
+    }
     return nodes, cells
 
 
@@ -97,8 +115,9 @@ def body_mesh_2d(name: str, sector: SectorMesh, spec: GearSpec, teeth: int) -> B
     by_code = {code: width[r] for r, code in REGIONS.items()}
     thickness = np.array([by_code[c] for c in sector.region])
     nodes, cells = _tooth_groups(sector)
-    return _assemble_body(name, 2, "tri6", sector.nodes, sector.triangles, sector.region, thickness,
-                          teeth, nodes, cells)
+    return _assemble_body(
+        name, 2, "tri6", sector.nodes, sector.triangles, sector.region, thickness, teeth, nodes, cells
+    )
 
 
 def axial_levels(widths: list[float], layer_size: float) -> np.ndarray:
@@ -115,9 +134,7 @@ def axial_levels(widths: list[float], layer_size: float) -> np.ndarray:
 # the three tetrahedra of a prism whose base corners are sorted A < B < C (slots 0, 1, 2);
 # a vertex is (slot, top?) -- every quad face is cut from its smallest corner's bottom node,
 # so neighbouring prisms (and neighbouring sectors) agree on the diagonals.
-_PRISM_TETS = (((0, 0), (1, 0), (2, 0), (2, 1)),
-               ((0, 0), (1, 0), (1, 1), (2, 1)),
-               ((0, 0), (0, 1), (1, 1), (2, 1)))
+_PRISM_TETS = (((0, 0), (1, 0), (2, 0), (2, 1)), ((0, 0), (1, 0), (1, 1), (2, 1)), ((0, 0), (0, 1), (1, 1), (2, 1)))
 _TET_EDGES = ((0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3))
 _TRI6_MID = {(0, 1): 3, (1, 2): 4, (0, 2): 5}
 
@@ -139,8 +156,11 @@ def body_mesh_3d(name: str, sector: SectorMesh, spec: GearSpec, mesh: MeshSpec, 
 
     def layers_of(region_name):
         half = widths[region_name] / 2
-        return [i for i in range(len(corner_levels) - 1)
-                if corner_levels[i] >= -half - 1e-12 and corner_levels[i + 1] <= half + 1e-12]
+        return [
+            i
+            for i in range(len(corner_levels) - 1)
+            if corner_levels[i] >= -half - 1e-12 and corner_levels[i + 1] <= half + 1e-12
+        ]
 
     tri = sector.triangles
     order = np.argsort(tri[:, :3], axis=1)
@@ -179,7 +199,9 @@ def body_mesh_3d(name: str, sector: SectorMesh, spec: GearSpec, mesh: MeshSpec, 
     node_groups = {}
     for group, ext2 in groups_2d.items():
         region_name = "hub" if group == "bore" else "rim"
-        used_levels = sorted({lv for layer in layers_of(region_name) for lv in (2 * layer, 2 * layer + 1, 2 * layer + 2)})
+        used_levels = sorted(
+            {lv for layer in layers_of(region_name) for lv in (2 * layer, 2 * layer + 1, 2 * layer + 2)}
+        )
         node_groups[group] = np.concatenate([index3(ext2, lv) for lv in used_levels])
 
     # compact: keep only the nodes that elements use (hub/web levels leave some unused)
@@ -199,9 +221,18 @@ def body_mesh_3d(name: str, sector: SectorMesh, spec: GearSpec, mesh: MeshSpec, 
     own_nodes = np.column_stack([sector.nodes[node2_of], levels[level_of]])
     tets = recode(tets)
     tets = _orient_tets(np.vstack([own_nodes, _turn(own_nodes, 2 * math.pi / gear.teeth)]), tets)
-    body = _assemble_body(name, 3, "tet10", own_nodes, tets, tet_region, np.empty(0), gear.teeth,
-                          {g: recode(v) for g, v in node_groups.items()},
-                          {g: recode(v) for g, v in boundary.items()})
+    body = _assemble_body(
+        name,
+        3,
+        "tet10",
+        own_nodes,
+        tets,
+        tet_region,
+        np.empty(0),
+        gear.teeth,
+        {g: recode(v) for g, v in node_groups.items()},
+        {g: recode(v) for g, v in boundary.items()},
+    )
     if gear.helix_angle != 0.0:
         twist = gear.twist_angle(body.nodes[:, 2])
         c, s = np.cos(twist), np.sin(twist)
@@ -247,7 +278,7 @@ def element_quality(body: BodyMesh) -> np.ndarray:
     if body.dim == 2:
         e = [p[:, 1] - p[:, 0], p[:, 2] - p[:, 1], p[:, 0] - p[:, 2]]
         area = 0.5 * (e[0][:, 0] * -e[2][:, 1] + e[0][:, 1] * e[2][:, 0])
-        return 4 * math.sqrt(3) * area / sum((v ** 2).sum(1) for v in e)
+        return 4 * math.sqrt(3) * area / sum((v**2).sum(1) for v in e)
     pairs = [(0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3)]
     lengths = sum(((p[:, i] - p[:, j]) ** 2).sum(1) for i, j in pairs)
     volume = np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), p[:, 3] - p[:, 0]) / 6

@@ -9,6 +9,7 @@ and the sparse stiffness and mass, about 1 kB per DoF in 2D (26 non-zeros a row,
 DoF, docs/validation.md). The estimate is an order of magnitude, to refuse what would exhaust
 the machine before meshing, not a forecast.
 """
+
 from __future__ import annotations
 
 import math
@@ -22,7 +23,7 @@ MEMORY_SHARE = 0.8  #: default limit: this share of the machine's memory
 
 def machine_memory_GiB() -> float:
     try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2 ** 30
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
     except (ValueError, OSError, AttributeError):
         return 16.0
 
@@ -40,13 +41,13 @@ def estimate(case: Case, dim: int) -> dict:
         tooth_height = gear.tip_radius - gear.root_radius
         fine_inner = max(gear.root_radius - tooth_height, spec.bore_diameter / 2)
         fine = gear.teeth * profile_area(gear, tooth_profile(gear, 24), fine_inner)
-        coarse = math.pi * (fine_inner ** 2 - (spec.bore_diameter / 2) ** 2)
-        nodes = 2 * (fine / (0.433 * mesh.flank_element_size ** 2) + coarse / (0.433 * mesh.body_element_size ** 2))
+        coarse = math.pi * (fine_inner**2 - (spec.bore_diameter / 2) ** 2)
+        nodes = 2 * (fine / (0.433 * mesh.flank_element_size**2) + coarse / (0.433 * mesh.body_element_size**2))
         if dim == 3:
             nodes *= 2 * max(1, math.ceil(spec.face_width / mesh.axial_element_size)) + 1
         out["nodes"] += int(nodes)
         out["dofs"] += int(nodes * dim)
-    out["memory_GiB"] = out["dofs"] * BYTES_PER_DOF[dim] / 2 ** 30
+    out["memory_GiB"] = out["dofs"] * BYTES_PER_DOF[dim] / 2**30
     return out
 
 
@@ -60,5 +61,7 @@ def check_memory(case: Case, dim: int, limit_GiB: float | None = None) -> dict:
             f"{case.path}: the {dim}D meshes would have about {size['nodes']:,} nodes ({size['dofs']:,} DoFs) and need "
             f"about {size['memory_GiB']:.1f} GiB, above the limit of {limit:.1f} GiB (--max-memory-GiB); allowed: "
             "larger [mesh] flank_element_size_mm / body_element_size_mm"
-            + (" / axial_element_size_mm" if dim == 3 else "") + ", or fewer teeth")
+            + (" / axial_element_size_mm" if dim == 3 else "")
+            + ", or fewer teeth"
+        )
     return size

@@ -4,6 +4,7 @@
 Every file is written under a temporary name and renamed, so an interrupted run leaves no
 partial mesh behind.
 """
+
 from __future__ import annotations
 
 import logging
@@ -38,11 +39,20 @@ def save_cache(body: BodyMesh, path: Path, inputs_hash: str) -> None:
 
     def write(tmp):
         with open(tmp, "wb") as fh:
-            np.savez(fh, nodes=body.nodes, elements=body.elements, element_region=body.element_region,
-                     element_thickness=body.element_thickness, tooth_permutation=body.tooth_permutation,
-                     meta=np.array([FORMAT_VERSION, body.dim, body.teeth, body.nodes_per_sector]),
-                     inputs_hash=np.array(inputs_hash), name=np.array(body.name),
-                     element_type=np.array(body.element_type), **arrays)
+            np.savez(
+                fh,
+                nodes=body.nodes,
+                elements=body.elements,
+                element_region=body.element_region,
+                element_thickness=body.element_thickness,
+                tooth_permutation=body.tooth_permutation,
+                meta=np.array([FORMAT_VERSION, body.dim, body.teeth, body.nodes_per_sector]),
+                inputs_hash=np.array(inputs_hash),
+                name=np.array(body.name),
+                element_type=np.array(body.element_type),
+                **arrays,
+            )
+
     _atomic(path, write)
 
 
@@ -55,16 +65,24 @@ def load_cache(path: Path, inputs_hash: str) -> BodyMesh | None:
             if version != FORMAT_VERSION or str(data["inputs_hash"]) != inputs_hash:
                 return None
             return BodyMesh(
-                name=str(data["name"]), dim=dim, element_type=str(data["element_type"]),
-                nodes=data["nodes"], elements=data["elements"], element_region=data["element_region"],
-                element_thickness=data["element_thickness"], teeth=teeth, nodes_per_sector=per_sector,
+                name=str(data["name"]),
+                dim=dim,
+                element_type=str(data["element_type"]),
+                nodes=data["nodes"],
+                elements=data["elements"],
+                element_region=data["element_region"],
+                element_thickness=data["element_thickness"],
+                teeth=teeth,
+                nodes_per_sector=per_sector,
                 tooth_permutation=data["tooth_permutation"],
                 node_groups={g: data[f"group_{g}"] for g in TOOTH_GROUPS},
-                boundary={g: data[f"boundary_{g}"] for g in TOOTH_GROUPS})
+                boundary={g: data[f"boundary_{g}"] for g in TOOTH_GROUPS},
+            )
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as err:  # zip CRC-32 checks the data
         if Path(path).exists():
-            logging.getLogger("nlrom").warning("%s: cached mesh unreadable or damaged (%s): rebuilding it", path,
-                                               type(err).__name__)
+            logging.getLogger("nlrom").warning(
+                "%s: cached mesh unreadable or damaged (%s): rebuilding it", path, type(err).__name__
+            )
         return None
 
 
@@ -92,8 +110,12 @@ def to_meshio(body: BodyMesh) -> meshio.Mesh:
     region = [np.full(len(b), -1) for _, b in cells]
     for k, (_, block) in enumerate(cells[: len(REGIONS)]):
         region[k] = np.full(len(block), k)
-    return meshio.Mesh(points, cells, cell_data={"gmsh:physical": physical, "gmsh:geometrical": physical,
-                                                 "region": region}, field_data=field_data)
+    return meshio.Mesh(
+        points,
+        cells,
+        cell_data={"gmsh:physical": physical, "gmsh:geometrical": physical, "region": region},
+        field_data=field_data,
+    )
 
 
 def check_formats(formats) -> None:
@@ -101,8 +123,10 @@ def check_formats(formats) -> None:
     known = set(meshio.extension_to_filetypes) | {".msh"}
     bad = [ext for ext in formats if "." + str(ext).lstrip(".") not in known]
     if bad:
-        raise NlromInputError(f"--format {', '.join(bad)}: not a mesh format meshio writes; allowed: "
-                              f"{', '.join(sorted(e.lstrip('.') for e in known))}")
+        raise NlromInputError(
+            f"--format {', '.join(bad)}: not a mesh format meshio writes; allowed: "
+            f"{', '.join(sorted(e.lstrip('.') for e in known))}"
+        )
 
 
 def write_exchange(body: BodyMesh, stem: Path, formats: list[str]) -> list[Path]:
@@ -114,8 +138,14 @@ def write_exchange(body: BodyMesh, stem: Path, formats: list[str]) -> list[Path]
         path = stem.with_suffix("." + ext)
         file_format = {"msh": "gmsh22"}.get(ext) or meshio._helpers._filetypes_from_path(path)[0]
         if ext == "vtu":  # VTK files take the volume (or area) cells only
-            volume = meshio.Mesh(mesh.points, [mesh.cells[i] for i in range(len(REGIONS)) if i < len(mesh.cells)
-                                               and mesh.cells[i].type == _MESHIO_CELL[body.element_type]])
+            volume = meshio.Mesh(
+                mesh.points,
+                [
+                    mesh.cells[i]
+                    for i in range(len(REGIONS))
+                    if i < len(mesh.cells) and mesh.cells[i].type == _MESHIO_CELL[body.element_type]
+                ],
+            )
             _atomic(path, lambda tmp: meshio.write(tmp, volume, file_format="vtu"))
         else:
             _atomic(path, lambda tmp: meshio.write(tmp, mesh, file_format=file_format))

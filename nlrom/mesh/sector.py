@@ -9,6 +9,7 @@ Indexing of the result ("extended" local indices): the sector's own nodes are 0.
 left radial edge included, the right one excluded); a node of the right edge is written
 n + k, where k is its partner on the left edge.
 """
+
 from __future__ import annotations
 
 import math
@@ -91,8 +92,11 @@ def mesh_sector(gear: GearGeometry, spec: GearSpec, mesh: MeshSpec, verbose: boo
         }
         outline = [curves[k] for k in ("coast_fillet", "coast_flank", "tip", "drive_flank", "drive_fillet")]
         if not meet:
-            outline = [occ.addCircleArc(left[3], centre, coast_root), *outline,
-                       occ.addCircleArc(drive_root, centre, right[3])]
+            outline = [
+                occ.addCircleArc(left[3], centre, coast_root),
+                *outline,
+                occ.addCircleArc(drive_root, centre, right[3]),
+            ]
         loops = {
             "hub": [arcs[0], right_lines[0], -arcs[1], -left_lines[0]],
             "web": [arcs[1], right_lines[1], -arcs[2], -left_lines[1]],
@@ -124,8 +128,11 @@ def _size_field(curves: dict[str, int], mesh: MeshSpec, gear: GearGeometry) -> N
     """Fine along flanks and fillets, growing to the body size over about one tooth height."""
     field = gmsh.model.mesh.field
     distance = field.add("Distance")
-    field.setNumbers(distance, "CurvesList", [curves[k] for k in
-                                               ("coast_fillet", "coast_flank", "tip", "drive_flank", "drive_fillet")])
+    field.setNumbers(
+        distance,
+        "CurvesList",
+        [curves[k] for k in ("coast_fillet", "coast_flank", "tip", "drive_flank", "drive_fillet")],
+    )
     field.setNumber(distance, "Sampling", 200)
     threshold = field.add("Threshold")
     field.setNumber(threshold, "InField", distance)
@@ -178,8 +185,9 @@ def _collect(surfaces: dict[str, int], curves: dict[str, int], right_lines: list
         ctags, _, param = gmsh.model.mesh.getNodes(1, curves[name], includeBoundary=True)
         order = np.argsort(_curve_parameter(ctags, param, xy, position))
         curve_nodes[name] = lookup(ctags[order])
-    return SectorMesh(nodes=nodes, triangles=triangles, region=np.concatenate(region), edges=edges,
-                      curve_nodes=curve_nodes)
+    return SectorMesh(
+        nodes=nodes, triangles=triangles, region=np.concatenate(region), edges=edges, curve_nodes=curve_nodes
+    )
 
 
 def _curve_parameter(tags, param, xy, position):

@@ -5,6 +5,7 @@ fillets, both involute flanks, the tip arc) closed by the chord x = x_0 = r_f co
 between the fillets' ends on the root circle. Used as a second, independent FE model of the
 tooth part of the compliance breakdown (:mod:`nlrom.contact.breakdown`).
 """
+
 from __future__ import annotations
 
 import math
@@ -42,9 +43,14 @@ def mesh_tooth(gear: GearGeometry, element_size: float, points_per_curve: int = 
         coast = [occ.addPoint(x, -y, 0) for x, y in np.vstack([fillet, flank[1:]])]
         centre = occ.addPoint(0, 0, 0)
         k = len(fillet) - 1
-        curves = {"chord": occ.addLine(coast[0], drive[0]), "drive_fillet": occ.addSpline(drive[:k + 1]),
-                  "drive_flank": occ.addSpline(drive[k:]), "tip": occ.addCircleArc(drive[-1], centre, coast[-1]),
-                  "coast_flank": occ.addSpline(coast[k:][::-1]), "coast_fillet": occ.addSpline(coast[:k + 1][::-1])}
+        curves = {
+            "chord": occ.addLine(coast[0], drive[0]),
+            "drive_fillet": occ.addSpline(drive[: k + 1]),
+            "drive_flank": occ.addSpline(drive[k:]),
+            "tip": occ.addCircleArc(drive[-1], centre, coast[-1]),
+            "coast_flank": occ.addSpline(coast[k:][::-1]),
+            "coast_fillet": occ.addSpline(coast[: k + 1][::-1]),
+        }
         occ.addPlaneSurface([occ.addCurveLoop(list(curves.values()))])
         occ.synchronize()
         gmsh.option.setNumber("Mesh.MeshSizeMax", element_size)
@@ -78,5 +84,10 @@ def mesh_tooth(gear: GearGeometry, element_size: float, points_per_curve: int = 
     elements[flip] = elements[flip][:, [0, 2, 1, 5, 4, 3]]
     drive_flank = index[drive_flank]
     drive_flank = drive_flank[np.argsort(np.hypot(*nodes[drive_flank].T))]
-    return ToothMesh(nodes=nodes, elements=elements, drive_flank=drive_flank, root_chord=index[chord],
-                     root_chord_x=gear.root_radius * math.cos(profile.root_angle))
+    return ToothMesh(
+        nodes=nodes,
+        elements=elements,
+        drive_flank=drive_flank,
+        root_chord=index[chord],
+        root_chord_x=gear.root_radius * math.cos(profile.root_angle),
+    )

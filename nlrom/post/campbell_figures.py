@@ -1,4 +1,5 @@
 """Campbell diagram figure: the coupled modes over the mesh cycle against the mesh harmonics."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -27,19 +28,45 @@ def plot_campbell(diagram, folder: Path | str, name: str, peaks: list[dict] | No
         share = min(1.0, abs(diagram.participation[j]) * 2 + 0.15)
         ax.axhspan(f[:, j].min(), f[:, j].max(), color="tab:blue", alpha=0.15 * share + 0.05, lw=0)
         ax.axhline(f[:, j].mean(), color="tab:blue", alpha=share, lw=1.2)
-        ax.text(hi, f[:, j].mean(), f" {j + 1}: {f[:, j].mean():.0f} Hz ({100 * diagram.participation[j]:.0f} %)",
-                va="center", fontsize=7)
+        ax.text(
+            hi,
+            f[:, j].mean(),
+            f" {j + 1}: {f[:, j].mean():.0f} Hz ({100 * diagram.participation[j]:.0f} %)",
+            va="center",
+            fontsize=7,
+        )
     for h in range(1, diagram.harmonics + 1):
         ax.plot(speed, h * diagram.pinion_teeth * speed / 60, color="gray", lw=0.8)
-        ax.text(speed[-1], h * diagram.pinion_teeth * speed[-1] / 60, f"h={h}", fontsize=7, color="gray",
-                ha="right", va="bottom")
+        ax.text(
+            speed[-1],
+            h * diagram.pinion_teeth * speed[-1] / 60,
+            f"h={h}",
+            fontsize=7,
+            color="gray",
+            ha="right",
+            va="bottom",
+        )
     crossings = diagram.crossings()
     if crossings:
-        ax.scatter([c["speed_rpm"] for c in crossings], [c["frequency_Hz"] for c in crossings], s=14, color="tab:red",
-                   zorder=3, label="crossing")
+        ax.scatter(
+            [c["speed_rpm"] for c in crossings],
+            [c["frequency_Hz"] for c in crossings],
+            s=14,
+            color="tab:red",
+            zorder=3,
+            label="crossing",
+        )
     if peaks:
-        ax.scatter([p["speed_rpm"] for p in peaks], [p["frequency_Hz"] for p in peaks], marker="*", s=90,
-                   color="gold", edgecolor="k", zorder=4, label="run's DTE peaks")
+        ax.scatter(
+            [p["speed_rpm"] for p in peaks],
+            [p["frequency_Hz"] for p in peaks],
+            marker="*",
+            s=90,
+            color="gold",
+            edgecolor="k",
+            zorder=4,
+            label="run's DTE peaks",
+        )
     ax.set_xlim(lo, hi)
     ax.set_ylim(0, top)
     ax.set_xlabel("pinion speed [rpm]")

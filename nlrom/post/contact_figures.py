@@ -1,4 +1,5 @@
 """Figures of the LTCA: STE and mesh stiffness over the mesh cycle, load sharing, harmonics."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -54,8 +55,12 @@ def plot_mesh_stiffness(study: MeshStiffnessStudy, folder: Path | str, name: str
         for l, torque in enumerate(result.torques):
             amplitude, _ = harmonics(result.secant_stiffness[l])
             h = np.arange(1, len(amplitude) + 1)
-            ax.bar(h + (k * len(result.torques) + l) * width - 0.4, amplitude / 1e6, width,
-                   label=f"{result.flank} {torque:g} N m")
+            ax.bar(
+                h + (k * len(result.torques) + l) * width - 0.4,
+                amplitude / 1e6,
+                width,
+                label=f"{result.flank} {torque:g} N m",
+            )
     ax.set_xlabel("mesh harmonic")
     ax.set_ylabel("stiffness amplitude [N/um]")
     ax.set_title(f"{name}: harmonic content of the mesh stiffness")

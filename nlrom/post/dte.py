@@ -17,6 +17,7 @@ prominence is at least ``PEAK_PROMINENCE`` of the largest; each is named by its 
 harmonic h (the largest of the revolution's harmonics), its frequency h z_p n / 60, and the
 nearest mode of the run's Campbell diagram (stored in the result file).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -62,33 +63,51 @@ class RunReport:
             h = int(np.nanargmax(self.harmonics_um[r])) + 1
             frequency = h * self.pinion_teeth * self.speed_rpm[r] / 60.0
             modes = self.campbell_modes_Hz
-            out.append({"speed_rpm": float(self.speed_rpm[r]), "mean_dte_um": float(self.mean_dte_um[r]),
-                        "p2p_dte_um": float(self.p2p_dte_um[r]), "rms_dte_um": float(self.rms_dte_um[r]),
-                        "mean_dte_urad": float(self.mean_dte_um[r] / self.base_radius_pinion_m)
-                        if self.base_radius_pinion_m else None,
-                        "harmonic": h, "frequency_Hz": float(frequency),
-                        "nearest_mode_Hz": float(modes[np.argmin(np.abs(modes - frequency))])
-                        if modes is not None and len(modes) else None,
-                        "contact_loss": bool(self.revolution_contact_loss[r])
-                        if self.revolution_contact_loss is not None else None})
+            out.append(
+                {
+                    "speed_rpm": float(self.speed_rpm[r]),
+                    "mean_dte_um": float(self.mean_dte_um[r]),
+                    "p2p_dte_um": float(self.p2p_dte_um[r]),
+                    "rms_dte_um": float(self.rms_dte_um[r]),
+                    "mean_dte_urad": float(self.mean_dte_um[r] / self.base_radius_pinion_m)
+                    if self.base_radius_pinion_m
+                    else None,
+                    "harmonic": h,
+                    "frequency_Hz": float(frequency),
+                    "nearest_mode_Hz": float(modes[np.argmin(np.abs(modes - frequency))])
+                    if modes is not None and len(modes)
+                    else None,
+                    "contact_loss": bool(self.revolution_contact_loss[r])
+                    if self.revolution_contact_loss is not None
+                    else None,
+                }
+            )
         return out
 
     def summary(self) -> dict:
         peak = int(np.argmax(self.mean_dte_um)) if len(self.mean_dte_um) else 0
         return {
             "torque_Nm": self.torque_Nm,
-            "speed_range_rpm": [float(self.speed_rpm.min()), float(self.speed_rpm.max())] if len(self.speed_rpm) else [],
+            "speed_range_rpm": [float(self.speed_rpm.min()), float(self.speed_rpm.max())]
+            if len(self.speed_rpm)
+            else [],
             "peak_mean_dte_um": float(self.mean_dte_um[peak]) if len(self.mean_dte_um) else 0.0,
             "speed_at_peak_rpm": float(self.speed_rpm[peak]) if len(self.speed_rpm) else 0.0,
             "peak_p2p_dte_um": float(self.p2p_dte_um.max()) if len(self.p2p_dte_um) else 0.0,
-            "contact_loss_steps": self.contact_loss_steps, "impacts": self.impacts,
-            "mesh_cycles": self.mesh_cycles, "wall_s": self.wall_s, "status": self.status,
+            "contact_loss_steps": self.contact_loss_steps,
+            "impacts": self.impacts,
+            "mesh_cycles": self.mesh_cycles,
+            "wall_s": self.wall_s,
+            "status": self.status,
             "gear_revolutions": int(len(self.speed_rpm)),
-            "peak_rms_dte_um": float(self.rms_dte_um.max()) if self.rms_dte_um is not None and len(self.rms_dte_um)
+            "peak_rms_dte_um": float(self.rms_dte_um.max())
+            if self.rms_dte_um is not None and len(self.rms_dte_um)
             else 0.0,
             "peak_mean_dte_urad": float(self.mean_dte_um[peak] / self.base_radius_pinion_m)
-            if len(self.mean_dte_um) and self.base_radius_pinion_m else None,
-            "pinion_drive": self.pinion_drive, "peaks": self.peaks(),
+            if len(self.mean_dte_um) and self.base_radius_pinion_m
+            else None,
+            "pinion_drive": self.pinion_drive,
+            "peaks": self.peaks(),
         }
 
 
@@ -99,7 +118,9 @@ def _read_result(path: Path):
     try:
         with h5py.File(path, "r") as f:
             attrs = dict(f.attrs)
-            missing = [k for k in ("torque_Nm", "gear_teeth", "contact_loss_steps", "wall_s", "status") if k not in attrs]
+            missing = [
+                k for k in ("torque_Nm", "gear_teeth", "contact_loss_steps", "wall_s", "status") if k not in attrs
+            ]
             if missing:
                 raise NlromInputError(f"{path}: not an nlrom result file: attribute {missing[0]} missing")
             data = {k: f[k][()] for k in ("dte_m", "ste_m", "speed_rpm", "impacts")}
@@ -123,8 +144,10 @@ def report(path: Path | str, harmonic_count: int = 20) -> RunReport:
     per_rev = z_g * samples
     revs = len(dte) // per_rev
     if revs < 1:
-        raise NlromInputError(f"{path}: {len(dte)} samples, shorter than one gear revolution ({per_rev}); the "
-                              "metrics are per gear revolution: run longer (or resume the run)")
+        raise NlromInputError(
+            f"{path}: {len(dte)} samples, shorter than one gear revolution ({per_rev}); the "
+            "metrics are per gear revolution: run longer (or resume the run)"
+        )
     if not np.all(np.isfinite(dte)):
         raise NlromInputError(f"{path}: the DTE holds non-finite values (a diverged run?)")
     shape = (revs, per_rev)
@@ -137,17 +160,29 @@ def report(path: Path | str, harmonic_count: int = 20) -> RunReport:
     stride = int(attrs.get("record_stride", 1))
     starts = np.concatenate([[0], chunk_end[:-1]])  # pinion revolutions (chunks) that lost contact
     lossy = [(a, b) for a, b, n in zip(starts, chunk_end, chunk_loss) if n > 0]
-    revolution_loss = np.array([any(a < (r + 1) * per_rev * stride and b > r * per_rev * stride for a, b in lossy)
-                                for r in range(revs)], dtype=bool)
+    revolution_loss = np.array(
+        [any(a < (r + 1) * per_rev * stride and b > r * per_rev * stride for a, b in lossy) for r in range(revs)],
+        dtype=bool,
+    )
     return RunReport(
-        torque_Nm=float(attrs["torque_Nm"]), speed_rpm=speed[: revs * per_rev].reshape(shape).mean(axis=1),
-        mean_dte_um=np.abs(d - mean_ste).mean(axis=1), mean_offset_um=(mean_ste[:, 0] - d.mean(axis=1)),
-        p2p_dte_um=np.ptp(d, axis=1), harmonics_um=harmonics, contact_loss_steps=int(attrs["contact_loss_steps"]),
-        impacts=impacts, mesh_cycles=len(dte) // samples, wall_s=float(attrs["wall_s"]), status=str(attrs["status"]),
-        rms_dte_um=(d - d.mean(axis=1, keepdims=True)).std(axis=1), revolution_contact_loss=revolution_loss,
-        pinion_teeth=int(attrs.get("pinion_teeth", 0)), base_radius_pinion_m=float(attrs.get("base_radius_pinion_m", 0.0)),
+        torque_Nm=float(attrs["torque_Nm"]),
+        speed_rpm=speed[: revs * per_rev].reshape(shape).mean(axis=1),
+        mean_dte_um=np.abs(d - mean_ste).mean(axis=1),
+        mean_offset_um=(mean_ste[:, 0] - d.mean(axis=1)),
+        p2p_dte_um=np.ptp(d, axis=1),
+        harmonics_um=harmonics,
+        contact_loss_steps=int(attrs["contact_loss_steps"]),
+        impacts=impacts,
+        mesh_cycles=len(dte) // samples,
+        wall_s=float(attrs["wall_s"]),
+        status=str(attrs["status"]),
+        rms_dte_um=(d - d.mean(axis=1, keepdims=True)).std(axis=1),
+        revolution_contact_loss=revolution_loss,
+        pinion_teeth=int(attrs.get("pinion_teeth", 0)),
+        base_radius_pinion_m=float(attrs.get("base_radius_pinion_m", 0.0)),
         pinion_drive=str(attrs.get("pinion_drive", "speed")),
-        campbell_modes_Hz=np.asarray(attrs["campbell_modes_Hz"]) if "campbell_modes_Hz" in attrs else None)
+        campbell_modes_Hz=np.asarray(attrs["campbell_modes_Hz"]) if "campbell_modes_Hz" in attrs else None,
+    )
 
 
 def plot_report(rep: RunReport, folder: Path | str, name: str) -> list[Path]:
@@ -176,4 +211,3 @@ def plot_report(rep: RunReport, folder: Path | str, name: str) -> list[Path]:
     fig.tight_layout()
     path = folder / f"{name}_{rep.torque_Nm:g}Nm_dte.png"
     return [save_figure(fig, path)]
-

@@ -20,6 +20,7 @@ Processing ([Backside-6DOF]):
 * Envelope per speed bin: half the peak-to-peak of lambda_dyn and the RMS acceleration, as for
   a simulated run-up (:mod:`nlrom.lumped.runup`), so the two can be overlaid.
 """
+
 from __future__ import annotations
 
 import math
@@ -55,8 +56,10 @@ def read_encoder_csv(path) -> EncoderRecord:
     def column(word):
         hits = [i for i, n in enumerate(names) if word in n]
         if len(hits) != 1:
-            raise NlromInputError(f"{path}: header {header!r}: need exactly one column named like '{word}...'; "
-                                  "allowed: time_s, pinion_angle_rad|deg, gear_angle_rad|deg")
+            raise NlromInputError(
+                f"{path}: header {header!r}: need exactly one column named like '{word}...'; "
+                "allowed: time_s, pinion_angle_rad|deg, gear_angle_rad|deg"
+            )
         return hits[0]
 
     it, ip, ig = column("time"), column("pinion"), column("gear")
@@ -95,9 +98,9 @@ def _butter(kind, cutoff, rate, order=4):
 def second_derivative(signal: np.ndarray, dt: float) -> np.ndarray:
     """(x_{i+1} - 2 x_i + x_{i-1}) / dt^2 inside, second-order one-sided at the ends."""
     out = np.empty_like(signal)
-    out[1:-1] = (signal[2:] - 2 * signal[1:-1] + signal[:-2]) / dt ** 2
-    out[0] = (2 * signal[0] - 5 * signal[1] + 4 * signal[2] - signal[3]) / dt ** 2
-    out[-1] = (2 * signal[-1] - 5 * signal[-2] + 4 * signal[-3] - signal[-4]) / dt ** 2
+    out[1:-1] = (signal[2:] - 2 * signal[1:-1] + signal[:-2]) / dt**2
+    out[0] = (2 * signal[0] - 5 * signal[1] + 4 * signal[2] - signal[3]) / dt**2
+    out[-1] = (2 * signal[-1] - 5 * signal[-2] + 4 * signal[-3] - signal[-4]) / dt**2
     return out
 
 
@@ -154,26 +157,37 @@ class EncoderAnalysis:
 
     def summary(self) -> dict:
         dominant = self.dominant_component()
-        out = {"samples": int(len(self.time)), "duration_s": float(self.time[-1] - self.time[0]),
-               "sample_rate_Hz": self.sample_rate, "highpass_Hz": self.highpass_hz,
-               "speed_range_rpm": [float(self.pinion_speed.min() * RPM), float(self.pinion_speed.max() * RPM)],
-               "dte_mean_um": float(self.dte.mean() * 1e6),
-               "dte_dynamic_rms_um": float(np.sqrt(np.mean(self.dynamic_dte ** 2)) * 1e6),
-               "acceleration_rms_m_s2": float(np.sqrt(np.mean(self.acceleration ** 2))),
-               "dominant_frequency_Hz": dominant["frequency_Hz"],
-               "dominant_amplitude_um": dominant["amplitude_m"] * 1e6,
-               "speeds_rpm": [float(s) for s in self.speed_bins_rpm],
-               "dte_amplitude_um": [float(a * 1e6) for a in self.dte_amplitude],
-               "acceleration_rms_per_bin_m_s2": [float(a) for a in self.acceleration_rms]}
+        out = {
+            "samples": int(len(self.time)),
+            "duration_s": float(self.time[-1] - self.time[0]),
+            "sample_rate_Hz": self.sample_rate,
+            "highpass_Hz": self.highpass_hz,
+            "speed_range_rpm": [float(self.pinion_speed.min() * RPM), float(self.pinion_speed.max() * RPM)],
+            "dte_mean_um": float(self.dte.mean() * 1e6),
+            "dte_dynamic_rms_um": float(np.sqrt(np.mean(self.dynamic_dte**2)) * 1e6),
+            "acceleration_rms_m_s2": float(np.sqrt(np.mean(self.acceleration**2))),
+            "dominant_frequency_Hz": dominant["frequency_Hz"],
+            "dominant_amplitude_um": dominant["amplitude_m"] * 1e6,
+            "speeds_rpm": [float(s) for s in self.speed_bins_rpm],
+            "dte_amplitude_um": [float(a * 1e6) for a in self.dte_amplitude],
+            "acceleration_rms_per_bin_m_s2": [float(a) for a in self.acceleration_rms],
+        }
         if "order" in dominant:
             out["dominant_order"] = dominant["order"]
             out["mesh_order"] = self.pinion_teeth
         return out
 
 
-def analyse_encoders(record: EncoderRecord, pinion_base_radius: float, gear_base_radius: float,
-                     pinion_teeth: int | None = None, highpass_hz: float = 100.0, lowpass_hz: float | None = None,
-                     speed_bins: int = 50, speed_window: int = 31) -> EncoderAnalysis:
+def analyse_encoders(
+    record: EncoderRecord,
+    pinion_base_radius: float,
+    gear_base_radius: float,
+    pinion_teeth: int | None = None,
+    highpass_hz: float = 100.0,
+    lowpass_hz: float | None = None,
+    speed_bins: int = 50,
+    speed_window: int = 31,
+) -> EncoderAnalysis:
     """The processing chain of the module docstring."""
     from scipy.signal import sosfiltfilt
 
@@ -201,8 +215,9 @@ def analyse_encoders(record: EncoderRecord, pinion_base_radius: float, gear_base
             amplitude[b] = 0.5 * float(np.ptp(dynamic[sel]))
             rms[b] = math.sqrt(float(np.mean(acceleration[sel] ** 2)))
     centres = 0.5 * (edges[1:] + edges[:-1]) * RPM
-    return EncoderAnalysis(t, dte, dynamic, acceleration, speed, rate, pinion_teeth, highpass_hz, centres, amplitude,
-                           rms)
+    return EncoderAnalysis(
+        t, dte, dynamic, acceleration, speed, rate, pinion_teeth, highpass_hz, centres, amplitude, rms
+    )
 
 
 def encoder_figures(analysis: EncoderAnalysis, stem, overlay: dict | None = None) -> list:
@@ -226,9 +241,14 @@ def encoder_figures(analysis: EncoderAnalysis, stem, overlay: dict | None = None
     bottom.plot(analysis.speed_bins_rpm, analysis.acceleration_rms, color="C2", label="measured")
     if overlay:
         if "speeds_rpm" in overlay and "dte_amplitude_um" in overlay:
-            top.plot(overlay["speeds_rpm"], overlay["dte_amplitude_um"], color="C3", ls="--", label="simulated envelope")
-        if "speeds_rpm" in overlay and "acceleration_rms_m_s2" in overlay and \
-                isinstance(overlay["acceleration_rms_m_s2"], list):
+            top.plot(
+                overlay["speeds_rpm"], overlay["dte_amplitude_um"], color="C3", ls="--", label="simulated envelope"
+            )
+        if (
+            "speeds_rpm" in overlay
+            and "acceleration_rms_m_s2" in overlay
+            and isinstance(overlay["acceleration_rms_m_s2"], list)
+        ):
             bottom.plot(overlay["speeds_rpm"], overlay["acceleration_rms_m_s2"], color="C3", ls="--", label="simulated")
     top.set_ylabel("DTE (um)")
     top.legend(fontsize=8, loc="upper left")
@@ -238,8 +258,13 @@ def encoder_figures(analysis: EncoderAnalysis, stem, overlay: dict | None = None
     fig.tight_layout()
     written.append(_save(fig, plt, f"{stem}_envelope.png"))
 
-    fig = order_spectrogram(analysis.time, analysis.acceleration, analysis.pinion_speed, analysis.pinion_teeth,
-                            "order spectrogram of the measured DTE acceleration")
+    fig = order_spectrogram(
+        analysis.time,
+        analysis.acceleration,
+        analysis.pinion_speed,
+        analysis.pinion_teeth,
+        "order spectrogram of the measured DTE acceleration",
+    )
     written.append(_save(fig, plt, f"{stem}_spectrogram.png"))
     return written
 

@@ -1,4 +1,5 @@
 """Shared figure helpers of post/."""
+
 from __future__ import annotations
 
 import os

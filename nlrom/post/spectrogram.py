@@ -1,6 +1,7 @@
 """Spectrograms of both model families: the order-tracked mesh harmonics of a signal, the
 spectrogram of a finished sweep point (an NL-ROM run or a lumped run-up), and the STFT order
 spectrogram figure that simulated run-ups and encoder measurements share."""
+
 from __future__ import annotations
 
 import math
@@ -31,8 +32,11 @@ def order_tracked_harmonics(signal, mesh_phase, speed, harmonics: int = SPECTRUM
     amplitude = np.zeros((count, harmonics))
     for h in range(1, harmonics + 1):
         z = x * np.exp(-1j * h * phi)
-        amplitude[:, h - 1] = 2 * np.hypot(np.bincount(window, z.real, minlength=count),
-                                           np.bincount(window, z.imag, minlength=count)) / samples
+        amplitude[:, h - 1] = (
+            2
+            * np.hypot(np.bincount(window, z.real, minlength=count), np.bincount(window, z.imag, minlength=count))
+            / samples
+        )
     return np.bincount(window, np.asarray(speed, dtype=float)[keep], minlength=count) / samples, amplitude
 
 
@@ -57,8 +61,9 @@ def order_spectrogram(time, signal, pinion_speed, pinion_teeth, title):
     rate = 1.0 / float(np.mean(np.diff(time)))
     nperseg = int(min(len(time) // 8, max(256, 2 ** int(math.log2(rate / 50.0)))))
     nperseg = max(nperseg, 16)
-    f, t, power = spectrogram(signal, fs=rate, nperseg=nperseg, noverlap=nperseg // 2, scaling="spectrum",
-                              mode="magnitude")
+    f, t, power = spectrogram(
+        signal, fs=rate, nperseg=nperseg, noverlap=nperseg // 2, scaling="spectrum", mode="magnitude"
+    )
     fig, ax = plt.subplots(figsize=(9, 4.5))
     shaft = np.interp(t + time[0], time, pinion_speed) / (2 * math.pi)
     orders = f[None, :] / np.maximum(shaft[:, None], 1e-9)

@@ -24,6 +24,7 @@ per position: the span is that of {r, attachment modes, Phi}, so static loads at
 reproduced exactly, and one eigen solve per body serves all positions. The interface
 coordinates are the physical contact displacements, as the stepper needs.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -77,10 +78,16 @@ def body_operators(free: BodyModel, fixed: BodyModel | None, cutoff_Hz: float, m
     nodes = free.mesh.nodes[free.central.free_nodes]
     rigid = np.column_stack([-nodes[:, 1], nodes[:, 0]]).ravel()
     rigid = np.concatenate([rigid, np.zeros(k_ii.shape[0] - len(rigid))])  # the hub does not translate
-    return BodyOperators(name=free.mesh.name, stiffness=free.central.stiffness.tocsr(),
-                         mass=free.central.mass.tocsr(), factor=spla.splu(k_ii.tocsc()),
-                         modes=result.mode_shapes[:, :keep], mode_frequencies_Hz=freqs[:keep],
-                         rigid_rotation=rigid, free_model=free)
+    return BodyOperators(
+        name=free.mesh.name,
+        stiffness=free.central.stiffness.tocsr(),
+        mass=free.central.mass.tocsr(),
+        factor=spla.splu(k_ii.tocsc()),
+        modes=result.mode_shapes[:, :keep],
+        mode_frequencies_Hz=freqs[:keep],
+        rigid_rotation=rigid,
+        free_model=free,
+    )
 
 
 @dataclass(frozen=True)
@@ -108,10 +115,14 @@ def position_basis(ops: BodyOperators, interface: sp.csc_matrix) -> PositionBasi
     t = np.zeros((n_i + 1, 1 + m + k))
     t[:n_i, 0] = psi_theta
     t[n_i, 0] = 1.0
-    t[:n_i, 1:1 + m] = constraint
-    t[:n_i, 1 + m:] = interior
+    t[:n_i, 1 : 1 + m] = constraint
+    t[:n_i, 1 + m :] = interior
     stiffness = t.T @ (ops.stiffness @ t)
     mass = t.T @ (ops.mass @ t)
-    return PositionBasis(transformation=t, stiffness=0.5 * (stiffness + stiffness.T),
-                         mass=0.5 * (mass + mass.T), interface_flexibility=flexibility,
-                         rigid_interface=rigid_interface)
+    return PositionBasis(
+        transformation=t,
+        stiffness=0.5 * (stiffness + stiffness.T),
+        mass=0.5 * (mass + mass.T),
+        interface_flexibility=flexibility,
+        rigid_interface=rigid_interface,
+    )

@@ -7,6 +7,7 @@ band (the node's share of the modal kinetic energy), and nodes are taken greedil
 skipping any node closer than ``spacing`` to one already chosen (default: half the mean
 distance between ``count`` points spread over the body, 0.5 sqrt(A / count)).
 """
+
 from __future__ import annotations
 
 import math
@@ -14,8 +15,9 @@ import math
 import numpy as np
 
 
-def select_auxiliary_nodes(nodes: np.ndarray, nodal_modes: np.ndarray, count: int, candidates: np.ndarray,
-                           spacing: float | None = None) -> np.ndarray:
+def select_auxiliary_nodes(
+    nodes: np.ndarray, nodal_modes: np.ndarray, count: int, candidates: np.ndarray, spacing: float | None = None
+) -> np.ndarray:
     """``count`` node indices among ``candidates`` (nodal_modes: (k, n_nodes, dim))."""
     if count == 0:
         return np.zeros(0, dtype=np.int64)

@@ -22,6 +22,7 @@ has advanced by one base pitch: the contact sits on the next teeth, i.e. in the 
 position 1 shifted by one tooth, Pi T_1 (Pi: the mesh's one-tooth permutation with the nodal
 vectors turned by 2 pi / z); Pi^T M Pi = M and Pi^T K Pi = K keep its reduced matrices.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -58,7 +59,9 @@ class BodyROM:
     name: str
     stiffness: np.ndarray  #: (N, r, r)
     mass: np.ndarray  #: (N, r, r)
-    transfer: np.ndarray  #: (N, r, r) velocities z -> z + 1 (M-orthogonal projection); the last one -> position 0, re-indexed
+    transfer: (
+        np.ndarray
+    )  #: (N, r, r) velocities z -> z + 1 (M-orthogonal projection); the last one -> position 0, re-indexed
     transfer_displacement: np.ndarray  #: (N, r, r) displacements z -> z + 1 (K + mu M norm)
     dofs: np.ndarray  #: (N,) true size at each position
     interface: np.ndarray  #: (N, 2, S) reduced index of each contact slot, -1 if empty
@@ -105,41 +108,62 @@ class CoupledROM:
         return self.pinion.size + self.gear.size
 
     def accuracy(self) -> dict:
-        return {b.name: {"max_freq_error_pct": float(np.abs(b.frequency_error_pct).max()),
-                         "min_mac": float(b.mac.min())} for b in (self.pinion, self.gear)}
+        return {
+            b.name: {"max_freq_error_pct": float(np.abs(b.frequency_error_pct).max()), "min_mac": float(b.mac.min())}
+            for b in (self.pinion, self.gear)
+        }
 
     def summary(self) -> dict:
-        return {"positions": int(len(self.positions)),
-                "dofs": {"pinion": self.pinion.size, "gear": self.gear.size, "coupled": self.coupled_dofs},
-                "build_s": self.build_s, "accuracy": self.accuracy(),
-                "coupled_modes_Hz": [float(f) for f in self.coupled_modes_Hz],
-                "interior_modes": {b.name: int(len(b.mode_frequencies_Hz)) for b in (self.pinion, self.gear)},
-                "auxiliary_nodes": {b.name: int(len(b.auxiliary_nodes)) for b in (self.pinion, self.gear)},
-                "full_fe_frequencies_Hz": {b.name: [float(f) for f in b.full_frequencies_Hz[1:]]
-                                           for b in (self.pinion, self.gear)},
-                "torques_Nm": [float(t) for t in self.torques], "dim": 2, "full_fe_dofs": int(self.full_fe_dofs)}
+        return {
+            "positions": int(len(self.positions)),
+            "dofs": {"pinion": self.pinion.size, "gear": self.gear.size, "coupled": self.coupled_dofs},
+            "build_s": self.build_s,
+            "accuracy": self.accuracy(),
+            "coupled_modes_Hz": [float(f) for f in self.coupled_modes_Hz],
+            "interior_modes": {b.name: int(len(b.mode_frequencies_Hz)) for b in (self.pinion, self.gear)},
+            "auxiliary_nodes": {b.name: int(len(b.auxiliary_nodes)) for b in (self.pinion, self.gear)},
+            "full_fe_frequencies_Hz": {
+                b.name: [float(f) for f in b.full_frequencies_Hz[1:]] for b in (self.pinion, self.gear)
+            },
+            "torques_Nm": [float(t) for t in self.torques],
+            "dim": 2,
+            "full_fe_dofs": int(self.full_fe_dofs),
+        }
 
 
 # ----------------------------------------------------------------------------- building
 
+
 def rom_inputs_hash(case: Case, positions: int) -> str:
     pair = pair_geometry(case)
-    return content_hash({"meshes": [mesh_inputs_hash(case, pair, b, 2) for b in ("pinion", "gear")],
-                         "material": dataclasses.asdict(case.material), "rom": dataclasses.asdict(case.rom),
-                         "contact": dataclasses.asdict(case.contact), "table_torques": study_torques(case, purpose="table"),
-                         "bearings": [case.lumped.pinion_radial_bearing_stiffness,
-                                      case.lumped.gear_radial_bearing_stiffness] if case.rom.hub == "bearing" else None,
-                         "positions": positions, "version": ROM_FORMAT_VERSION})
+    return content_hash(
+        {
+            "meshes": [mesh_inputs_hash(case, pair, b, 2) for b in ("pinion", "gear")],
+            "material": dataclasses.asdict(case.material),
+            "rom": dataclasses.asdict(case.rom),
+            "contact": dataclasses.asdict(case.contact),
+            "table_torques": study_torques(case, purpose="table"),
+            "bearings": [case.lumped.pinion_radial_bearing_stiffness, case.lumped.gear_radial_bearing_stiffness]
+            if case.rom.hub == "bearing"
+            else None,
+            "positions": positions,
+            "version": ROM_FORMAT_VERSION,
+        }
+    )
 
 
 def check_reducible(case: Case) -> None:
     """What the reduction cannot take yet is refused, never quietly turned into what it can."""
     if case.mesh.dim != 2:
-        raise NlromInputError(f"{case.path}: [mesh] dim = {case.mesh.dim}: the NL-ROM (reduce, run, campbell, "
-                              "modes --coupled, contact-view) is built on 2D bodies so far; allowed: 2")
+        raise NlromInputError(
+            f"{case.path}: [mesh] dim = {case.mesh.dim}: the NL-ROM (reduce, run, campbell, "
+            "modes --coupled, contact-view) is built on 2D bodies so far; allowed: 2"
+        )
     if case.pinion.helix_angle != 0.0:
-        raise NlromInputError(f"{case.path}: [pinion] helix_angle_deg = {math.degrees(case.pinion.helix_angle):g}: "
-                              "the NL-ROM reduces 2D spur pairs; allowed: 0 (helical pairs need 3D bodies)")
+        raise NlromInputError(
+            f"{case.path}: [pinion] helix_angle_deg = {math.degrees(case.pinion.helix_angle):g}: "
+            "the NL-ROM reduces 2D spur pairs; allowed: 0 (helical pairs need 3D bodies)"
+        )
 
 
 def rom_pair(case: Case, positions: int):
@@ -152,8 +176,9 @@ def rom_pair(case: Case, positions: int):
 
 def contact_slots(pair, positions) -> tuple[list, int]:
     """Active contact pairs per position and flank, sorted along the line of action."""
-    slots = [[sorted(pair.contact_points(t, f), key=lambda p: p.line_of_action_distance) for f in FLANKS]
-             for t in positions]
+    slots = [
+        [sorted(pair.contact_points(t, f), key=lambda p: p.line_of_action_distance) for f in FLANKS] for t in positions
+    ]
     return slots, max(len(s) for per in slots for s in per)
 
 
@@ -162,8 +187,10 @@ def _tooth_shift(pair) -> tuple[int, int]:
     start, end = pair.contact_points(0.0, "drive"), pair.contact_points(1.0, "drive")
     match = min(start, key=lambda p: abs(p.line_of_action_distance - end[0].line_of_action_distance))
     wrap = lambda d, z: (d + z // 2) % z - z // 2
-    return (wrap(end[0].pinion_tooth - match.pinion_tooth, pair.pinion.teeth),
-            wrap(end[0].gear_tooth - match.gear_tooth, pair.gear.teeth))
+    return (
+        wrap(end[0].pinion_tooth - match.pinion_tooth, pair.pinion.teeth),
+        wrap(end[0].gear_tooth - match.gear_tooth, pair.gear.teeth),
+    )
 
 
 def _shift_basis(t: np.ndarray, ops: BodyOperators, shift: int) -> np.ndarray:
@@ -198,9 +225,9 @@ def _interface_preserving_transfer(source_t, target_t, target_w, norm) -> np.nda
     projection of the whole state changes them at every step and pumps energy into the mesh."""
     n_i = target_w.shape[0]
     m = target_w.shape[1]
-    masters = np.vstack([source_t[n_i:n_i + 1], target_w.T @ source_t[:n_i]])  # (1 + m, r)
+    masters = np.vstack([source_t[n_i : n_i + 1], target_w.T @ source_t[:n_i]])  # (1 + m, r)
     remainder = source_t - target_t[:, : 1 + m] @ masters
-    interior = target_t[:, 1 + m:]
+    interior = target_t[:, 1 + m :]
     weighted = norm @ interior
     modal = np.linalg.solve(interior.T @ weighted, weighted.T @ remainder)
     return np.vstack([masters, modal])
@@ -259,8 +286,9 @@ def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, prog
     def basis_at(z):
         return position_basis(ops, interface_of(z))
 
-    shifted_interface = _shift_basis(np.vstack([interface_of(0), np.zeros((1, interface_of(0).shape[1]))]),
-                                     ops, shift)[:-1]
+    shifted_interface = _shift_basis(np.vstack([interface_of(0), np.zeros((1, interface_of(0).shape[1]))]), ops, shift)[
+        :-1
+    ]
 
     first = current = basis_at(0)
     for z in range(n_pos):
@@ -270,22 +298,31 @@ def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, prog
         errors[z], macs[z] = _accuracy(current, ops, full.frequencies_hz, full.mode_shapes)
         rigid_interface.append(current.rigid_interface[: slot_counts[z]])
         rigid_coordinates[z, 0] = 1.0  # [theta, W^T r (slots and auxiliary DoFs), 0 (modes)]
-        rigid_coordinates[z, 1: 1 + len(current.rigid_interface)] = current.rigid_interface
+        rigid_coordinates[z, 1 : 1 + len(current.rigid_interface)] = current.rigid_interface
         nxt = basis_at(z + 1) if z + 1 < n_pos else None
         target_t = nxt.transformation if nxt is not None else _shift_basis(first.transformation, ops, shift)
         target_w = interface_of(z + 1) if nxt is not None else shifted_interface
         velocity = _mass_projection(current.transformation, target_t, ops.mass)
-        displacement = _interface_preserving_transfer(current.transformation, target_t, target_w,
-                                                      ops.stiffness + shift_squared * ops.mass)
+        displacement = _interface_preserving_transfer(
+            current.transformation, target_t, target_w, ops.stiffness + shift_squared * ops.mass
+        )
         transfer[z, : velocity.shape[0], :r] = velocity
         transfer_displacement[z, : displacement.shape[0], :r] = displacement
         current = nxt
         if progress:
             progress(f"{name}: position {z + 1}/{n_pos}")
-    return dict(stiffness=stiffness, mass=mass, transfer=transfer, transfer_displacement=transfer_displacement,
-                dofs=dofs, frequency_error_pct=errors,
-                mac=macs, full_frequencies_Hz=full.frequencies_hz[: ACCURACY_MODES + 1], rigid_interface=rigid_interface,
-                rigid_coordinates=rigid_coordinates)
+    return dict(
+        stiffness=stiffness,
+        mass=mass,
+        transfer=transfer,
+        transfer_displacement=transfer_displacement,
+        dofs=dofs,
+        frequency_error_pct=errors,
+        mac=macs,
+        full_frequencies_Hz=full.frequencies_hz[: ACCURACY_MODES + 1],
+        rigid_interface=rigid_interface,
+        rigid_coordinates=rigid_coordinates,
+    )
 
 
 def prepare_body(case: Case, pair, mesh, slots, strip_half_width: float):
@@ -313,8 +350,7 @@ def prepare_body(case: Case, pair, mesh, slots, strip_half_width: float):
     flank_nodes = np.unique(np.concatenate([mesh.node_groups[g].ravel() for g in ("drive_flank", "coast_flank")]))
     candidates = np.searchsorted(free.central.free_nodes, np.setdiff1d(free.central.free_nodes, flank_nodes))
     nodal = ops.modes[: 2 * len(free.central.free_nodes)].T.reshape(ops.modes.shape[1], -1, 2)  # free nodes x (u, v)
-    aux_local = select_auxiliary_nodes(mesh.nodes[free.central.free_nodes], nodal, case.rom.auxiliary_nodes,
-                                       candidates)
+    aux_local = select_auxiliary_nodes(mesh.nodes[free.central.free_nodes], nodal, case.rom.auxiliary_nodes, candidates)
     aux_columns = np.zeros((n_i, 2 * len(aux_local)))
     for k, node in enumerate(aux_local):
         aux_columns[2 * node, 2 * k] = aux_columns[2 * node + 1, 2 * k + 1] = 1.0
@@ -352,13 +388,22 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
                     rigid[z, f, s] = built["rigid_interface"][z][col]
                     col += 1
         bodies[name] = BodyROM(
-            name=name, stiffness=built["stiffness"], mass=built["mass"], transfer=built["transfer"],
+            name=name,
+            stiffness=built["stiffness"],
+            mass=built["mass"],
+            transfer=built["transfer"],
             transfer_displacement=built["transfer_displacement"],
-            dofs=built["dofs"], interface=interface_index, rigid_interface=rigid,
+            dofs=built["dofs"],
+            interface=interface_index,
+            rigid_interface=rigid,
             rigid_coordinates=built["rigid_coordinates"],
-            auxiliary_nodes=free.central.free_nodes[aux_local], mode_frequencies_Hz=ops.mode_frequencies_Hz,
-            full_frequencies_Hz=built["full_frequencies_Hz"], frequency_error_pct=built["frequency_error_pct"],
-            mac=built["mac"], tooth_shift=shifts[name])
+            auxiliary_nodes=free.central.free_nodes[aux_local],
+            mode_frequencies_Hz=ops.mode_frequencies_Hz,
+            full_frequencies_Hz=built["full_frequencies_Hz"],
+            frequency_error_pct=built["frequency_error_pct"],
+            mac=built["mac"],
+            tooth_shift=shifts[name],
+        )
 
     roll = np.full((positions, 2, per_flank), np.nan)
     for z, per_position in enumerate(slots):
@@ -375,23 +420,44 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
             load[:, z, f, : count[z]] = static.pair_loads[:, z, : count[z]]
     width = setup.slice_width
     with np.errstate(invalid="ignore"):
-        _, slope = local_approach(load / width, np.nan_to_num(reduced_radius, nan=1.0), strip,
-                                  case.material.youngs_modulus, case.material.poisson_ratio)
+        _, slope = local_approach(
+            load / width,
+            np.nan_to_num(reduced_radius, nan=1.0),
+            strip,
+            case.material.youngs_modulus,
+            case.material.poisson_ratio,
+        )
     stiffness_table = np.where(load > 0, 1.0 / (slope / width), 0.0)
     rom = CoupledROM(
-        case_name=case.name, inputs_hash=rom_inputs_hash(case, positions), positions=tau, torques=torques,
-        pinion=bodies["pinion"], gear=bodies["gear"], slot_roll=roll, slot_reduced_radius=reduced_radius,
-        slot_load=load, contact_stiffness=stiffness_table, ste=ste, strip_half_width=strip, face_width=width,
-        youngs_modulus=case.material.youngs_modulus, poisson_ratio=case.material.poisson_ratio,
-        backlash_line_of_action=pair.backlash_line_of_action, base_radius_pinion=pair.pinion.base_radius,
-        base_radius_gear=pair.gear.base_radius, coupled_modes_Hz=np.zeros(0), build_s=0.0,
-        full_fe_dofs=float(setup.full_fe_dofs))
+        case_name=case.name,
+        inputs_hash=rom_inputs_hash(case, positions),
+        positions=tau,
+        torques=torques,
+        pinion=bodies["pinion"],
+        gear=bodies["gear"],
+        slot_roll=roll,
+        slot_reduced_radius=reduced_radius,
+        slot_load=load,
+        contact_stiffness=stiffness_table,
+        ste=ste,
+        strip_half_width=strip,
+        face_width=width,
+        youngs_modulus=case.material.youngs_modulus,
+        poisson_ratio=case.material.poisson_ratio,
+        backlash_line_of_action=pair.backlash_line_of_action,
+        base_radius_pinion=pair.pinion.base_radius,
+        base_radius_gear=pair.gear.base_radius,
+        coupled_modes_Hz=np.zeros(0),
+        build_s=0.0,
+        full_fe_dofs=float(setup.full_fe_dofs),
+    )
     rom.coupled_modes_Hz = coupled_modes(rom, 0, 0)
     rom.build_s = time.perf_counter() - start
     return rom
 
 
 # ----------------------------------------------------------------------------- coupled pair
+
 
 def coupled_matrices(rom: CoupledROM, position: int, torque_index: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Block-diagonal K, M of both bodies at one position plus the drive-flank contact springs
@@ -416,11 +482,12 @@ def coupled_modes(rom: CoupledROM, position: int = 0, torque_index: int = 0, cou
     keep = np.concatenate([np.arange(rom.pinion.dofs[position]), rom.pinion.size + np.arange(rom.gear.dofs[position])])
     values = scipy.linalg.eigh(k[np.ix_(keep, keep)], m[np.ix_(keep, keep)], eigvals_only=True)
     freqs = np.sqrt(np.clip(values, 0, None)) / (2 * math.pi)
-    return freqs[1: count + 1]
+    return freqs[1 : count + 1]
 
 
-def rom_static_ste(rom: CoupledROM, position: int, torque: float, gaps: np.ndarray,
-                   flank: int = 0) -> tuple[float, np.ndarray]:
+def rom_static_ste(
+    rom: CoupledROM, position: int, torque: float, gaps: np.ndarray, flank: int = 0
+) -> tuple[float, np.ndarray]:
     """STE and slot loads of the ROM's static solution with the gear held (the LTCA problem on
     the ROM's exact interface flexibilities, with the slots' initial gaps ``gaps`` (N, 2, S):
     micro-geometry and tip-corner separation, :func:`nlrom.dynamics.operators.slot_profile_gaps`):
@@ -429,29 +496,61 @@ def rom_static_ste(rom: CoupledROM, position: int, torque: float, gaps: np.ndarr
 
     pinion, gear = rom.pinion, rom.gear
     slots = np.flatnonzero(pinion.interface[position, flank] >= 0)
+
     def flexibility(body):
         r = body.dofs[position]
         stiffness = body.stiffness[position, 1:r, 1:r]  # theta held
         idx = body.interface[position, flank, slots] - 1
         return np.linalg.inv(stiffness)[np.ix_(idx, idx)]
+
     compliance = flexibility(pinion) + flexibility(gear)
     law = LocalLaw(rom.strip_half_width, rom.youngs_modulus, rom.poisson_ratio)
     radius = rom.slot_reduced_radius[position, flank, slots]
     arm = np.abs(pinion.rigid_interface[position, flank, slots])
-    force, theta, _ = solve_unilateral(compliance, gaps[position, flank, slots], radius,
-                                        np.full(len(slots), rom.face_width), torque, law, arm)
+    force, theta, _ = solve_unilateral(
+        compliance, gaps[position, flank, slots], radius, np.full(len(slots), rom.face_width), torque, law, arm
+    )
     return rom.base_radius_pinion * theta, force
 
 
 # ----------------------------------------------------------------------------- file
 
-_BODY_ARRAYS = ("stiffness", "mass", "transfer", "transfer_displacement", "dofs", "interface", "rigid_interface", "rigid_coordinates",
-                "auxiliary_nodes",
-                "mode_frequencies_Hz", "full_frequencies_Hz", "frequency_error_pct", "mac")
-_ROM_ARRAYS = ("positions", "torques", "slot_roll", "slot_reduced_radius", "slot_load", "contact_stiffness",
-               "ste", "coupled_modes_Hz")
-_ROM_SCALARS = ("strip_half_width", "face_width", "youngs_modulus", "poisson_ratio", "backlash_line_of_action",
-                "base_radius_pinion", "base_radius_gear", "build_s", "full_fe_dofs")
+_BODY_ARRAYS = (
+    "stiffness",
+    "mass",
+    "transfer",
+    "transfer_displacement",
+    "dofs",
+    "interface",
+    "rigid_interface",
+    "rigid_coordinates",
+    "auxiliary_nodes",
+    "mode_frequencies_Hz",
+    "full_frequencies_Hz",
+    "frequency_error_pct",
+    "mac",
+)
+_ROM_ARRAYS = (
+    "positions",
+    "torques",
+    "slot_roll",
+    "slot_reduced_radius",
+    "slot_load",
+    "contact_stiffness",
+    "ste",
+    "coupled_modes_Hz",
+)
+_ROM_SCALARS = (
+    "strip_half_width",
+    "face_width",
+    "youngs_modulus",
+    "poisson_ratio",
+    "backlash_line_of_action",
+    "base_radius_pinion",
+    "base_radius_gear",
+    "build_s",
+    "full_fe_dofs",
+)
 
 
 def save_rom(rom: CoupledROM, path: Path | str) -> Path:
@@ -488,15 +587,27 @@ def load_rom(path: Path | str, inputs_hash: str | None = None) -> CoupledROM | N
                 return None
             if inputs_hash is not None and f.attrs["inputs_hash"] != inputs_hash:
                 return None
-            bodies = {name: BodyROM(name=name, tooth_shift=int(f[name].attrs["tooth_shift"]),
-                                    **{k: f[name][k][()] for k in _BODY_ARRAYS}) for name in ("pinion", "gear")}
-            return CoupledROM(case_name=str(f.attrs["case_name"]), inputs_hash=str(f.attrs["inputs_hash"]),
-                              pinion=bodies["pinion"], gear=bodies["gear"],
-                              **{k: f[k][()] for k in _ROM_ARRAYS}, **{k: float(f.attrs[k]) for k in _ROM_SCALARS})
+            bodies = {
+                name: BodyROM(
+                    name=name,
+                    tooth_shift=int(f[name].attrs["tooth_shift"]),
+                    **{k: f[name][k][()] for k in _BODY_ARRAYS},
+                )
+                for name in ("pinion", "gear")
+            }
+            return CoupledROM(
+                case_name=str(f.attrs["case_name"]),
+                inputs_hash=str(f.attrs["inputs_hash"]),
+                pinion=bodies["pinion"],
+                gear=bodies["gear"],
+                **{k: f[k][()] for k in _ROM_ARRAYS},
+                **{k: float(f.attrs[k]) for k in _ROM_SCALARS},
+            )
     except (OSError, KeyError, ValueError, TypeError) as err:
         if Path(path).exists():
-            logging.getLogger("nlrom").warning("%s: cached ROM unreadable or damaged (%s): rebuilding it", path,
-                                               type(err).__name__)
+            logging.getLogger("nlrom").warning(
+                "%s: cached ROM unreadable or damaged (%s): rebuilding it", path, type(err).__name__
+            )
         return None
 
 
@@ -505,8 +616,9 @@ def rom_path(case: Case, positions: int, mesh_dir: Path | str = "meshes") -> Pat
     return Path(mesh_dir) / case.name / f"rom_{positions}{hub}.h5"
 
 
-def reduced_model(case: Case, positions: int | None = None, mesh_dir: Path | str = "meshes",
-                  progress=None) -> tuple[CoupledROM, bool]:
+def reduced_model(
+    case: Case, positions: int | None = None, mesh_dir: Path | str = "meshes", progress=None
+) -> tuple[CoupledROM, bool]:
     """The cached ROM when it matches the inputs, else built and saved; returns (rom, cached)."""
     check_reducible(case)
     positions = positions or case.rom.positions_per_mesh

@@ -16,6 +16,7 @@ rebuilt from the case exactly as :func:`nlrom.reduction.rom.build_rom` builds th
 stored reduced matrices, and u = T_c (T_z q) with T_c the free-rotation body's rigid-link
 transformation (``central.full_displacements``).
 """
+
 from __future__ import annotations
 
 import math
@@ -42,12 +43,15 @@ AMPLITUDE_FRACTION = 0.04
 def check_position(rom: CoupledROM, position: int) -> int:
     count = len(rom.positions)
     if not isinstance(position, (int, np.integer)) or not 0 <= position < count:
-        raise NlromInputError(f"--position = {position}: allowed: an integer position index 0..{count - 1} "
-                              f"(the ROM has {count} positions per mesh cycle, tau = z / {count})")
+        raise NlromInputError(
+            f"--position = {position}: allowed: an integer position index 0..{count - 1} "
+            f"(the ROM has {count} positions per mesh cycle, tau = z / {count})"
+        )
     return int(position)
 
 
 # ----------------------------------------------------------------------------- pair frame
+
 
 def _rotation(angle: float) -> np.ndarray:
     c, s = math.cos(angle), math.sin(angle)
@@ -81,11 +85,13 @@ class PairPlacement:
 
 def pair_placement(pair, mesh_position: float) -> PairPlacement:
     phi_p = pair.pinion_angle(mesh_position)
-    return PairPlacement(pair=pair, mesh_position=float(mesh_position), pinion_angle=phi_p,
-                         gear_angle=pair.gear_angle(phi_p))
+    return PairPlacement(
+        pair=pair, mesh_position=float(mesh_position), pinion_angle=phi_p, gear_angle=pair.gear_angle(phi_p)
+    )
 
 
 # ----------------------------------------------------------------------------- coupled modes
+
 
 @dataclass(frozen=True)
 class CoupledModeVectors:
@@ -101,11 +107,12 @@ class CoupledModeVectors:
     pinion_dofs: int
 
     def split(self, k: int) -> tuple[np.ndarray, np.ndarray]:
-        return self.vectors[k, : self.pinion_dofs], self.vectors[k, self.pinion_dofs:]
+        return self.vectors[k, : self.pinion_dofs], self.vectors[k, self.pinion_dofs :]
 
 
-def coupled_mode_vectors(rom: CoupledROM, position: int = 0, torque_index: int = 0,
-                         count: int = 10) -> CoupledModeVectors:
+def coupled_mode_vectors(
+    rom: CoupledROM, position: int = 0, torque_index: int = 0, count: int = 10
+) -> CoupledModeVectors:
     """The same eigenproblem as :func:`nlrom.reduction.rom.coupled_modes`, with the vectors."""
     position = check_position(rom, position)
     if count < 1:
@@ -115,9 +122,14 @@ def coupled_mode_vectors(rom: CoupledROM, position: int = 0, torque_index: int =
     keep = np.concatenate([np.arange(n_p), rom.pinion.size + np.arange(rom.gear.dofs[position])])
     values, vectors = scipy.linalg.eigh(k[np.ix_(keep, keep)], m[np.ix_(keep, keep)])
     freqs = np.sqrt(np.clip(values, 0, None)) / (2 * math.pi)
-    return CoupledModeVectors(position=position, frequencies_Hz=freqs[1: count + 1],
-                              vectors=vectors[:, 1: count + 1].T.copy(), rigid_frequency_Hz=float(freqs[0]),
-                              rigid_vector=vectors[:, 0].copy(), pinion_dofs=n_p)
+    return CoupledModeVectors(
+        position=position,
+        frequencies_Hz=freqs[1 : count + 1],
+        vectors=vectors[:, 1 : count + 1].T.copy(),
+        rigid_frequency_Hz=float(freqs[0]),
+        rigid_vector=vectors[:, 0].copy(),
+        pinion_dofs=n_p,
+    )
 
 
 @dataclass(frozen=True)
@@ -159,13 +171,17 @@ def _position_bodies(case, rom, position, mesh_dir) -> PositionBodies:
         body = getattr(rom, name)
         r = int(body.dofs[position])
         stored = body.stiffness[position, :r, :r]
-        if basis.stiffness.shape != stored.shape or not np.allclose(basis.stiffness, stored, rtol=1e-6,
-                                                                     atol=1e-9 * np.abs(stored).max()):
-            raise NlromInputError(f"{case.path}: the ROM of {rom.case_name} does not match the {name} body built "
-                                  "from the case (rebuild it with nlrom reduce)")
+        if basis.stiffness.shape != stored.shape or not np.allclose(
+            basis.stiffness, stored, rtol=1e-6, atol=1e-9 * np.abs(stored).max()
+        ):
+            raise NlromInputError(
+                f"{case.path}: the ROM of {rom.case_name} does not match the {name} body built "
+                "from the case (rebuild it with nlrom reduce)"
+            )
         operators[name], bases[name] = ops, basis
-    return PositionBodies(placement=pair_placement(pair, tau), meshes=meshes, operators=operators, bases=bases,
-                          slots=slots[0])
+    return PositionBodies(
+        placement=pair_placement(pair, tau), meshes=meshes, operators=operators, bases=bases, slots=slots[0]
+    )
 
 
 def expand(bodies: PositionBodies, name: str, reduced: np.ndarray) -> np.ndarray:
@@ -191,13 +207,22 @@ class CoupledModeShapes:
         return self.modes.frequencies_Hz
 
     def summary(self) -> dict:
-        return {"position": self.position, "mesh_position": float(self.bodies.placement.mesh_position),
-                "coupled_modes_Hz": [float(f) for f in self.frequencies_Hz],
-                "rigid_mode_Hz": self.modes.rigid_frequency_Hz}
+        return {
+            "position": self.position,
+            "mesh_position": float(self.bodies.placement.mesh_position),
+            "coupled_modes_Hz": [float(f) for f in self.frequencies_Hz],
+            "rigid_mode_Hz": self.modes.rigid_frequency_Hz,
+        }
 
 
-def coupled_mode_shapes(case: Case, rom: CoupledROM, position: int = 0, count: int = 10,
-                        mesh_dir: Path | str = "meshes", torque_index: int = 0) -> CoupledModeShapes:
+def coupled_mode_shapes(
+    case: Case,
+    rom: CoupledROM,
+    position: int = 0,
+    count: int = 10,
+    mesh_dir: Path | str = "meshes",
+    torque_index: int = 0,
+) -> CoupledModeShapes:
     """The ``count`` lowest flexible coupled modes at ``position``, expanded to both meshes."""
     modes = coupled_mode_vectors(rom, position, torque_index, count)
     bodies = position_bodies(case, rom, position, mesh_dir)
@@ -210,11 +235,19 @@ def coupled_mode_shapes(case: Case, rom: CoupledROM, position: int = 0, count: i
             q = modes.split(k)[0 if name == "pinion" else 1]
             shapes.append(placement.vectors(name, expand(bodies, name, q)))
         displacements[name] = np.array(shapes)
-    return CoupledModeShapes(case_name=rom.case_name, position=modes.position, positions=len(rom.positions),
-                             modes=modes, bodies=bodies, points=points, displacements=displacements)
+    return CoupledModeShapes(
+        case_name=rom.case_name,
+        position=modes.position,
+        positions=len(rom.positions),
+        modes=modes,
+        bodies=bodies,
+        points=points,
+        displacements=displacements,
+    )
 
 
 # ----------------------------------------------------------------------------- contact view
+
 
 @dataclass(frozen=True)
 class ContactSpring:
@@ -239,16 +272,27 @@ class ContactView:
     auxiliary_nodes: dict  #: name -> mesh node ids (MoGeSeC)
 
     def summary(self) -> dict:
-        return {"position": self.position, "mesh_position": self.placement.mesh_position,
-                "torque_Nm": self.torque_Nm,
-                "springs": [{"flank": s.flank, "slot": s.slot, "stiffness_N_per_m": s.stiffness,
-                             "point_mm": [float(c) * 1e3 for c in s.point],
-                             "strip_nodes": {n: int(len(s.strip_nodes[n])) for n in BODIES}} for s in self.springs],
-                "auxiliary_nodes": {n: [int(i) for i in self.auxiliary_nodes[n]] for n in BODIES}}
+        return {
+            "position": self.position,
+            "mesh_position": self.placement.mesh_position,
+            "torque_Nm": self.torque_Nm,
+            "springs": [
+                {
+                    "flank": s.flank,
+                    "slot": s.slot,
+                    "stiffness_N_per_m": s.stiffness,
+                    "point_mm": [float(c) * 1e3 for c in s.point],
+                    "strip_nodes": {n: int(len(s.strip_nodes[n])) for n in BODIES},
+                }
+                for s in self.springs
+            ],
+            "auxiliary_nodes": {n: [int(i) for i in self.auxiliary_nodes[n]] for n in BODIES},
+        }
 
 
-def contact_view(case: Case, rom: CoupledROM, position: int = 0, mesh_dir: Path | str = "meshes",
-                 torque_index: int = 0) -> ContactView:
+def contact_view(
+    case: Case, rom: CoupledROM, position: int = 0, mesh_dir: Path | str = "meshes", torque_index: int = 0
+) -> ContactView:
     """Contact slots (drive and coast), their strip nodes on both bodies, the contact stiffness of
     each slot from the ROM's table and the auxiliary nodes, at one position of ``rom``."""
     position = check_position(rom, position)
@@ -263,29 +307,46 @@ def contact_view(case: Case, rom: CoupledROM, position: int = 0, mesh_dir: Path 
         direction = np.array([math.sin(a_w), (1.0 if flank == "drive" else -1.0) * math.cos(a_w)])
         for s, p in enumerate(points):
             if not math.isclose(rom.slot_roll[position, f, s], p.line_of_action_distance, rel_tol=1e-9):
-                raise NlromInputError(f"{case.path}: the ROM of {rom.case_name} has other contact slots than the "
-                                      "case (rebuild it with nlrom reduce)")
+                raise NlromInputError(
+                    f"{case.path}: the ROM of {rom.case_name} has other contact slots than the "
+                    "case (rebuild it with nlrom reduce)"
+                )
             nodes, centroids = {}, {}
             for name in BODIES:
                 tooth = p.pinion_tooth if name == "pinion" else p.gear_tooth
                 roll = float(pair.load_rolls(p.line_of_action_distance)[0 if name == "pinion" else 1])
-                w = contact_weight_vectors(meshes[name], getattr(pair, name), flank, roll, tooth,
-                                           rom.strip_half_width)[:, 0]
+                w = contact_weight_vectors(meshes[name], getattr(pair, name), flank, roll, tooth, rom.strip_half_width)[
+                    :, 0
+                ]
                 weight = np.abs(w.reshape(-1, 2)).sum(axis=1)
                 ids = np.flatnonzero(weight > 0)
                 nodes[name] = ids
                 centroids[name] = placement.points(name, weight[ids] @ meshes[name].nodes[ids] / weight[ids].sum())
-            springs.append(ContactSpring(flank=flank, slot=s, point=pair.load_point(p.line_of_action_distance, flank),
-                                         direction=direction,
-                                         stiffness=float(rom.contact_stiffness[torque_index, position, f, s]),
-                                         strip_nodes=nodes, strip_points=centroids))
-    return ContactView(case_name=rom.case_name, position=position, positions=len(rom.positions),
-                       torque_Nm=float(rom.torques[torque_index]), placement=placement, meshes=meshes,
-                       springs=springs,
-                       auxiliary_nodes={n: np.asarray(getattr(rom, n).auxiliary_nodes) for n in BODIES})
+            springs.append(
+                ContactSpring(
+                    flank=flank,
+                    slot=s,
+                    point=pair.load_point(p.line_of_action_distance, flank),
+                    direction=direction,
+                    stiffness=float(rom.contact_stiffness[torque_index, position, f, s]),
+                    strip_nodes=nodes,
+                    strip_points=centroids,
+                )
+            )
+    return ContactView(
+        case_name=rom.case_name,
+        position=position,
+        positions=len(rom.positions),
+        torque_Nm=float(rom.torques[torque_index]),
+        placement=placement,
+        meshes=meshes,
+        springs=springs,
+        auxiliary_nodes={n: np.asarray(getattr(rom, n).auxiliary_nodes) for n in BODIES},
+    )
 
 
 # ----------------------------------------------------------------------------- rendering
+
 
 def _grid(mesh, points):
     from nlrom.fe.render import quadratic_grid
@@ -299,7 +360,8 @@ def _grid(mesh, points):
 
 def _outline(grid):
     return grid.extract_surface(algorithm="dataset_surface").extract_feature_edges(
-        boundary_edges=True, feature_edges=False, manifold_edges=False, non_manifold_edges=False)
+        boundary_edges=True, feature_edges=False, manifold_edges=False, non_manifold_edges=False
+    )
 
 
 def _plotter(window_size):
@@ -360,15 +422,24 @@ def render_coupled_modes(shapes: CoupledModeShapes, folder: Path | str, window_s
             undeformed = _grid(mesh, shapes.points[n])
             deformed = _grid(mesh, shapes.points[n] + scale * fields[n])
             deformed["|u| (mass-normalised)"] = magnitude[n]
-            plotter.add_mesh(deformed, scalars="|u| (mass-normalised)", cmap="viridis", clim=(0.0, largest),
-                             show_scalar_bar=n == "pinion", scalar_bar_args={"color": "black"})
+            plotter.add_mesh(
+                deformed,
+                scalars="|u| (mass-normalised)",
+                cmap="viridis",
+                clim=(0.0, largest),
+                show_scalar_bar=n == "pinion",
+                scalar_bar_args={"color": "black"},
+            )
             plotter.add_mesh(_outline(undeformed), color="black", line_width=1.0)
         theta_p, theta_g = shapes.modes.split(k)[0][0], shapes.modes.split(k)[1][0]
         ratio = f"; theta_g / theta_p = {theta_g / theta_p:+.3f}" if theta_p != 0 else ""
-        title = (f"{shapes.case_name}: coupled mode {k + 1}, {freq:.1f} Hz (position z = {shapes.position} of "
-                 f"{shapes.positions}{ratio})")
-        paths.append(_finish(plotter, title, centre, half_height,
-                             folder / f"coupled_z{shapes.position:02d}_mode{k + 1:02d}.png"))
+        title = (
+            f"{shapes.case_name}: coupled mode {k + 1}, {freq:.1f} Hz (position z = {shapes.position} of "
+            f"{shapes.positions}{ratio})"
+        )
+        paths.append(
+            _finish(plotter, title, centre, half_height, folder / f"coupled_z{shapes.position:02d}_mode{k + 1:02d}.png")
+        )
     return paths
 
 
@@ -408,24 +479,46 @@ def render_contact_view(view: ContactView, folder: Path | str, window_size=(1600
         for flank, colour in (("drive", "#d62728"), ("coast", "#1f77b4")):
             strip = [points[n][s.strip_nodes[n]] for s in view.springs if s.flank == flank for n in BODIES]
             if strip:
-                plotter.add_points(pad(np.vstack(strip)), color=colour, point_size=9 if suffix else 5,
-                                   render_points_as_spheres=True, label=f"{flank} contact strip nodes")
+                plotter.add_points(
+                    pad(np.vstack(strip)),
+                    color=colour,
+                    point_size=9 if suffix else 5,
+                    render_points_as_spheres=True,
+                    label=f"{flank} contact strip nodes",
+                )
         aux = np.vstack([points[n][view.auxiliary_nodes[n]] for n in BODIES])
         if len(aux):
-            plotter.add_points(pad(aux), color="#ff7f0e", point_size=16 if suffix else 12,
-                               render_points_as_spheres=True, label="MoGeSeC auxiliary nodes")
+            plotter.add_points(
+                pad(aux),
+                color="#ff7f0e",
+                point_size=16 if suffix else 12,
+                render_points_as_spheres=True,
+                label="MoGeSeC auxiliary nodes",
+            )
         if view.springs:
-            ends = np.vstack([np.vstack([s.point - half * s.direction, s.point + half * s.direction])
-                              for s in view.springs])
+            ends = np.vstack(
+                [np.vstack([s.point - half * s.direction, s.point + half * s.direction]) for s in view.springs]
+            )
             lines = np.hstack([[2, 2 * i, 2 * i + 1] for i in range(len(view.springs))])
             springs = pv.PolyData(pad(ends), lines=lines)
             springs.cell_data["k [N/m]"] = stiffness
-            plotter.add_mesh(springs, scalars="k [N/m]", cmap="plasma", clim=clim, line_width=8 if suffix else 5,
-                             render_lines_as_tubes=True,
-                             scalar_bar_args={"title": f"contact stiffness k [N/m] at {view.torque_Nm:g} N m",
-                                              "color": "black", "fmt": "%.3e"})
+            plotter.add_mesh(
+                springs,
+                scalars="k [N/m]",
+                cmap="plasma",
+                clim=clim,
+                line_width=8 if suffix else 5,
+                render_lines_as_tubes=True,
+                scalar_bar_args={
+                    "title": f"contact stiffness k [N/m] at {view.torque_Nm:g} N m",
+                    "color": "black",
+                    "fmt": "%.3e",
+                },
+            )
         plotter.add_legend(bcolor="white", face="circle", size=(0.22, 0.12), loc="upper left")
-        title = (f"{view.case_name}: contact nodes, springs and auxiliary nodes at position z = {view.position} of "
-                 f"{view.positions} (tau = {placement.mesh_position:.3f})")
+        title = (
+            f"{view.case_name}: contact nodes, springs and auxiliary nodes at position z = {view.position} of "
+            f"{view.positions} (tau = {placement.mesh_position:.3f})"
+        )
         paths.append(_finish(plotter, title, centre, half_height, folder / f"contact_z{view.position:02d}{suffix}.png"))
     return paths

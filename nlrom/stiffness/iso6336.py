@@ -1,5 +1,6 @@
 """ISO 6336-1:2019 method B mean mesh stiffness and the Gu-Velex-Sainsot-Bruyere (2015) shape
 of its fluctuation (REFERENCES.md)."""
+
 from __future__ import annotations
 
 import math
@@ -18,8 +19,9 @@ def _sinc(x: float) -> float:
     return 1.0 if x == 0 else math.sin(math.pi * x) / (math.pi * x)
 
 
-def gvsb_normalised_harmonics(transverse_contact_ratio: float, overlap_ratio: float,
-                              harmonics: int = DEFAULT_HARMONICS) -> tuple[np.ndarray, np.ndarray]:
+def gvsb_normalised_harmonics(
+    transverse_contact_ratio: float, overlap_ratio: float, harmonics: int = DEFAULT_HARMONICS
+) -> tuple[np.ndarray, np.ndarray]:
     """Cos/sin coefficients of k(tau)/k_m for a helical pair (Gu, Velex, Sainsot, Bruyere 2015).
 
     k(tau)/k_m = 1 + 2 sum_k Xi(k) sinc(k eps_beta) cos(pi k (2 tau - eps_alpha - eps_beta)),
@@ -64,8 +66,17 @@ def iso6336_mesh_stiffness(case: Case, pair=None) -> dict:
     zn2 = g.teeth / (math.cos(beta_b) ** 2 * math.cos(beta))
     x1, x2 = p.profile_shift, g.profile_shift
     c = ISO6336_C
-    q = (c[0] + c[1] / zn1 + c[2] / zn2 + c[3] * x1 + c[4] * x1 / zn1 + c[5] * x2 + c[6] * x2 / zn2
-         + c[7] * x1 ** 2 + c[8] * x2 ** 2)
+    q = (
+        c[0]
+        + c[1] / zn1
+        + c[2] / zn2
+        + c[3] * x1
+        + c[4] * x1 / zn1
+        + c[5] * x2
+        + c[6] * x2 / zn2
+        + c[7] * x1**2
+        + c[8] * x2**2
+    )
 
     def blank_factor(spec):
         ratio = min(max(spec.web_thickness / spec.face_width, 0.2), 1.2)
@@ -80,9 +91,16 @@ def iso6336_mesh_stiffness(case: Case, pair=None) -> dict:
     eps_a = pair.transverse_contact_ratio
     c_gamma_alpha = single * (0.75 * eps_a + 0.25) * (0.9 if eps_a < 1.2 else 1.0)
     transverse = c_gamma_alpha * pair.face_width * 1e3 * 1e6
-    return {"q_prime_mm_um_per_N": q, "single_stiffness_N_per_mm_um": single,
-            "c_gamma_alpha_N_per_mm_um": c_gamma_alpha, "C_R": c_r, "C_B": c_b, "C_M": c_m,
-            "transverse_N_per_m": transverse, "normal_N_per_m": transverse / math.cos(beta_b) ** 2}
+    return {
+        "q_prime_mm_um_per_N": q,
+        "single_stiffness_N_per_mm_um": single,
+        "c_gamma_alpha_N_per_mm_um": c_gamma_alpha,
+        "C_R": c_r,
+        "C_B": c_b,
+        "C_M": c_m,
+        "transverse_N_per_m": transverse,
+        "normal_N_per_m": transverse / math.cos(beta_b) ** 2,
+    }
 
 
 def iso6336_gvsb_stiffness(case: Case, pair=None, harmonics: int = DEFAULT_HARMONICS) -> MeshStiffness:

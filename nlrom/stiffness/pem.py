@@ -63,6 +63,7 @@ rack-generated teeth (the test checks it against L(t) = total active length).
 Mesh position tau in [0, 1): the mid-plane contact of tooth pair 0 at xi_A + tau p_bt
 (:meth:`PairGeometry.pinion_angle`), so phi = 2 pi tau is the lumped models' mesh phase.
 """
+
 from __future__ import annotations
 
 import math
@@ -87,7 +88,7 @@ QUADRATURE_POINTS = 96
 def sainsot_coefficient(name: str, theta_f: float, h_f: float) -> float:
     """X* = A / theta_f^2 + B h_f^2 + C h_f / theta_f + D / theta_f + E h_f + F."""
     a, b, c, d, e, f = SAINSOT_COEFFICIENTS[name]
-    return a / theta_f ** 2 + b * h_f ** 2 + c * h_f / theta_f + d / theta_f + e * h_f + f
+    return a / theta_f**2 + b * h_f**2 + c * h_f / theta_f + d / theta_f + e * h_f + f
 
 
 @dataclass(frozen=True)
@@ -130,8 +131,10 @@ def foundation_inner_radius(gear, spec) -> float:
     inner = spec.bore_diameter / 2 if solid else gear.root_radius - spec.rim_thickness
     if not 0 < inner < gear.root_radius:
         key = "bore_diameter_mm" if solid else "rim_thickness_mm"
-        raise NlromInputError(f"[{gear.name}] {key}: the foundation's inner radius {inner * 1e3:.4f} mm is not "
-                              f"inside the root circle ({gear.root_radius * 1e3:.4f} mm); allowed: 0 < r_int < r_f")
+        raise NlromInputError(
+            f"[{gear.name}] {key}: the foundation's inner radius {inner * 1e3:.4f} mm is not "
+            f"inside the root circle ({gear.root_radius * 1e3:.4f} mm); allowed: 0 < r_int < r_f"
+        )
     return float(inner)
 
 
@@ -142,12 +145,17 @@ def base_circle_tooth_section(gear, inner_radius: float, samples: int = 2000) ->
     radii = gear.base_radius * (1 + np.linspace(0, 1, samples) ** 2 * (gear.tip_radius / gear.base_radius - 1))
     eta = gear.half_angle_at(radii)
     alpha_2 = gear.base_half_angle
-    return ToothSection(radii * np.cos(eta), radii * np.sin(eta), gear.base_radius * math.cos(alpha_2), alpha_2,
-                        gear.base_radius, inner_radius)
+    return ToothSection(
+        radii * np.cos(eta),
+        radii * np.sin(eta),
+        gear.base_radius * math.cos(alpha_2),
+        alpha_2,
+        gear.base_radius,
+        inner_radius,
+    )
 
 
-def tooth_compliances(gear, section: ToothSection, contact_radius, youngs_modulus: float,
-                      poisson_ratio: float) -> dict:
+def tooth_compliances(gear, section: ToothSection, contact_radius, youngs_modulus: float, poisson_ratio: float) -> dict:
     """Bending, shear, axial and foundation compliances times face width (m^2/N) of one tooth
     loaded on its involute at ``contact_radius`` (array), by Gauss-Legendre quadrature."""
     r_c = np.atleast_1d(np.asarray(contact_radius, float))
@@ -165,27 +173,37 @@ def tooth_compliances(gear, section: ToothSection, contact_radius, youngs_modulu
     dx = 2.0 * length * s[None, :] * ws[None, :]
     h = section.h(x)
     e, g = youngs_modulus, youngs_modulus / (2 * (1 + poisson_ratio))
-    inertia = 2.0 * h ** 3 / 3.0  # (2h)^3 / 12 per unit width
+    inertia = 2.0 * h**3 / 3.0  # (2h)^3 / 12 per unit width
     area = 2.0 * h
     c1, s1 = np.cos(a1)[:, None], np.sin(a1)[:, None]
     moment = c1 * (x_c[:, None] - x) - s1 * y_c[:, None]
-    bending = np.sum(moment ** 2 / (e * inertia) * dx, axis=1)
-    shear = np.sum(1.2 * c1 ** 2 / (g * area) * dx, axis=1)
-    axial = np.sum(s1 ** 2 / (e * area) * dx, axis=1)
+    bending = np.sum(moment**2 / (e * inertia) * dx, axis=1)
+    shear = np.sum(1.2 * c1**2 / (g * area) * dx, axis=1)
+    axial = np.sum(s1**2 / (e * area) * dx, axis=1)
     theta_f = section.root_half_angle
     h_f = section.root_radius / section.inner_radius
     u_f = x_c - y_c * np.tan(a1) - x0
     s_f = 2.0 * section.root_radius * theta_f
     star = {k: sainsot_coefficient(k, theta_f, h_f) for k in SAINSOT_COEFFICIENTS}
-    foundation = np.cos(a1) ** 2 / e * (star["L"] * (u_f / s_f) ** 2 + star["M"] * (u_f / s_f)
-                                        + star["P"] * (1 + star["Q"] * np.tan(a1) ** 2))
-    return {"bending": bending, "shear": shear, "axial": axial, "foundation": foundation, "load_angle": a1,
-            "h_f": h_f, "theta_f": theta_f}
+    foundation = (
+        np.cos(a1) ** 2
+        / e
+        * (star["L"] * (u_f / s_f) ** 2 + star["M"] * (u_f / s_f) + star["P"] * (1 + star["Q"] * np.tan(a1) ** 2))
+    )
+    return {
+        "bending": bending,
+        "shear": shear,
+        "axial": axial,
+        "foundation": foundation,
+        "load_angle": a1,
+        "h_f": h_f,
+        "theta_f": theta_f,
+    }
 
 
 def hertz_compliance(youngs_modulus: float, poisson_ratio: float) -> float:
     """1 / k_h times contact length: 4 (1 - nu^2) / (pi E) (m^2/N)."""
-    return 4.0 * (1 - poisson_ratio ** 2) / (math.pi * youngs_modulus)
+    return 4.0 * (1 - poisson_ratio**2) / (math.pi * youngs_modulus)
 
 
 @dataclass(frozen=True)
@@ -205,8 +223,9 @@ class PemStiffness:
         return self.normal * math.cos(self.base_helix_angle) ** 2
 
 
-def pem_mesh_stiffness(case: Case, pair=None, positions: int = 128, slices: int | None = None,
-                       tooth: str = "real", flank: str = "drive") -> PemStiffness:
+def pem_mesh_stiffness(
+    case: Case, pair=None, positions: int = 128, slices: int | None = None, tooth: str = "real", flank: str = "drive"
+) -> PemStiffness:
     """PEM mesh stiffness of the case's pair over one mesh cycle (see the module docstring).
 
     ``tooth`` = ``'real'`` (rack-generated fillet, clamped on the root circle) or ``'base'``
@@ -232,8 +251,10 @@ def pem_mesh_stiffness(case: Case, pair=None, positions: int = 128, slices: int 
     # pinion roll distance grid over the active line; gear one follows
     grid = np.linspace(xi_a, xi_e, 257)
     sections = []
-    for gear, spec, roll in ((pair.pinion, case.pinion, grid), (pair.gear, case.gear,
-                                                                 pair.line_of_action_length - grid)):
+    for gear, spec, roll in (
+        (pair.pinion, case.pinion, grid),
+        (pair.gear, case.gear, pair.line_of_action_length - grid),
+    ):
         if tooth == "real":
             section = real_tooth_section(gear, spec)
         elif tooth == "base":
@@ -274,6 +295,7 @@ def pem_stiffness(case: Case, pair=None, harmonics: int | None = None, positions
     from nlrom.stiffness.series import DEFAULT_HARMONICS, from_samples
 
     result = pem_mesh_stiffness(case, pair, positions=positions)
-    drive = from_samples(result.normal, harmonics or DEFAULT_HARMONICS,
-                         f"pem ({result.slices} slices, real tooth, Sainsot foundation)")
+    drive = from_samples(
+        result.normal, harmonics or DEFAULT_HARMONICS, f"pem ({result.slices} slices, real tooth, Sainsot foundation)"
+    )
     return drive, drive

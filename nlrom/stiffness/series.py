@@ -13,6 +13,7 @@ phi being the mesh phase in radians (2 pi per mesh cycle). The stiffness is the 
 twice. nlrom reads it as ``sin(n phi + phi_n)`` (n-th mesh harmonic), so
 ``A_n = k_a_n sin(phi_n)`` and ``B_n = k_a_n cos(phi_n)``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -79,13 +80,17 @@ class MeshStiffness:
             raise ValueError(f"need at least {self.harmonics} harmonics")
         row = np.zeros(1 + 2 * harmonics)
         row[0] = self.mean
-        row[1:1 + self.harmonics] = self.cos_coefficients
-        row[1 + harmonics:1 + harmonics + self.harmonics] = self.sin_coefficients
+        row[1 : 1 + self.harmonics] = self.cos_coefficients
+        row[1 + harmonics : 1 + harmonics + self.harmonics] = self.sin_coefficients
         return row
 
     def scaled(self, factor: float) -> "MeshStiffness":
-        return MeshStiffness(self.mean * factor, tuple(np.multiply(self.cos_coefficients, factor)),
-                             tuple(np.multiply(self.sin_coefficients, factor)), self.source)
+        return MeshStiffness(
+            self.mean * factor,
+            tuple(np.multiply(self.cos_coefficients, factor)),
+            tuple(np.multiply(self.sin_coefficients, factor)),
+            self.source,
+        )
 
     def constant(self) -> "MeshStiffness":
         """The same mean stiffness without fluctuation."""
@@ -96,10 +101,11 @@ def from_sine_series(mean: float, amplitudes, phases, source: str = "fourier") -
     """[Backside-6DOF] form ``k_m + sum_n k_a_n sin(n phi + phi_n)`` -> :class:`MeshStiffness`."""
     amplitudes, phases = np.asarray(amplitudes, float), np.asarray(phases, float)
     if amplitudes.shape != phases.shape:
-        raise NlromInputError(f"{len(amplitudes)} stiffness harmonic amplitudes but {len(phases)} phases; "
-                              "allowed: as many phases as amplitudes")
-    return MeshStiffness(float(mean), tuple(amplitudes * np.sin(phases)), tuple(amplitudes * np.cos(phases)),
-                         source)
+        raise NlromInputError(
+            f"{len(amplitudes)} stiffness harmonic amplitudes but {len(phases)} phases; "
+            "allowed: as many phases as amplitudes"
+        )
+    return MeshStiffness(float(mean), tuple(amplitudes * np.sin(phases)), tuple(amplitudes * np.cos(phases)), source)
 
 
 def from_samples(stiffness_over_cycle, harmonics: int = DEFAULT_HARMONICS, source: str = "") -> MeshStiffness:
@@ -107,7 +113,7 @@ def from_samples(stiffness_over_cycle, harmonics: int = DEFAULT_HARMONICS, sourc
     k = np.asarray(stiffness_over_cycle, float)
     spectrum = np.fft.rfft(k) / len(k)
     harmonics = min(harmonics, len(spectrum) - 1)
-    c = spectrum[1:harmonics + 1]
+    c = spectrum[1 : harmonics + 1]
     return MeshStiffness(float(spectrum[0].real), tuple(2 * c.real), tuple(-2 * c.imag), source)
 
 

@@ -10,9 +10,21 @@ inputs and headline results. The figures of ``nlrom sweep-report`` are in
     outcome = run_sweep(spec)                        # LocalCluster on this machine's cores
     outcome = run_sweep(spec, scheduler="tcp://head:8786")
 """
+
 from nlrom.sweep.catalogue import read_catalogue, write_catalogue
 from nlrom.sweep.execute import SweepOutcome, default_output, run_sweep
 from nlrom.sweep.spec import Point, SweepError, SweepSpec, expand_points, load_sweep, parse_sweep
 
-__all__ = ["Point", "SweepError", "SweepOutcome", "SweepSpec", "default_output", "expand_points", "load_sweep",
-           "parse_sweep", "read_catalogue", "run_sweep", "write_catalogue"]
+__all__ = [
+    "Point",
+    "SweepError",
+    "SweepOutcome",
+    "SweepSpec",
+    "default_output",
+    "expand_points",
+    "load_sweep",
+    "parse_sweep",
+    "read_catalogue",
+    "run_sweep",
+    "write_catalogue",
+]

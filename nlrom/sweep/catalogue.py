@@ -13,6 +13,7 @@ The HDF5 file holds one dataset per column along the dimension ``index`` (a dime
 the layout netCDF-4 readers expect of a table), strings as UTF-8, missing numbers as NaN; its
 attributes list the columns, the parameters, the study and the sweep file's text.
 """
+
 from __future__ import annotations
 
 import csv
@@ -60,8 +61,11 @@ def catalogue_rows(spec: SweepSpec, points: list[Point], output: Path, records: 
         elif failure_path(result).exists():
             saved = json.loads(failure_path(result).read_text())
             row.update(status="failed", error=saved.get("error", ""), wall_s=saved.get("wall_s", math.nan))
-        row.update(case_file=f"points/{p.hash}.toml", result_file=f"results/{p.hash}.h5" if row["status"] == "done"
-                   else "", geometry=p.geometry or "")
+        row.update(
+            case_file=f"points/{p.hash}.toml",
+            result_file=f"results/{p.hash}.h5" if row["status"] == "done" else "",
+            geometry=p.geometry or "",
+        )
         rows.append(row)
     return rows
 
@@ -72,8 +76,12 @@ def _write_csv(path: Path, rows: list[dict], columns: list[str]) -> None:
         writer = csv.DictWriter(f, fieldnames=columns)
         writer.writeheader()
         for row in rows:
-            writer.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else
-                                 repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+            writer.writerow(
+                {
+                    k: ("" if isinstance(v, float) and math.isnan(v) else repr(v) if isinstance(v, float) else v)
+                    for k, v in row.items()
+                }
+            )
     os.replace(tmp, path)
 
 
@@ -90,10 +98,17 @@ def _column_array(values: list):
 def _write_h5(path: Path, rows: list[dict], columns: list[str], spec: SweepSpec) -> None:
     tmp = path.with_name(path.name + ".partial")
     with h5py.File(tmp, "w") as f:
-        f.attrs.update(nlrom_version=__version__, sweep=spec.name, description=spec.description, study=spec.study,
-                       sweep_toml=spec.text,
-                       base_case=spec.base_path, columns=json.dumps(columns),
-                       parameters=json.dumps(spec.parameters), headlines=json.dumps(list(HEADLINES[spec.study])))
+        f.attrs.update(
+            nlrom_version=__version__,
+            sweep=spec.name,
+            description=spec.description,
+            study=spec.study,
+            sweep_toml=spec.text,
+            base_case=spec.base_path,
+            columns=json.dumps(columns),
+            parameters=json.dumps(spec.parameters),
+            headlines=json.dumps(list(HEADLINES[spec.study])),
+        )
         index = f.create_dataset("index", data=np.array([r["index"] for r in rows], dtype=np.int64), fletcher32=True)
         index.make_scale("index")
         for column in columns[1:]:
@@ -128,9 +143,12 @@ def read_catalogue(path: Path | str) -> tuple[list[dict], dict]:
         for key in ("columns", "parameters", "headlines"):
             attrs[key] = json.loads(attrs[key])
     except (OSError, KeyError, ValueError) as err:
-        raise NlromInputError(f"{path}: not a readable sweep catalogue ({type(err).__name__}: {err}); run the "
-                              "sweep again to rewrite it") from None
-    decoded = {c: [v.decode() if isinstance(v, bytes) else v.item() if hasattr(v, "item") else v for v in data[c]]
-               for c in columns}
+        raise NlromInputError(
+            f"{path}: not a readable sweep catalogue ({type(err).__name__}: {err}); run the sweep again to rewrite it"
+        ) from None
+    decoded = {
+        c: [v.decode() if isinstance(v, bytes) else v.item() if hasattr(v, "item") else v for v in data[c]]
+        for c in columns
+    }
     rows = [{c: decoded[c][i] for c in columns} for i in range(len(decoded["index"]))]
     return rows, attrs

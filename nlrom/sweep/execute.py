@@ -14,6 +14,7 @@ dashboard's progress panel shows both task groups; the terminal shows a tqdm bar
 points with done / running / failed counts and the ETA. At the end (and when interrupted) the
 catalogue is written from the result files.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -60,11 +61,20 @@ class SweepOutcome:
         return [r for r in self.rows if r["status"] == "failed"]
 
     def summary(self) -> dict:
-        return {"sweep": self.name, "output": str(self.output), "points": len(self.points), "done": self.done,
-                "failed": len(self.failed), "pending": sum(r["status"] == "pending" for r in self.rows),
-                "ran": self.ran, "skipped": self.skipped, "catalogue": [str(p) for p in self.catalogue],
-                "dashboard": self.dashboard, "wall_s": self.wall_s,
-                "failures": [{"index": r["index"], "point": r["point"], "error": r["error"]} for r in self.failed]}
+        return {
+            "sweep": self.name,
+            "output": str(self.output),
+            "points": len(self.points),
+            "done": self.done,
+            "failed": len(self.failed),
+            "pending": sum(r["status"] == "pending" for r in self.rows),
+            "ran": self.ran,
+            "skipped": self.skipped,
+            "catalogue": [str(p) for p in self.catalogue],
+            "dashboard": self.dashboard,
+            "wall_s": self.wall_s,
+            "failures": [{"index": r["index"], "point": r["point"], "error": r["error"]} for r in self.failed],
+        }
 
 
 def default_output(spec: SweepSpec) -> Path:
@@ -73,8 +83,10 @@ def default_output(spec: SweepSpec) -> Path:
 
 def check_scheduler(address: str) -> str:
     if not SCHEDULER_ADDRESS.match(address):
-        raise NlromInputError(f"--scheduler {address!r}: allowed: a Dask scheduler address tcp://HOST:PORT "
-                              "(as printed by `dask scheduler`)")
+        raise NlromInputError(
+            f"--scheduler {address!r}: allowed: a Dask scheduler address tcp://HOST:PORT "
+            "(as printed by `dask scheduler`)"
+        )
     return address
 
 
@@ -90,19 +102,25 @@ def dask_client(scheduler: str | None = None, workers: int = DEFAULT_WORKERS, da
         try:
             client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError) as err:
-            raise NlromInputError(f"--scheduler {scheduler}: no Dask scheduler answers there ({err}); start one "
-                                  "with `dask scheduler` and workers with `dask worker tcp://HOST:8786`") from None
+            raise NlromInputError(
+                f"--scheduler {scheduler}: no Dask scheduler answers there ({err}); start one "
+                "with `dask scheduler` and workers with `dask worker tcp://HOST:8786`"
+            ) from None
         with client:
             yield client, client.dashboard_link
         return
     if not 1 <= workers <= 256:
         raise NlromInputError(f"--workers {workers}: allowed: 1 to 256")
     environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}))
-    environ.update(NUMBA_NUM_THREADS=1, OMP_NUM_THREADS=1, MKL_NUM_THREADS=1, OPENBLAS_NUM_THREADS=1,
-                   MPLBACKEND="Agg")
+    environ.update(NUMBA_NUM_THREADS=1, OMP_NUM_THREADS=1, MKL_NUM_THREADS=1, OPENBLAS_NUM_THREADS=1, MPLBACKEND="Agg")
     with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=dashboard_address, silence_logs=logging.ERROR)
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=dashboard_address,
+            silence_logs=logging.ERROR,
+        )
     with cluster, Client(cluster) as client:
         yield client, cluster.dashboard_link if dashboard_address is not None else None
 
@@ -116,10 +134,17 @@ def plan(spec: SweepSpec, output: Path) -> list[Point]:
 
 def point_task(spec: SweepSpec, point: Point, output: Path, topic: str | None) -> PointTask:
     """The worker's description of a (valid, written) point, with absolute paths."""
-    return PointTask(index=point.index, point=point.hash, study=spec.study, case_file=str(point.case_file.resolve()),
-                     result_file=str((output / "results" / f"{point.hash}.h5").resolve()), torque=point.torque,
-                     preprocessing_dir=str((output / "preprocessing" / point.geometry).resolve())
-                     if point.geometry else None, label=point.label(), topic=topic)
+    return PointTask(
+        index=point.index,
+        point=point.hash,
+        study=spec.study,
+        case_file=str(point.case_file.resolve()),
+        result_file=str((output / "results" / f"{point.hash}.h5").resolve()),
+        torque=point.torque,
+        preprocessing_dir=str((output / "preprocessing" / point.geometry).resolve()) if point.geometry else None,
+        label=point.label(),
+        topic=topic,
+    )
 
 
 class _Progress:
@@ -160,10 +185,18 @@ class _Progress:
         self.bar.close()
 
 
-def run_sweep(spec: SweepSpec, output: Path | str | None = None, scheduler: str | None = None,
-              workers: int = DEFAULT_WORKERS, retry_failed: bool = False, progress: bool = True,
-              cache_dir: str | Path | None = "meshes", dashboard_address: str | None = ":8787",
-              client=None, message: Callable[[str], None] | None = None) -> SweepOutcome:
+def run_sweep(
+    spec: SweepSpec,
+    output: Path | str | None = None,
+    scheduler: str | None = None,
+    workers: int = DEFAULT_WORKERS,
+    retry_failed: bool = False,
+    progress: bool = True,
+    cache_dir: str | Path | None = "meshes",
+    dashboard_address: str | None = ":8787",
+    client=None,
+    message: Callable[[str], None] | None = None,
+) -> SweepOutcome:
     """Run the sweep's points not yet done (see the module docstring); returns the outcome with
     the catalogue written. ``client``: an existing ``distributed.Client`` to use as it is."""
     start = time.perf_counter()
@@ -184,16 +217,40 @@ def run_sweep(spec: SweepSpec, output: Path | str | None = None, scheduler: str 
             tasks[p.hash] = (p, task)
     try:
         if tasks:
-            _run_tasks(spec, tasks, outcome, output, scheduler, workers, dashboard_address, client, cache_dir,
-                       progress, message, failed_before)
+            _run_tasks(
+                spec,
+                tasks,
+                outcome,
+                output,
+                scheduler,
+                workers,
+                dashboard_address,
+                client,
+                cache_dir,
+                progress,
+                message,
+                failed_before,
+            )
     finally:  # after the cluster is closed, so that points finished while it stopped are counted too
         outcome.rows, outcome.catalogue = write_catalogue(spec, points, output, outcome.statuses)
     outcome.wall_s = time.perf_counter() - start
     return outcome
 
 
-def _run_tasks(spec, tasks, outcome, output, scheduler, workers, dashboard_address, client, cache_dir, progress,
-               message, failed_before) -> None:
+def _run_tasks(
+    spec,
+    tasks,
+    outcome,
+    output,
+    scheduler,
+    workers,
+    dashboard_address,
+    client,
+    cache_dir,
+    progress,
+    message,
+    failed_before,
+) -> None:
     """Connect (or start a LocalCluster), run the tasks, fill ``outcome.statuses``."""
     token = uuid.uuid4().hex[:8]
     topic = f"nlrom-sweep-{token}"
@@ -203,16 +260,22 @@ def _run_tasks(spec, tasks, outcome, output, scheduler, workers, dashboard_addre
         if client is None:
             client, outcome.dashboard = stack.enter_context(dask_client(scheduler, workers, dashboard_address))
             if scheduler is None:
-                board = ("" if outcome.dashboard is None else f"; dashboard {outcome.dashboard}"
-                         + ("" if _has_dashboard() else " (served only with bokeh>=3.1 installed)"))
+                board = (
+                    ""
+                    if outcome.dashboard is None
+                    else f"; dashboard {outcome.dashboard}"
+                    + ("" if _has_dashboard() else " (served only with bokeh>=3.1 installed)")
+                )
                 message(f"Dask LocalCluster: {workers} workers x 1 thread{board}")
             else:
                 message(f"Dask scheduler {scheduler}: {len(client.nthreads())} workers; dashboard {outcome.dashboard}")
         else:
             outcome.dashboard = client.dashboard_link
-        message(f"{spec.name}: {len(outcome.points)} points, {outcome.skipped} done before, "
-                + (f"{failed_before} failed before (--retry-failed runs them), " if failed_before else "")
-                + f"{len(tasks)} to run, {len(groups)} ROM geometries to prepare")
+        message(
+            f"{spec.name}: {len(outcome.points)} points, {outcome.skipped} done before, "
+            + (f"{failed_before} failed before (--retry-failed runs them), " if failed_before else "")
+            + f"{len(tasks)} to run, {len(groups)} ROM geometries to prepare"
+        )
         bar = _Progress(len(tasks), progress, len(groups))
         client.subscribe_topic(topic, bar.event)
         try:
@@ -236,10 +299,19 @@ def _execute(client, tasks, groups, output, cache_dir, token, topic, bar, record
     from distributed import as_completed
 
     cache = str(Path(cache_dir).resolve()) if cache_dir else None
-    roms = {key: client.submit(prepare_geometry, str(p.case_file.resolve()),
-                               str((output / "preprocessing" / key).resolve()), cache, topic,
-                               key=f"sweep-rom-{key}-{token}", pure=False, priority=10)
-            for key, p in groups.items()}
+    roms = {
+        key: client.submit(
+            prepare_geometry,
+            str(p.case_file.resolve()),
+            str((output / "preprocessing" / key).resolve()),
+            cache,
+            topic,
+            key=f"sweep-rom-{key}-{token}",
+            pure=False,
+            priority=10,
+        )
+        for key, p in groups.items()
+    }
     futures = {}
     for point_hash, (p, task) in tasks.items():
         dependency = roms.get(p.geometry)
@@ -253,8 +325,12 @@ def _execute(client, tasks, groups, output, cache_dir, token, topic, bar, record
             except Exception as err:  # lost worker, cancelled task: not kept, so the next run retries it
                 from nlrom.sweep.runners import error_text
 
-                record = {"point": point_hash, "status": "failed", "error": "not run: " + error_text(err),
-                          "wall_s": 0.0}
+                record = {
+                    "point": point_hash,
+                    "status": "failed",
+                    "error": "not run: " + error_text(err),
+                    "wall_s": 0.0,
+                }
             records[point_hash] = record
             bar.finished(record)
     except BaseException:

@@ -6,6 +6,7 @@ The spectrogram of an NL-ROM point is the DTE amplitude of mesh harmonics 1..10 
 revolution (``nlrom report``'s); of a lumped run-up, the order-tracked amplitude of
 d2 lambda/dt2 at the same harmonics. All panels of a grid share one colour scale.
 """
+
 from __future__ import annotations
 
 import math
@@ -17,8 +18,12 @@ import numpy as np
 #: headline metrics drawn, per study (mesh_cycles is bookkeeping, not a result)
 FIGURE_METRICS = {
     "run": ("peak_mean_dte_um", "speed_at_peak_rpm", "peak_p2p_dte_um", "impacts", "contact_loss_steps"),
-    "lumped-runup": ("peak_acceleration_rms_m_s2", "speed_at_peak_acceleration_rpm", "peak_amplitude_um",
-                     "contact_loss_events"),
+    "lumped-runup": (
+        "peak_acceleration_rms_m_s2",
+        "speed_at_peak_acceleration_rpm",
+        "peak_amplitude_um",
+        "contact_loss_events",
+    ),
 }
 GRID_PAGE = 36
 
@@ -55,8 +60,13 @@ def headline_figure(rows: list[dict], attrs: dict, folder: Path, name: str) -> P
     parameters = attrs["parameters"]
     metrics = FIGURE_METRICS[attrs["study"]]
     done = [r for r in rows if r["status"] == "done"]
-    fig, axes = plt.subplots(len(metrics), len(parameters), figsize=(4.2 * len(parameters) + 1, 2.4 * len(metrics)),
-                             squeeze=False, sharex="col")
+    fig, axes = plt.subplots(
+        len(metrics),
+        len(parameters),
+        figsize=(4.2 * len(parameters) + 1, 2.4 * len(metrics)),
+        squeeze=False,
+        sharex="col",
+    )
     for j, parameter in enumerate(parameters):
         others = [p for p in parameters if p != parameter]
         values = sorted({r[parameter] for r in rows}, key=lambda v: (str(type(v)), v))
@@ -70,8 +80,13 @@ def headline_figure(rows: list[dict], attrs: dict, folder: Path, name: str) -> P
             for key, members in groups.items():
                 members = sorted(members, key=lambda r: position(r[parameter]))
                 label = ", ".join(f"{o} = {_value_text(v)}" for o, v in zip(others, key)) or None
-                ax.plot([position(r[parameter]) for r in members], [r[metric] for r in members], "o-", ms=4,
-                        label=label if i == 0 else None)
+                ax.plot(
+                    [position(r[parameter]) for r in members],
+                    [r[metric] for r in members],
+                    "o-",
+                    ms=4,
+                    label=label if i == 0 else None,
+                )
             if i == len(metrics) - 1:
                 ax.set_xlabel(parameter)
                 if not numeric:
@@ -82,8 +97,9 @@ def headline_figure(rows: list[dict], attrs: dict, folder: Path, name: str) -> P
         if groups and 1 < len(groups) <= 8:
             axes[0, j].legend(fontsize=7)
     failed = sum(r["status"] == "failed" for r in rows)
-    fig.suptitle(f"{name}: headline results, {len(done)} of {len(rows)} points done"
-                 + (f", {failed} failed" if failed else ""))
+    fig.suptitle(
+        f"{name}: headline results, {len(done)} of {len(rows)} points done" + (f", {failed} failed" if failed else "")
+    )
     fig.tight_layout()
     folder.mkdir(parents=True, exist_ok=True)
     return _save(plt, fig, folder / f"{name}_headlines.png")
@@ -108,16 +124,18 @@ def spectrogram_grid(rows: list[dict], attrs: dict, sweep_folder: Path, folder: 
 
     plt = _pyplot()
     parameters = attrs["parameters"]
-    data = {r["index"]: spectrogram(sweep_folder / r["result_file"], attrs["study"])
-            for r in rows if r["status"] == "done"}
+    data = {
+        r["index"]: spectrogram(sweep_folder / r["result_file"], attrs["study"]) for r in rows if r["status"] == "done"
+    }
     top = max([float(np.nanmax(h)) for _, h, _ in data.values() if h.size] + [1e-30])
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
-    pages = [rows[k:k + GRID_PAGE] for k in range(0, len(rows), GRID_PAGE)]
+    pages = [rows[k : k + GRID_PAGE] for k in range(0, len(rows), GRID_PAGE)]
     for page_number, page in enumerate(pages, start=1):
         n_rows, n_cols, cells = _layout(page, parameters) if len(pages) == 1 else _layout(page, [])
-        fig, axes = plt.subplots(n_rows, n_cols, figsize=(3.2 * n_cols + 1.2, 2.6 * n_rows + 0.6), squeeze=False,
-                                 layout="constrained")
+        fig, axes = plt.subplots(
+            n_rows, n_cols, figsize=(3.2 * n_cols + 1.2, 2.6 * n_rows + 0.6), squeeze=False, layout="constrained"
+        )
         for ax in axes.flat:
             ax.set_visible(False)
         image = None
@@ -126,8 +144,15 @@ def spectrogram_grid(rows: list[dict], attrs: dict, sweep_folder: Path, folder: 
             ax.set_visible(True)
             ax.set_title("\n".join(f"{p} = {_value_text(r[p])}" for p in parameters), fontsize=7)
             if r["index"] not in data or not data[r["index"]][1].size:
-                ax.text(0.5, 0.5, r["status"] if r["status"] != "done" else "too short", ha="center",
-                        va="center", transform=ax.transAxes, color="C3" if r["status"] == "failed" else "0.4")
+                ax.text(
+                    0.5,
+                    0.5,
+                    r["status"] if r["status"] != "done" else "too short",
+                    ha="center",
+                    va="center",
+                    transform=ax.transAxes,
+                    color="C3" if r["status"] == "failed" else "0.4",
+                )
                 ax.set_xticks([])
                 ax.set_yticks([])
                 continue
@@ -136,8 +161,16 @@ def spectrogram_grid(rows: list[dict], attrs: dict, sweep_folder: Path, folder: 
             if len(speed) < 2 or hi - lo < 1e-9:  # one window: a band around its speed
                 lo, hi = lo - 5.0, hi + 5.0
                 ax.set_xticks([float(speed.mean())])
-            image = ax.imshow(np.nan_to_num(harmonics.T), origin="lower", aspect="auto", cmap="jet", vmin=0.0,
-                              vmax=top, extent=(lo, hi, 0.5, harmonics.shape[1] + 0.5), interpolation="nearest")
+            image = ax.imshow(
+                np.nan_to_num(harmonics.T),
+                origin="lower",
+                aspect="auto",
+                cmap="jet",
+                vmin=0.0,
+                vmax=top,
+                extent=(lo, hi, 0.5, harmonics.shape[1] + 0.5),
+                interpolation="nearest",
+            )
             if i == n_rows - 1:
                 ax.set_xlabel("pinion speed [rpm]", fontsize=7)
             if j == 0:

@@ -16,6 +16,7 @@ process; the results are bit-identical.
 The headline results that the catalogue and ``nlrom sweep-report`` read from the result files
 are here too (their spectrograms: :func:`nlrom.post.spectrogram.spectrogram`).
 """
+
 from __future__ import annotations
 
 import json
@@ -36,10 +37,14 @@ from nlrom.post.spectrogram import order_tracked_harmonics
 LUMPED_FORMAT_VERSION = 1
 #: headline columns of the catalogue, per study, and the units of each
 HEADLINES = {
-    "run": ("peak_mean_dte_um", "speed_at_peak_rpm", "peak_p2p_dte_um", "impacts", "contact_loss_steps",
-            "mesh_cycles"),
-    "lumped-runup": ("peak_acceleration_rms_m_s2", "speed_at_peak_acceleration_rpm", "peak_amplitude_um",
-                     "peak_speed_rpm", "contact_loss_events"),
+    "run": ("peak_mean_dte_um", "speed_at_peak_rpm", "peak_p2p_dte_um", "impacts", "contact_loss_steps", "mesh_cycles"),
+    "lumped-runup": (
+        "peak_acceleration_rms_m_s2",
+        "speed_at_peak_acceleration_rpm",
+        "peak_amplitude_um",
+        "peak_speed_rpm",
+        "contact_loss_events",
+    ),
 }
 
 
@@ -105,6 +110,7 @@ def _write_json(path: Path, data: dict) -> None:
 
 # ----------------------------------------------------------------------------- preprocessing
 
+
 def _matching_rom(path: Path, case):
     """The ROM at ``path`` when it was built from this case's ROM inputs (their hash covers the
     stiffness table's torques)."""
@@ -113,8 +119,9 @@ def _matching_rom(path: Path, case):
     return load_rom(path, rom_inputs_hash(case, case.rom.positions_per_mesh)) if path.exists() else None
 
 
-def prepare_geometry(case_file: str, preprocessing_dir: str, cache_dir: str | None = None,
-                     topic: str | None = None) -> dict:
+def prepare_geometry(
+    case_file: str, preprocessing_dir: str, cache_dir: str | None = None, topic: str | None = None
+) -> dict:
     """The ROM of ``case_file``'s geometry in ``preprocessing_dir`` (see the module docstring).
 
     Returns ``{"error": None | message, "source": "reused" | "copied" | "built", "wall_s"}``."""
@@ -149,6 +156,7 @@ def prepare_geometry(case_file: str, preprocessing_dir: str, cache_dir: str | No
 
 # ----------------------------------------------------------------------------- points
 
+
 def _run_nlrom(case, task: PointTask) -> None:
     from nlrom.dynamics.run import simulate
     from nlrom.reduction.rom import reduced_model
@@ -173,14 +181,21 @@ def write_lumped_result(path: Path, case, runup, wall_s: float) -> Path:
     summary = runup.summary()
     result = runup.result
     _, acceleration = result.force_and_acceleration()
-    phase = result.model.pinion_teeth * (result.speed_start * result.time + 0.5 * result.acceleration * result.time ** 2)
+    phase = result.model.pinion_teeth * (result.speed_start * result.time + 0.5 * result.acceleration * result.time**2)
     speeds, harmonics = order_tracked_harmonics(acceleration, phase, result.pinion_speed * 30 / math.pi)
     partial = path.with_name(path.name + ".partial")
     path.parent.mkdir(parents=True, exist_ok=True)
     with h5py.File(partial, "w") as f:
-        f.attrs.update(format_version=LUMPED_FORMAT_VERSION, nlrom_version=__version__, study="lumped-runup",
-                       case_name=case.name, case_hash=case.inputs_hash, status="complete", wall_s=wall_s,
-                       case_toml=Path(case.path).read_text())
+        f.attrs.update(
+            format_version=LUMPED_FORMAT_VERSION,
+            nlrom_version=__version__,
+            study="lumped-runup",
+            case_name=case.name,
+            case_hash=case.inputs_hash,
+            status="complete",
+            wall_s=wall_s,
+            case_toml=Path(case.path).read_text(),
+        )
         for key, value in summary.items():
             if isinstance(value, (int, float, str)):
                 f.attrs[key] = value
@@ -231,6 +246,7 @@ def run_point(task: PointTask, geometry: dict | None = None) -> dict:
 
 
 # ----------------------------------------------------------------------------- reading results
+
 
 def result_complete(path, case_hash: str) -> bool:
     """A finished result of this very case (a partial, failed or stale file is not)."""

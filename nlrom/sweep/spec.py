@@ -34,6 +34,7 @@ zip lists of unequal length) raises :class:`SweepError`: the whole sweep is refu
 whose values make an invalid case (out of range, web wider than the face, impossible geometry)
 is only marked failed with the case's message: the other points run.
 """
+
 from __future__ import annotations
 
 import copy
@@ -123,6 +124,7 @@ def _format_value(value: Any) -> str:
 
 # ----------------------------------------------------------------------------- parsing
 
+
 def _schema_key(where: str, key: str) -> Key:
     """The case-schema entry a parameter key addresses (``torque_Nm`` included)."""
     if key in TORQUE_ALIASES:
@@ -130,8 +132,10 @@ def _schema_key(where: str, key: str) -> Key:
     section, _, name = key.partition(".")
     sections = [s for s in SCHEMA if s != "case"]
     if not name or section not in sections:
-        raise SweepError(f"{where} {key}: unknown parameter; allowed: {TORQUE!r} or 'section.key' with a section "
-                         f"of {', '.join(sections)}")
+        raise SweepError(
+            f"{where} {key}: unknown parameter; allowed: {TORQUE!r} or 'section.key' with a section "
+            f"of {', '.join(sections)}"
+        )
     keys = {k.name: k for k in SCHEMA[section]}
     if name not in keys:
         raise SweepError(f"{where} {key}: unknown key of [{section}]; known keys: {', '.join(keys)}")
@@ -159,9 +163,12 @@ def _clean(value: float) -> float:
 
 def _range_values(where: str, key: str, schema: Key, spec: dict) -> list:
     """``{start, stop, num}`` (ends included) or ``{start, stop, step}`` (start + k step <= stop)."""
+
     def bad(why: str) -> SweepError:
-        return SweepError(f"{where} {key} = {spec!r}: {why}; allowed: {{start, stop, num}} with num >= 1 or "
-                          "{start, stop, step} with step > 0 (numbers, start <= stop)")
+        return SweepError(
+            f"{where} {key} = {spec!r}: {why}; allowed: {{start, stop, num}} with num >= 1 or "
+            "{start, stop, step} with step > 0 (numbers, start <= stop)"
+        )
 
     if schema.kind is str or schema.is_list:
         raise bad(f"a range needs a number key ({key} is {schema.allowed()})")
@@ -169,8 +176,10 @@ def _range_values(where: str, key: str, schema: Key, spec: dict) -> list:
     if unknown or "start" not in spec or "stop" not in spec or ("num" in spec) == ("step" in spec):
         raise bad("malformed range")
     start, stop = spec["start"], spec["stop"]
-    if any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in (start, stop)) \
-            or start > stop:
+    if (
+        any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in (start, stop))
+        or start > stop
+    ):
         raise bad("start and stop must be numbers with start <= stop")
     if "num" in spec:
         num = spec["num"]
@@ -203,8 +212,11 @@ def _flatten(where: str, table: Any) -> dict[str, Any]:
         raise SweepError(f"{where}: must be a table")
     out: dict[str, Any] = {}
     for key, value in table.items():
-        items = [(f"{key}.{k}", v) for k, v in value.items()] if isinstance(value, dict) and key in SCHEMA \
+        items = (
+            [(f"{key}.{k}", v) for k, v in value.items()]
+            if isinstance(value, dict) and key in SCHEMA
             else [(key, value)]
+        )
         for name, v in items:
             if name in out:
                 raise SweepError(f"{where} {name}: given twice")
@@ -217,8 +229,10 @@ def _values(where: str, key: str, value: Any) -> tuple:
     if isinstance(value, dict):
         return tuple(_range_values(where, key, schema, value))
     if not isinstance(value, list) or not value:
-        raise SweepError(f"{where} {key} = {value!r}: must be a non-empty list of values or a range "
-                         f"{{start, stop, num|step}}; allowed values: {schema.allowed()}")
+        raise SweepError(
+            f"{where} {key} = {value!r}: must be a non-empty list of values or a range "
+            f"{{start, stop, num|step}}; allowed values: {schema.allowed()}"
+        )
     return tuple(_check_type(where, key, schema, v) for v in value)
 
 
@@ -237,7 +251,7 @@ def parse_sweep(text: str, file: str = "<sweep>") -> SweepSpec:
             raise SweepError(f"{file}: [{table}]: unknown table; known tables: {', '.join(TABLES)}")
     head = data.get("sweep")
     if not isinstance(head, dict):
-        raise SweepError(f"{file}: [sweep]: missing table (with base = \"CASE.toml\")")
+        raise SweepError(f'{file}: [sweep]: missing table (with base = "CASE.toml")')
     for key in head:
         if key not in SWEEP_KEYS:
             raise SweepError(f"{file}: [sweep] {key}: unknown key; known keys: {', '.join(SWEEP_KEYS)}")
@@ -246,8 +260,9 @@ def parse_sweep(text: str, file: str = "<sweep>") -> SweepSpec:
         raise SweepError(f"{file}: [sweep] base = {base!r}: must name the base case file")
     study = head.get("study", "run")
     if study not in STUDIES:
-        raise SweepError(f"{file}: [sweep] study = {study!r}: unknown study; allowed: one of "
-                         + ", ".join(repr(s) for s in STUDIES))
+        raise SweepError(
+            f"{file}: [sweep] study = {study!r}: unknown study; allowed: one of " + ", ".join(repr(s) for s in STUDIES)
+        )
     name = head.get("name", Path(file).stem)
     if not isinstance(name, str) or not name or any(c in name for c in "/\\") or name.startswith("."):
         raise SweepError(f"{file}: [sweep] name = {name!r}: must be a plain file name")
@@ -293,23 +308,39 @@ def parse_sweep(text: str, file: str = "<sweep>") -> SweepSpec:
             group.append(Parameter(_canonical(key), _values(f"{file}: [zip]", key, value)))
         lengths = {p.key: len(p.values) for p in group}
         if len(set(lengths.values())) > 1:
-            raise SweepError(f"{file}: [zip]: the lists must have equal lengths; got "
-                             + ", ".join(f"{k}: {n}" for k, n in lengths.items()))
+            raise SweepError(
+                f"{file}: [zip]: the lists must have equal lengths; got "
+                + ", ".join(f"{k}: {n}" for k, n in lengths.items())
+            )
         axes.append(tuple(group))
     if TORQUE not in [p.key for axis in axes for p in axis]:
-        torques = [fixed[TORQUE]] if TORQUE in fixed else list(fixed.pop(
-            "manoeuvre.torques_Nm", base_data.get("manoeuvre", {}).get("torques_Nm", [])))
+        torques = (
+            [fixed[TORQUE]]
+            if TORQUE in fixed
+            else list(fixed.pop("manoeuvre.torques_Nm", base_data.get("manoeuvre", {}).get("torques_Nm", [])))
+        )
         if len(torques) > 1:  # several torques: one run each
             axes.append((Parameter(TORQUE, tuple(torques)),))
         elif len(torques) == 1:
             fixed[TORQUE] = torques[0]
         elif study == "run" and not base_data.get("manoeuvre", {}).get("torque_table_Nm"):
-            raise SweepError(f"{file}: torque_Nm: no torque; vary torque_Nm in [parameters], set it in [set] or "
-                             f"give [manoeuvre] torques_Nm in {base_path}; allowed: numbers > 0 (N m)")
+            raise SweepError(
+                f"{file}: torque_Nm: no torque; vary torque_Nm in [parameters], set it in [set] or "
+                f"give [manoeuvre] torques_Nm in {base_path}; allowed: numbers > 0 (N m)"
+            )
     if not axes:
         raise SweepError(f"{file}: [parameters]: nothing to vary; give at least one key with a list of values")
-    spec = SweepSpec(path=file, name=name, description=description, study=study, base_path=str(base_path),
-                     base_data=base_data, fixed=fixed, axes=tuple(axes), text=text)
+    spec = SweepSpec(
+        path=file,
+        name=name,
+        description=description,
+        study=study,
+        base_path=str(base_path),
+        base_data=base_data,
+        fixed=fixed,
+        axes=tuple(axes),
+        text=text,
+    )
     if spec.size > MAX_POINTS:
         raise SweepError(f"{file}: {spec.size} points: allowed: at most {MAX_POINTS}")
     return spec
@@ -329,6 +360,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
 
 # ----------------------------------------------------------------------------- points
 
+
 def _apply(data: dict, key: str, value: Any) -> None:
     if key == TORQUE:
         data.setdefault("manoeuvre", {})["torques_Nm"] = [value]
@@ -345,8 +377,9 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, int):
         return str(value)
     if isinstance(value, float):
-        return repr(value) if math.isfinite(value) else ("nan" if math.isnan(value) else
-                                                          ("inf" if value > 0 else "-inf"))
+        return (
+            repr(value) if math.isfinite(value) else ("nan" if math.isnan(value) else ("inf" if value > 0 else "-inf"))
+        )
     if isinstance(value, list):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(f"no TOML form for {value!r}")
@@ -379,13 +412,16 @@ def expand_points(spec: SweepSpec) -> list[Point]:
         where = f"{spec.path}: point {index} ({point.label()})"
         try:
             point.case = parse_case(case_toml(data), where)
-            point.hash = content_hash({"study": spec.study, "case": point.case.inputs_hash,
-                                       "format": SWEEP_FORMAT_VERSION})[:12]
+            point.hash = content_hash(
+                {"study": spec.study, "case": point.case.inputs_hash, "format": SWEEP_FORMAT_VERSION}
+            )[:12]
             if spec.study == "run":
                 if point.case.manoeuvre.torque_table:  # the run follows the case's torque table
                     if point.torque is not None:
-                        raise NlromInputError(f"{where}: torque_Nm = {point.torque!r} with a [manoeuvre] "
-                                              "torque_table_Nm; allowed: one of the two")
+                        raise NlromInputError(
+                            f"{where}: torque_Nm = {point.torque!r} with a [manoeuvre] "
+                            "torque_table_Nm; allowed: one of the two"
+                        )
                 elif not point.torque or point.torque <= 0:
                     raise NlromInputError(f"{where}: torque_Nm = {point.torque!r}: allowed: numbers > 0 (N m)")
                 check_reducible(point.case)
@@ -393,8 +429,9 @@ def expand_points(spec: SweepSpec) -> list[Point]:
                 point.geometry = rom_inputs_hash(point.case, positions)[:12]  # the hash covers the table torques
         except NlromInputError as err:
             point.error = str(err)
-            point.hash = point.hash or content_hash({"study": spec.study, "data": data,
-                                                     "format": SWEEP_FORMAT_VERSION})[:12]
+            point.hash = (
+                point.hash or content_hash({"study": spec.study, "data": data, "format": SWEEP_FORMAT_VERSION})[:12]
+            )
         points.append(point)
     return points
 
@@ -417,12 +454,16 @@ def write_points(spec: SweepSpec, points: list[Point], output: Path) -> None:
     for p in points:
         p.case_file = folder / f"{p.hash}.toml"
         if spec.study == "run":
-            rerun = (f"nlrom run points/{p.hash}.toml --mesh-dir preprocessing/{p.geometry} "
-                     f"-o {p.hash}.h5" if p.geometry else f"nlrom run points/{p.hash}.toml")
+            rerun = (
+                f"nlrom run points/{p.hash}.toml --mesh-dir preprocessing/{p.geometry} -o {p.hash}.h5"
+                if p.geometry
+                else f"nlrom run points/{p.hash}.toml"
+            )
         else:
             rerun = f"nlrom lumped points/{p.hash}.toml --study runup --json"
-        header = (f"nlrom sweep {spec.name}, point {p.index}: {p.label()}\n"
-                  f"base case {spec.base_path}; study {spec.study}; point {p.hash}\n"
-                  f"rerun alone, from {output}:\n  {rerun}\n"
-                  + (f"invalid point: {p.error}\n" if p.error else ""))
+        header = (
+            f"nlrom sweep {spec.name}, point {p.index}: {p.label()}\n"
+            f"base case {spec.base_path}; study {spec.study}; point {p.hash}\n"
+            f"rerun alone, from {output}:\n  {rerun}\n" + (f"invalid point: {p.error}\n" if p.error else "")
+        )
         _write_if_changed(p.case_file, case_toml(p.data, header))
