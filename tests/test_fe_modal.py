@@ -6,6 +6,7 @@ import pytest
 from nlrom.fe.assembly import assemble_stiffness_and_mass
 from nlrom.fe.material import IsotropicMaterial
 from nlrom.fe.modal import modal_analysis, modal_assurance_criterion, polar_moment_of_inertia, total_mass
+from nlrom.fe.solver import pardiso_available
 from nlrom.fe.structured_mesh import annulus_mesh
 
 STEEL = IsotropicMaterial(youngs_modulus=210e9, poisson_ratio=0.3, density=7850.0)
@@ -147,3 +148,25 @@ def test_annular_plate_clamped_at_the_bore_out_of_plane_modes_3d():
     assert closed_form == pytest.approx([13.0, 13.3, 14.7, 18.5], rel=5e-3)
     expected = np.repeat(closed_form, [1, 2, 2, 2]) * scale
     assert np.asarray(modes.frequencies_hz) == pytest.approx(expected, rel=0.02)
+
+
+@pytest.mark.skipif(not pardiso_available(), reason="needs pypardiso (x86_64)")
+def test_pardiso_cholesky_gives_superlus_modes_and_auto_picks_by_size():
+    """The 3D plate's modes with K - sigma M factorised by Pardiso's Cholesky (sigma < 0: the
+    free body's shifted matrix is positive definite) equal SuperLU's to 1e-9; ``auto`` keeps
+    SuperLU below LARGE_SYSTEM_DOFS (the 2D bodies, bit-reproducible) and takes Pardiso above."""
+    from nlrom.fe.solver import LARGE_SYSTEM_DOFS, DirectSolver
+    from nlrom.fe.structured_mesh import annular_plate_mesh
+
+    nodes, elements = annular_plate_mesh(0.05, 0.1, 0.003, 4, 32, 1)
+    stiffness, mass = assemble_stiffness_and_mass(nodes, elements, "tet10", STEEL)
+    reference = modal_analysis(stiffness, mass, 12, solver="superlu")
+    pardiso = modal_analysis(stiffness, mass, 12, solver="pardiso")
+    assert pardiso.frequencies_hz[6:] == pytest.approx(reference.frequencies_hz[6:], rel=1e-9)
+    assert np.abs(pardiso.frequencies_hz[:6]).max() < 1e-3 * pardiso.frequencies_hz[6]  # the six rigid modes
+    shifted = (stiffness + 1e6 * mass).tocsr()
+    assert DirectSolver(shifted, "auto", positive_definite=True, large_from=LARGE_SYSTEM_DOFS).method == "superlu"
+    factor = DirectSolver(shifted, "auto", positive_definite=True, large_from=shifted.shape[0])
+    rhs = np.random.default_rng(3).standard_normal((shifted.shape[0], 3))
+    assert factor.method == "pardiso"
+    assert np.linalg.norm(shifted @ factor.solve(rhs) - rhs) < 1e-9 * np.linalg.norm(rhs)

@@ -13,6 +13,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from nlrom.fe.rigid_body import rigid_body_modes
+from nlrom.fe.solver import LARGE_SYSTEM_DOFS, DirectSolver
 
 DEFAULT_RELATIVE_SHIFT = 1e-6
 
@@ -49,7 +50,7 @@ def default_shift(stiffness, mass) -> float:
     return -DEFAULT_RELATIVE_SHIFT * stiffness.diagonal().sum() / mass.diagonal().sum()
 
 
-def modal_analysis(stiffness, mass, mode_count: int, shift=None, progress=None) -> ModalResult:
+def modal_analysis(stiffness, mass, mode_count: int, shift=None, progress=None, solver: str = "auto") -> ModalResult:
     """The ``mode_count`` lowest modes of K phi = omega^2 M phi.
 
     Parameters
@@ -60,6 +61,10 @@ def modal_analysis(stiffness, mass, mode_count: int, shift=None, progress=None) 
         >= 0 with a rigid mode present makes K - sigma M singular.
     progress : optional callable(message: str), told when the factorisation is done, every
         50 solves, and at the end. The library itself never prints.
+    solver : the factorisation of K - sigma M (:class:`nlrom.fe.solver.DirectSolver`):
+        ``"auto"`` (Pardiso, by Cholesky when sigma < 0, from
+        ``nlrom.fe.solver.LARGE_SYSTEM_DOFS`` DoFs on where it is installed, else SuperLU),
+        ``"pardiso"`` or ``"superlu"``.
 
     Returns
     -------
@@ -74,8 +79,8 @@ def modal_analysis(stiffness, mass, mode_count: int, shift=None, progress=None) 
     notify = progress if progress is not None else (lambda message: None)
     sigma = default_shift(stiffness, mass) if shift is None else float(shift)
 
-    factor = spla.splu((stiffness - sigma * mass).tocsc())
-    notify(f"factorised K - sigma M ({dof_count} DoFs, sigma = {sigma:.4g})")
+    factor = DirectSolver(stiffness - sigma * mass, solver, positive_definite=sigma < 0, large_from=LARGE_SYSTEM_DOFS)
+    notify(f"factorised K - sigma M ({dof_count} DoFs, sigma = {sigma:.4g}, {factor.method})")
     solve_count = 0
 
     def solve(vector):
