@@ -63,7 +63,7 @@ def face_compliance(
                 for c in range(2):
                     vectors[3 * ids[order] + c, s] += axial * profile * direction[c]
     vectors /= np.diff(strips)  # the axial weights of a strip sum to its width: a unit force each
-    factor = DirectSolver(central.stiffness, solver)
+    factor = DirectSolver(central.stiffness, solver, positive_definite=model.hub == "fixed")  # SPD with the hub held
     displacement = central.transformation @ factor.solve(central.transformation.T @ vectors)
     matrix = vectors.T @ displacement
     return FaceCompliance(
