@@ -26,7 +26,7 @@ def test_runup_json_and_superharmonic_peak(capsys, tmp_path):
     assert out["peak_amplitude"] > 0
     assert (tmp_path / "helical_backside_runup.png").stat().st_size > 10000
     assert (tmp_path / "helical_backside_runup_spectrogram.png").stat().st_size > 10000
-    assert not list(tmp_path.glob(".partial_*"))
+    assert not list(tmp_path.glob("*partial*"))
 
 
 def test_run_down_json(capsys):

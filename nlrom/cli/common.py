@@ -1,6 +1,6 @@
 """What the verbs share: the parser class, the parent parsers of the repeated options, the
-``type=`` converters that check an option's value where argparse reads it, and the JSON and
-figure writers.
+``type=`` converters that check an option's value where argparse reads it, and the JSON
+printer (figures are written atomically by :func:`nlrom.post.figures.save_figure`).
 
 A bad option value ends the parse with one line on stderr naming the option, the value and
 the allowed range (``nlrom lumped: error: argument --torque: -1: allowed: > 0 (N m)``) and
@@ -11,10 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
-from pathlib import Path
 
 EXIT_BAD_INPUT = 2
 
@@ -146,22 +143,6 @@ def plain(value):
     if isinstance(value, np.generic):
         return value.item()
     return value
-
-
-def write_figure(draw, target: Path) -> Path:
-    """Draw into a hidden temporary file beside ``target`` and rename it into place, so that a
-    failed figure leaves no partial file."""
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, temporary = tempfile.mkstemp(suffix=target.suffix, dir=target.parent, prefix=".partial_")
-    os.close(fd)
-    try:
-        draw(temporary)
-        os.replace(temporary, target)
-    finally:
-        if os.path.exists(temporary):
-            os.remove(temporary)
-    return target
 
 
 def progress_printer(quiet: bool):

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from nlrom.case import NlromInputError, load_case
-from nlrom.cli.common import CASE, JSON, PNG, TORQUE, bounded, grid, number_list, plain, print_json, write_figure
+from nlrom.cli.common import CASE, JSON, PNG, TORQUE, bounded, grid, number_list, plain, print_json
 from nlrom.units import SUFFIX_TO_SI
 
 STUDIES = ("runup", "stiffness", "backlash", "rms-map", "bifurcation", "lyapunov", "cloud", "spectrum")
@@ -312,4 +312,7 @@ def _write_figures(study, case, result, folder: Path) -> list[str]:
     else:
         draw = getattr(lumped_figures, study.replace("-", "_") + "_figure")
         jobs = [(f"{case.name}_{study}.png", lambda path: draw(result, path))]
-    return [str(write_figure(job, folder / name)) for name, job in jobs]
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, job in jobs:
+        job(folder / name)  # each figure is written atomically (nlrom.post.figures.save_figure)
+    return [str(folder / name) for name, _ in jobs]

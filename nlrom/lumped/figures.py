@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from nlrom.lumped.stiffness import mesh_stiffness_from_case
-from nlrom.post.figures import pyplot
+from nlrom.post.figures import pyplot, save_figure
 from nlrom.post.spectrogram import order_spectrogram
 
 
@@ -37,8 +37,7 @@ def runup_figure(runup, path) -> None:
     bottom.set_ylabel("RMS d2 lambda/dt2 (m/s2)")
     bottom.set_xlabel("pinion speed (rpm)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110, format="png")
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def stiffness_figure(case, path) -> None:
@@ -54,14 +53,7 @@ def stiffness_figure(case, path) -> None:
     ax.set_title(f"{case.name}: {drive.source}")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=110, format="png")
-    plt.close(fig)
-
-
-def _save(plt, fig, path) -> None:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110, format="png")
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def rms_map_figure(summary: dict, path) -> None:
@@ -90,7 +82,8 @@ def rms_map_figure(summary: dict, path) -> None:
     ax.set_ylabel("RMS a (m/s2)")
     ax.set_title(f"RMS line-of-action acceleration, excitation: {summary.get('excitation', 'stiffness')}")
     ax.legend(fontsize=8)
-    _save(plt, fig, path)
+    fig.tight_layout()
+    save_figure(fig, path)
 
 
 def bifurcation_figure(summary: dict, path) -> None:
@@ -102,7 +95,8 @@ def bifurcation_figure(summary: dict, path) -> None:
     ax.set_xlabel("Omega_h")
     ax.set_ylabel(summary.get("observable", "DTE"))
     ax.set_title("bifurcation diagram (Poincare section once per mesh period)")
-    _save(plt, fig, path)
+    fig.tight_layout()
+    save_figure(fig, path)
 
 
 def lyapunov_figure(summary: dict, path) -> None:
@@ -112,7 +106,8 @@ def lyapunov_figure(summary: dict, path) -> None:
     ax.axhline(0.0, color="0.5", lw=0.8)
     ax.set_xlabel("Omega_h")
     ax.set_ylabel(f"largest exponent ({summary.get('exponent_unit', '')})")
-    _save(plt, fig, path)
+    fig.tight_layout()
+    save_figure(fig, path)
 
 
 def cloud_figure(summary: dict, path) -> None:
@@ -125,7 +120,8 @@ def cloud_figure(summary: dict, path) -> None:
     ax.set_xlabel("Omega_h")
     ax.set_ylabel("stiffness fluctuation k_k")
     ax.set_title("maximum-amplitude cloud")
-    _save(plt, fig, path)
+    fig.tight_layout()
+    save_figure(fig, path)
 
 
 def spectrum_figure(summary: dict, path) -> None:
@@ -146,12 +142,12 @@ def spectrum_figure(summary: dict, path) -> None:
     right.set_xlabel("DTE lambda (um)")
     right.set_ylabel("mesh force (kN)")
     right.set_title(f"one mesh cycle, loop {loop['loop_area_J']:.3g} J")
-    _save(plt, fig, path)
+    fig.tight_layout()
+    save_figure(fig, path)
 
 
 def runup_spectrogram_figure(runup, path) -> None:
     """Order spectrogram of the simulated d2 lambda/dt2 of a run-up ([Backside-6DOF]'s STFT)."""
-    plt = pyplot()
     result = runup.result
     _, acceleration = result.force_and_acceleration()
     fig = order_spectrogram(
@@ -161,5 +157,4 @@ def runup_spectrogram_figure(runup, path) -> None:
         result.model.pinion_teeth,
         f"{result.model.name}: order spectrogram of the simulated DTE acceleration",
     )
-    fig.savefig(path, dpi=110, format="png")
-    plt.close(fig)
+    save_figure(fig, path)

@@ -17,12 +17,16 @@ def pyplot():
 
 
 def save_figure(fig, path: Path | str, dpi: int = 110) -> Path:
-    """Write ``fig`` to ``path`` atomically (a ``.partial.png`` renamed when written) and close it."""
+    """Write ``fig`` to ``path`` atomically (a ``.partial.png`` renamed when written, removed if
+    drawing fails) and close it."""
     import matplotlib.pyplot as plt
 
     path = Path(path)
     tmp = path.with_name(path.stem + ".partial.png")
-    fig.savefig(tmp, dpi=dpi)
-    plt.close(fig)
-    os.replace(tmp, path)
+    try:
+        fig.savefig(tmp, dpi=dpi)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
     return path
