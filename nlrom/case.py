@@ -97,6 +97,14 @@ def _gear_keys() -> tuple[Key, ...]:
         ),
         Key("face_width_mm", float, 0, 2000, lo_open=True, doc="face width b of teeth and rim"),
         Key("web_thickness_mm", float, 0, 2000, lo_open=True, doc="axial thickness of the web"),
+        Key(
+            "web_offset_mm",
+            float,
+            -1000,
+            1000,
+            default=0.0,
+            doc="axial offset of the web's mid-plane from mid-face (3D bodies; + towards +z)",
+        ),
         Key("bore_diameter_mm", float, 0, 5000, lo_open=True, doc="bore diameter"),
         Key(
             "hub_diameter_mm",
@@ -239,6 +247,16 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         ),
         Key("tip_relief_um", float, 0, 1000, default=0.0, doc="linear tip relief depth at the tip"),
         Key("lead_crowning_um", float, 0, 1000, default=0.0, doc="lead crowning depth at the face ends"),
+        Key(
+            "misalignment_urad",
+            float,
+            -20000,
+            20000,
+            default=0.0,
+            doc="mesh misalignment in the plane of action (lead slope): the drive flanks' gap grows by this "
+            "angle times the distance from the +z face end (+: their load moves to the +z end), the coast "
+            "flanks' from the -z end (3D bodies)",
+        ),
         Key(
             "tip_relief_length_mm",
             float,
@@ -537,6 +555,7 @@ class GearSpec:
     hub_diameter: float
     hub_width: float
     rim_thickness: float
+    web_offset: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -582,6 +601,7 @@ class ContactSpec:
     load_strip_half_width: float | None
     slices: int
     corner_contact_gap: float
+    misalignment: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -785,6 +805,13 @@ def _gear_from(file: str, name: str, v: dict[str, Any]) -> GearSpec:
         raise CaseError(
             f"{where} hub_width_mm = {v['hub_width'] * mm:g}: must be at least "
             f"web_thickness_mm = {v['web_thickness'] * mm:g}"
+        )
+    reach = abs(v["web_offset"]) + v["web_thickness"] / 2
+    if reach > min(face, v["hub_width"]) / 2 + 1e-12:
+        raise CaseError(
+            f"{where} web_offset_mm = {v['web_offset'] * mm:g}: the web (thickness "
+            f"{v['web_thickness'] * mm:g} mm) must stay within the face and the hub; allowed: |web_offset_mm| <= "
+            f"{(min(face, v['hub_width']) - v['web_thickness']) / 2 * mm:g}"
         )
     if v["hub_diameter"] <= v["bore_diameter"]:
         raise CaseError(

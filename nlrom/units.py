@@ -16,6 +16,7 @@ SUFFIX_TO_SI: dict[str, float] = {
     "m": 1.0,
     "deg": math.pi / 180.0,
     "rad": 1.0,
+    "urad": 1e-6,
     "GPa": 1e9,
     "MPa": 1e6,
     "Pa": 1.0,

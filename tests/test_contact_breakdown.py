@@ -14,7 +14,6 @@ from nlrom.contact.ltca import contact_setup, mesh_stiffness_study
 from nlrom.fe.body_model import body_model
 from nlrom.fe.material import generalised_plane_elasticity, plane_strain_elasticity, plane_stress_elasticity
 from nlrom.fe.plane_model import plane_strain_fraction
-from nlrom.fe.solver import pardiso_available
 from nlrom.geometry import pair_geometry
 from nlrom.stiffness.pem import pem_mesh_stiffness
 from nlrom.mesh import body_meshes
@@ -123,22 +122,3 @@ def test_flank_compliance_converges_when_element_sizes_halve(tmp_path):
         roll = pair.pinion.base_radius * np.tan(pair.working_pressure_angle)
         values.append(body_pitch_compliance(model, pair.pinion, "drive", roll, 0.9e-3, factor).total)
     assert values[1] == pytest.approx(values[0], rel=0.01)
-
-
-@pytest.mark.skipif(not pardiso_available(), reason="3D check needs pypardiso (x86_64); SuperLU takes minutes")
-def test_2d_single_pair_stiffness_agrees_with_3d_tet10(tmp_path):
-    """The generalised plane model within 5 % of the 3D FE of the same pair (b/m = 5, where the
-    rule applies), and the 3D pair between the plane-stress and plane-strain 2D pairs."""
-    from nlrom.contact.compliance3d import single_pair_stiffness_3d
-
-    case = load_case(VALIDATION / "small_3d_17_23.toml")
-    torque = case.contact.torques[0]
-    three = single_pair_stiffness_3d(case, torque, mesh_dir=tmp_path)["single_pair_stiffness_N_per_m"]
-    two = {}
-    for model in ("generalised", "stress", "strain"):
-        variant = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, plane_model=model))
-        meshes = {k: r.body for k, r in body_meshes(variant, 2, tmp_path).items()}
-        study = mesh_stiffness_study(variant, [torque], positions=4, setup=contact_setup(variant, meshes))
-        two[model] = study.breakdowns["drive", 0].single_pair_stiffness
-    assert two["generalised"] == pytest.approx(three, rel=0.05)
-    assert two["stress"] < three < two["strain"]

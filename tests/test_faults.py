@@ -90,10 +90,8 @@ def test_a_3d_case_is_refused_where_only_2d_is_built(tmp_path, capsys):
     """No silent fallback: a [mesh] dim = 3 case is not reduced or run as if it were 2D."""
     case = tmp_path / "demo3d.toml"
     case.write_text((CASES / "demo.toml").read_text().replace("dim = 2", "dim = 3"))
-    for verb in (("reduce",), ("run", "--quiet"), ("campbell",), ("stiffness",)):
-        code, err = run_cli(
-            capsys, verb[0], case, *verb[1:], *(("--mesh-dir", tmp_path) if verb[0] != "stiffness" else ())
-        )
+    for verb in (("reduce",), ("run", "--quiet"), ("campbell",)):
+        code, err = run_cli(capsys, verb[0], case, *verb[1:], "--mesh-dir", tmp_path)
         assert code == 2 and one_line(err) and "dim = 3" in err, (verb, err)
     assert not list(tmp_path.glob("demo/rom_*.h5"))
 

@@ -69,7 +69,7 @@ def main() -> None:
         for model, s in studies.items():
             print(
                 f"  2D {model:11s}: mean between bores {s.drive.secant_stiffness[0].mean():.4g}, single pair "
-                f"{s.breakdowns['drive', 0].single_pair_stiffness:.4g}"
+                f"{s.single_pair['drive', 0][0]:.4g}"
             )
         b = entry["compliance_breakdown"]["drive"]
         ref = b["references_m_per_N"]
@@ -83,19 +83,18 @@ def main() -> None:
             f"{entry['single_pair_loads_N'][0]:.0f} and {entry['single_pair_loads_N'][1]:.0f} N"
         )
         if args.three_d:
-            from nlrom.contact.compliance3d import single_pair_stiffness_3d
-
-            three = single_pair_stiffness_3d(case, entry["torque_Nm"], mesh_dir=args.mesh_dir)
-            k3 = three["single_pair_stiffness_N_per_m"]
+            case3 = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, dim=3))
+            three = mesh_stiffness_study(case3, [entry["torque_Nm"]], positions=8, mesh_dir=args.mesh_dir)
+            k3 = three.single_pair["drive", 0][0]
             print(
-                f"  3D tet10 single pair {k3:.4g} N/m ({three['dofs']} DoFs, {three['solver']}); 2D / 3D: "
-                + ", ".join(
-                    f"{m} {s.breakdowns['drive', 0].single_pair_stiffness / k3:.4f}" for m, s in studies.items()
-                )
+                f"  3D tet10: mean between bores {three.drive.secant_stiffness[0].mean():.4g} N/m, single pair "
+                f"{k3:.4g} N/m ({three.full_fe_dofs} DoFs); 2D / 3D single pair: "
+                + ", ".join(f"{m} {s.single_pair['drive', 0][0] / k3:.4f}" for m, s in studies.items())
             )
+            face = three.summary()[0]["drive"]
             print(
-                f"  3D load per width across the face (N/mm): "
-                f"{[round(q / 1e3, 1) for q in three['load_per_width_N_per_m']]}"
+                f"  3D face load factor {face['face_load_factor']:.3f}, loaded share of the face at least "
+                f"{face['loaded_face_share_min']:.2f}"
             )
         print(f"  ({time.perf_counter() - start:.1f} s)")
 

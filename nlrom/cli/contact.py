@@ -4,7 +4,7 @@ mesh stiffness of both flanks, the pitch-point compliance breakdown, ISO 6336 be
 from __future__ import annotations
 
 from nlrom.case import load_case
-from nlrom.cli.common import CASE, JSON, MESH_DIR, PNG, TORQUE, bounded, print_json
+from nlrom.cli.common import CASE, JSON, MESH_DIR, PNG, TORQUE, bounded, print_json, progress_printer
 
 
 def register(verbs) -> None:
@@ -37,9 +37,22 @@ def stiffness_lines(study, summary: list[dict], name: str) -> list[str]:
             lines.append(
                 f"  {entry['torque_Nm']:8.1f} N m {flank:5s}: k mean {f['mean_N_per_m']:.4e} N/m, p2p "
                 f"{f['peak_to_peak_N_per_m']:.3e} N/m; STE mean {f['ste_mean_um']:.3f} um, p2p "
-                f"{f['ste_peak_to_peak_um']:.3f} um; pairs {f['pairs_in_contact']}; without the bodies' "
-                f"torsion {f['mean_without_bodies_N_per_m']:.4e} N/m"
+                f"{f['ste_peak_to_peak_um']:.3f} um; pairs {f['pairs_in_contact']}"
+                + (
+                    f"; without the bodies' torsion {f['mean_without_bodies_N_per_m']:.4e} N/m"
+                    if "mean_without_bodies_N_per_m" in f
+                    else ""
+                )
             )
+        single = entry["single_pair_stiffness_N_per_m"]["drive"]
+        if entry["dim"] == 3:
+            f = entry["drive"]
+            lines.append(
+                f"  {'':8s}       across the face ({len(f['face_strips_mm'])} strips): face load factor "
+                f"{f['face_load_factor']:.3f}, loaded share of the face at least {f['loaded_face_share_min']:.2f}; "
+                f"single-pair stiffness {single:.4e} N/m"
+            )
+            continue
         b = entry["compliance_breakdown"]["drive"]
         parts = ", ".join(
             f"{k} {100 * b[k + '_m_per_N'] / b['total_m_per_N']:.0f} %"
@@ -47,13 +60,16 @@ def stiffness_lines(study, summary: list[dict], name: str) -> list[str]:
         )
         lines.append(
             f"  {'':8s}       pitch-point pair: {b['total_m_per_N']:.4e} m/N ({parts}); single-pair "
-            f"stiffness {entry['single_pair_stiffness_N_per_m']['drive']:.4e} N/m"
+            f"stiffness {single:.4e} N/m"
         )
     plane = summary[0]["plane_model"]
-    lines.append(
-        f"  2D bodies: {plane['model']} plane model, plane-strain fraction of the toothed rim "
-        + ", ".join(f"{b} {v:.2f}" for b, v in plane["strain_fraction"].items())
-    )
+    if summary[0]["dim"] == 3:
+        lines.append(f"  3D tet10 bodies, {summary[0]['full_fe_dofs']:,} FE DoFs")
+    else:
+        lines.append(
+            f"  2D bodies: {plane['model']} plane model, plane-strain fraction of the toothed rim "
+            + ", ".join(f"{b} {v:.2f}" for b, v in plane["strain_fraction"].items())
+        )
     return lines + [f"  {path}" for path in summary[0].get("png", [])]
 
 
@@ -61,7 +77,9 @@ def cmd_stiffness(args) -> int:
     from nlrom.contact.ltca import mesh_stiffness_study
 
     case = load_case(args.case)
-    study = mesh_stiffness_study(case, args.torque, args.positions, mesh_dir=args.mesh_dir)
+    study = mesh_stiffness_study(
+        case, args.torque, args.positions, mesh_dir=args.mesh_dir, progress=progress_printer(False)
+    )
     summary = study.summary()
     if args.png:
         from nlrom.post.contact_figures import plot_mesh_stiffness

@@ -109,12 +109,33 @@ class FlankCompliance:
         involute; the strip clipped at a flank end moves its centroid)."""
         return np.interp(roll, self.stations, self.moment_arm)
 
+    def point_arm(self, roll, axial) -> np.ndarray:
+        """:meth:`arm` of contact points (the same on every slice)."""
+        return self.arm(roll)
+
+    def point_matrix(self, tooth, roll, axial, teeth: int) -> np.ndarray:
+        """C[i, j]: displacement at contact point i under a unit load at point j (per FE
+        thickness), points given by tooth, roll distance and axial position; the slices across
+        a helical face are independent (zero between slices)."""
+        out = np.zeros((len(tooth), len(tooth)))
+        for i in range(len(tooth)):
+            for j in np.flatnonzero(axial == axial[i]):
+                out[i, j] = self(tooth_offset(tooth[j], tooth[i], teeth), roll[j], roll[i])
+        return out
+
     def __call__(self, offset: int, roll_load, roll_measure) -> np.ndarray:
         """Interpolated compliance between teeth ``offset`` apart (0 beyond the table)."""
         k = int(offset) - int(self.offsets[0])
         if not 0 <= k < len(self.offsets):
             return np.zeros(np.broadcast(roll_load, roll_measure).shape)
         return self._splines[k].ev(roll_load, roll_measure)
+
+
+def tooth_offset(loaded: int, measured: int, teeth: int) -> int:
+    """The offset of tooth ``measured`` from tooth ``loaded`` on a body of ``teeth`` teeth, in
+    -z/2..z/2 (the index of the cyclic-symmetric compliance tables)."""
+    d = (measured - loaded) % teeth
+    return d - teeth if d > teeth // 2 else d
 
 
 def station_grid(roll_range: tuple[float, float], stations: int, include: float | None = None) -> np.ndarray:

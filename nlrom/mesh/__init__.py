@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from nlrom.case import Case, content_hash
+from nlrom.case import Case, NlromInputError, content_hash
 from nlrom.geometry.pair import PairGeometry, pair_geometry
 from nlrom.mesh.body import BodyMesh, body_mesh_2d, body_mesh_3d, element_quality
 from nlrom.mesh.estimate import check_memory
@@ -43,6 +43,11 @@ def mesh_inputs_hash(case: Case, pair: PairGeometry, name: str, dim: int) -> str
 def build_body_mesh(case: Case, pair: PairGeometry, name: str, dim: int, verbose: bool = False) -> BodyMesh:
     """Mesh one body (no cache, no files)."""
     spec, gear = case.gears()[name], getattr(pair, name)
+    if dim == 2 and spec.web_offset != 0.0:
+        raise NlromInputError(
+            f"{case.path}: [{name}] web_offset_mm = {spec.web_offset * 1e3:g}: a 2D (plane) body has no axial "
+            "offset; allowed: 0 with [mesh] dim = 2, or [mesh] dim = 3"
+        )
     sector = mesh_sector(gear, spec, case.mesh, verbose)
     if dim == 2:
         return body_mesh_2d(name, sector, spec, gear.teeth)

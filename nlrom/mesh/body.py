@@ -104,14 +104,17 @@ def _tooth_groups(sector: SectorMesh) -> tuple[dict, dict]:
     return nodes, cells
 
 
-def region_extents(spec: GearSpec) -> dict[str, float]:
-    """Axial thickness of each region: teeth and rim the face width, web, hub."""
-    return {"hub": spec.hub_width, "web": spec.web_thickness, "rim": spec.face_width}
+def region_intervals(spec: GearSpec) -> dict[str, tuple[float, float]]:
+    """Axial extent (z_lo, z_hi) of each region about mid-face: teeth and rim over the face
+    width, the web over its thickness about ``web_offset``, the hub over its width."""
+    half = {"hub": spec.hub_width / 2, "web": spec.web_thickness / 2, "rim": spec.face_width / 2}
+    centre = {"hub": 0.0, "web": spec.web_offset, "rim": 0.0}
+    return {r: (centre[r] - half[r], centre[r] + half[r]) for r in half}
 
 
 def body_mesh_2d(name: str, sector: SectorMesh, spec: GearSpec, teeth: int) -> BodyMesh:
     """Replicate a sector into the whole 2D plane-stress body."""
-    width = region_extents(spec)
+    width = {r: hi - lo for r, (lo, hi) in region_intervals(spec).items()}
     by_code = {code: width[r] for r, code in REGIONS.items()}
     thickness = np.array([by_code[c] for c in sector.region])
     nodes, cells = _tooth_groups(sector)
@@ -120,10 +123,10 @@ def body_mesh_2d(name: str, sector: SectorMesh, spec: GearSpec, teeth: int) -> B
     )
 
 
-def axial_levels(widths: list[float], layer_size: float) -> np.ndarray:
-    """Corner levels across the face: every region face +-w/2 is a level; the intervals between
-    are split into layers of at most ``layer_size``."""
-    breaks = np.unique(np.concatenate([[-w / 2, w / 2] for w in widths]))
+def axial_levels(intervals, layer_size: float) -> np.ndarray:
+    """Corner levels across the face: both faces of every region (z_lo, z_hi) are levels; the
+    intervals between are split into layers of at most ``layer_size``."""
+    breaks = np.unique(np.round(np.concatenate([list(i) for i in intervals]), 12))
     levels = [breaks[0]]
     for lo, hi in zip(breaks[:-1], breaks[1:]):
         count = max(1, math.ceil((hi - lo) / layer_size - 1e-9))
@@ -143,8 +146,8 @@ def body_mesh_3d(name: str, sector: SectorMesh, spec: GearSpec, mesh: MeshSpec, 
     """Extrude the sector across the face in layers (hub, web and rim each over their own
     width), split each quadratic prism into three tet10, replicate, and twist helical gears by
     w tan(beta) / r about the axis."""
-    widths = region_extents(spec)
-    corner_levels = axial_levels(list(widths.values()), mesh.axial_element_size)
+    extents = region_intervals(spec)
+    corner_levels = axial_levels(list(extents.values()), mesh.axial_element_size)
     levels = np.empty(2 * len(corner_levels) - 1)
     levels[0::2] = corner_levels
     levels[1::2] = 0.5 * (corner_levels[:-1] + corner_levels[1:])
@@ -155,11 +158,11 @@ def body_mesh_3d(name: str, sector: SectorMesh, spec: GearSpec, mesh: MeshSpec, 
         return np.where(ext2 < n2, level * n2 + ext2, n_ext3 + level * n2 + ext2 - n2)
 
     def layers_of(region_name):
-        half = widths[region_name] / 2
+        lo, hi = extents[region_name]
         return [
             i
             for i in range(len(corner_levels) - 1)
-            if corner_levels[i] >= -half - 1e-12 and corner_levels[i + 1] <= half + 1e-12
+            if corner_levels[i] >= lo - 1e-12 and corner_levels[i + 1] <= hi + 1e-12
         ]
 
     tri = sector.triangles

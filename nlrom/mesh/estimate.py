@@ -51,10 +51,70 @@ def estimate(case: Case, dim: int) -> dict:
     return out
 
 
+def memory_limit_GiB(limit_GiB: float | None = None) -> float:
+    """``limit_GiB``, else env NLROM_MAX_MEMORY_GIB (``--max-memory-GiB``), else ``MEMORY_SHARE``
+    of the machine's memory."""
+    return limit_GiB or float(os.environ.get("NLROM_MAX_MEMORY_GIB", 0) or MEMORY_SHARE * machine_memory_GiB())
+
+
+#: the 3D FE work of one body with the hub held, per factorisation and right-hand side, fitted
+#: to this project's 2-core machine: assembly of K and M and the central-node reduction about
+#: 65 us per DoF (small_3d_17_23, 147,543 + 220,110 DoFs); Pardiso's Cholesky 3.8 s at 295,218
+#: DoFs (tools/bench_solver.py); factor storage and one solve (with its share of the flank weights
+#: and measurements) such that the 3D flank compliance of cases/hcr_spur_3d.toml (106,344 +
+#: 458,376 DoFs, 480 loads each) is predicted at its measured 233 s and 6.2 GiB peak
+#: (tools/bench_ltca3d.py). Nested dissection of a 3D mesh: factor storage ~ N^(4/3),
+#: factorisation time ~ N^2, one solve ~ N^(4/3).
+FE_WORK_3D = {
+    "reference_dofs": 295_218,
+    "assembly_s_per_dof": 65e-6,
+    "factor_s": 3.8,
+    "factor_GiB": 2.6,
+    "solve_s": 0.19,
+    "matrices_bytes_per_dof": 4.0e3,
+    "process_GiB": 0.5,
+}
+
+
+def fe_work_3d(dofs: int, right_hand_sides: int) -> dict:
+    """Peak memory (GiB) and time (s) of assembling, factorising and solving one 3D body of
+    ``dofs`` DoFs for ``right_hand_sides`` load cases (:data:`FE_WORK_3D`); an estimate."""
+    w = FE_WORK_3D
+    ratio = dofs / w["reference_dofs"]
+    memory = w["process_GiB"] + w["factor_GiB"] * ratio ** (4 / 3) + dofs * w["matrices_bytes_per_dof"] / 2**30
+    seconds = (
+        dofs * w["assembly_s_per_dof"] + w["factor_s"] * ratio**2 + right_hand_sides * w["solve_s"] * ratio ** (4 / 3)
+    )
+    return {"dofs": dofs, "memory_GiB": memory, "seconds": seconds}
+
+
+def check_fe_work(case: Case, dofs: dict[str, int], right_hand_sides: int, what: str, progress=None) -> dict:
+    """Estimate the 3D FE work of ``what`` on the bodies' DoFs (bodies one after the other, so
+    the peak is the larger body's): refuse with the estimate and the keys to change when it
+    exceeds the memory limit (:func:`memory_limit_GiB`), else report it through ``progress``."""
+    bodies = {name: fe_work_3d(n, right_hand_sides) for name, n in dofs.items()}
+    peak = max(b["memory_GiB"] for b in bodies.values())
+    seconds = sum(b["seconds"] for b in bodies.values())
+    line = (
+        f"{what}: "
+        + ", ".join(f"{name} {b['dofs']:,} DoFs" for name, b in bodies.items())
+        + f", {right_hand_sides} load cases each: about {peak:.1f} GiB peak and {seconds / 60:.1f} min"
+    )
+    limit = memory_limit_GiB()
+    if peak > limit:
+        raise NlromInputError(
+            f"{case.path}: {line}, above the memory limit of {limit:.1f} GiB (--max-memory-GiB); allowed: larger "
+            "[mesh] flank_element_size_mm / body_element_size_mm / axial_element_size_mm"
+        )
+    if progress:
+        progress(line)
+    return {"bodies": bodies, "memory_GiB": peak, "seconds": seconds}
+
+
 def check_memory(case: Case, dim: int, limit_GiB: float | None = None) -> dict:
     """The estimate, or NlromInputError with it and the keys to change when it exceeds
-    ``limit_GiB`` (default ``MEMORY_SHARE`` of the machine's memory; env NLROM_MAX_MEMORY_GIB)."""
-    limit = limit_GiB or float(os.environ.get("NLROM_MAX_MEMORY_GIB", 0) or MEMORY_SHARE * machine_memory_GiB())
+    the memory limit (:func:`memory_limit_GiB`)."""
+    limit = memory_limit_GiB(limit_GiB)
     size = estimate(case, dim)
     if size["memory_GiB"] > limit:
         raise NlromInputError(

@@ -67,4 +67,31 @@ def plot_mesh_stiffness(study: MeshStiffnessStudy, folder: Path | str, name: str
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     paths.append(save_figure(fig, folder / f"{name}_harmonics.png"))
+    if study.drive.face_load is not None:
+        paths.append(plot_load_intensity(study, folder, name))
     return paths
+
+
+def plot_load_intensity(study: MeshStiffnessStudy, folder: Path, name: str) -> Path:
+    """3D: ``<name>_load_intensity.png``, the load per unit face width of one tooth pair over its
+    roll distance (x) and the face (y), drive and coast flanks, one row per torque."""
+    torques = study.drive.torques
+    fig, axes = plt.subplots(len(torques), 2, figsize=(11, 2.6 + 2.4 * len(torques)), squeeze=False)
+    for col, result in enumerate((study.drive, study.coast)):
+        edges_mm = result.strips * 1e3
+        for l, torque in enumerate(torques):
+            ax = axes[l, col]
+            roll, load = result.pair_roll[l].ravel(), result.face_load[l].reshape(-1, len(edges_mm) - 1)
+            keep = np.isfinite(roll)
+            order = np.argsort(roll[keep])
+            x = roll[keep][order] * 1e3
+            q = np.nan_to_num(load[keep][order]) / 1e3
+            x_edges = np.concatenate([[x[0]], 0.5 * (x[:-1] + x[1:]), [x[-1]]])
+            image = ax.pcolormesh(x_edges, edges_mm, q.T, cmap="viridis", shading="flat")
+            fig.colorbar(image, ax=ax, label="load per width [N/mm]")
+            ax.set_title(f"{result.flank} flanks, {torque:g} N m")
+            ax.set_ylabel("face position z [mm]")
+        axes[-1, col].set_xlabel("pinion roll distance along the line of action [mm]")
+    fig.suptitle(f"{name}: load intensity of one tooth pair along its path and across the face")
+    fig.tight_layout()
+    return save_figure(fig, folder / f"{name}_load_intensity.png")
