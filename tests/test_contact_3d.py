@@ -103,6 +103,28 @@ def test_lead_crowning_narrows_the_contact_at_low_torque_and_the_stiffness_rises
     assert np.all(crowned.secant_stiffness < plain.secant_stiffness)
 
 
+@needs_pardiso
+def test_contact_masters_per_line_follow_the_load_distribution(setup_3d):
+    """The rule of nlrom.contact.face_groups: one master per contact line for the aligned solid
+    pair, more where the load varies across the face; the chosen grouping's STE within 1 % of
+    the all-strips LTCA, coarser ones outside it; grouping all strips singly changes nothing."""
+    from nlrom.contact.face_groups import group_strips, masters_per_contact_line
+
+    torques = [5.0, 30.0, 100.0]
+    assert ltca(group_strips(setup_3d, 10), torques, 4).ste == pytest.approx(ltca(setup_3d, torques, 4).ste, rel=1e-12)
+    counts = {}
+    for label, setup in (
+        ("aligned", setup_3d),
+        ("misaligned", dataclasses.replace(setup_3d, misalignment=200e-6)),
+        ("crowned", dataclasses.replace(setup_3d, lead_crowning=20e-6)),
+    ):
+        rule = masters_per_contact_line(setup, torques, positions=4)
+        errors = rule["ste_error_pct"]
+        counts[label] = rule["per_line"]
+        assert errors[counts[label]] <= 1.0 and all(e > 1.0 for n, e in errors.items() if n < counts[label])
+    assert counts["aligned"] == 1 and counts["misaligned"] > 1 and counts["crowned"] > 1  # 1, 5, 10 measured
+
+
 def test_web_offset_moves_the_web_and_is_refused_where_it_cannot_act(tmp_path, capsys):
     text = SMALL.read_text().replace(
         "web_thickness_mm = 15.0\nbore_diameter_mm = 30.0",
@@ -173,6 +195,7 @@ def test_3d_stiffness_cli_reports_the_face_and_draws_the_load_intensity(tmp_path
     assert entry["dim"] == 3 and entry["full_fe_dofs"] == sum(3 * len(r.body.nodes) for r in meshes.values())
     drive = entry["drive"]
     assert len(drive["face_strips_mm"]) == 4 and drive["face_load_factor"] > 1.0
+    assert entry["contact_masters_per_line"] in (1, 2, 4) and "contact masters" not in err
     loads = np.array(
         [[q if q is not None else np.nan for q in pair] for pos in drive["face_load_N_per_mm"] for pair in pos]
     )
@@ -182,3 +205,31 @@ def test_3d_stiffness_cli_reports_the_face_and_draws_the_load_intensity(tmp_path
     code = main(["--max-memory-GiB", "0.6", "stiffness", str(path), "--mesh-dir", str(tmp_path)])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "GiB" in err[0] and "axial_element_size_mm" in err[0], err
+
+
+@needs_pardiso
+def test_a_web_off_mid_face_draws_the_load_towards_its_side(tmp_path):
+    """A 5 mm gear web under the 15 mm face: centred, the load per width is symmetric about
+    mid-face; moved by 4 mm to +z, the rim is stiffer on that side and the load follows it."""
+    text = SMALL.read_text().replace(
+        "web_thickness_mm = 15.0\nbore_diameter_mm = 30.0", "web_thickness_mm = 5.0\nbore_diameter_mm = 30.0"
+    )
+    centroid = {}
+    for offset in (0.0, 4.0):
+        case = parse_case(
+            text.replace("bore_diameter_mm = 30.0", f"bore_diameter_mm = 30.0\nweb_offset_mm = {offset}"), "web.toml"
+        )
+        case = dataclasses.replace(
+            case,
+            mesh=dataclasses.replace(
+                case.mesh, dim=3, flank_element_size=2.5e-3, body_element_size=8e-3, axial_element_size=5e-3
+            ),
+        )
+        setup = contact_setup(case, stations=8, mesh_dir=tmp_path / f"web{offset:g}")
+        result = ltca(setup, [TORQUE], 4)
+        q = np.nansum(result.face_load[0], axis=1).mean(axis=0)  # mean over the cycle of the mesh's load per width
+        centroid[offset] = float((q * setup.slices).sum() / q.sum())
+        if offset == 0.0:
+            assert q == pytest.approx(q[::-1], rel=0.02)  # symmetric (the mesh's diagonals are not)
+    b = setup.pair.face_width
+    assert abs(centroid[0.0]) < 0.005 * b and centroid[4.0] > 0.04 * b  # 0.0006 b and 0.073 b measured

@@ -432,6 +432,7 @@ class MeshStiffnessStudy:
     full_fe_dofs: int
     single_pair: dict  #: (flank, torque index) -> (single-pair stiffness N/m, pair load N) at the pitch point
     dim: int = 2
+    contact_masters: dict | None = None  #: 3D: :func:`nlrom.contact.face_groups.masters_per_contact_line`
 
     def without_bodies(self, flank: str) -> np.ndarray:
         """(L, N) mesh stiffness with the bodies' torsion inside the root chord taken out:
@@ -481,6 +482,11 @@ class MeshStiffnessStudy:
             load = self.single_pair["drive", l][1]
             entry["single_pair_loads_N"] = [0.5 * load, load]
             entry["dim"] = self.dim
+            if self.contact_masters:
+                entry["contact_masters_per_line"] = self.contact_masters["per_line"]
+                entry["contact_masters_ste_error_pct"] = {
+                    str(k): v for k, v in self.contact_masters["ste_error_pct"].items()
+                }
             entry["full_fe_dofs"] = self.full_fe_dofs
             entry["plane_model"] = self.plane_model
             entry["positions"] = len(self.drive.positions)
@@ -514,8 +520,11 @@ def mesh_stiffness_study(
         single = {key: (b.single_pair_stiffness, b.load) for key, b in breakdowns.items()}
         plane = {"model": case.mesh.plane_model, "strain_fraction": setup.strain_fraction}
     else:
+        from nlrom.contact.face_groups import masters_per_contact_line
+
         breakdowns, plane = {}, {"model": "3D tet10", "strain_fraction": {}}
         single = {(f, l): face_single_pair_stiffness(setup, f, t) for f in FLANKS for l, t in enumerate(torques)}
+        masters = masters_per_contact_line(setup, torques, min(positions, 8))
     return MeshStiffnessStudy(
         drive=drive,
         coast=coast,
@@ -527,6 +536,7 @@ def mesh_stiffness_study(
         full_fe_dofs=setup.full_fe_dofs,
         single_pair=single,
         dim=setup.dim,
+        contact_masters=masters if setup.dim == 3 else None,
     )
 
 

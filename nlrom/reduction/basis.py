@@ -1,4 +1,5 @@
-"""Craig-Bampton basis of one 2D body at one mesh position.
+"""Craig-Bampton basis of one body (2D, or 3D with the hub's other central DoFs held) at one
+mesh position.
 
 Coordinates of the full model: the free-node DoFs u_i (hub ``free-rotation``; with the hub on
 bearing springs also the hub's two translations, after them) and the central rotation theta
@@ -35,6 +36,7 @@ import scipy.sparse.linalg as spla
 
 from nlrom.fe.body_model import BodyModel
 from nlrom.fe.modal import modal_analysis
+from nlrom.fe.solver import LARGE_SYSTEM_DOFS, DirectSolver
 
 
 @dataclass
@@ -44,7 +46,7 @@ class BodyOperators:
     name: str
     stiffness: sp.csr_matrix  #: K with theta free (n_i + 1)
     mass: sp.csr_matrix
-    factor: object  #: splu of K_ii
+    factor: object  #: factorisation of K_ii (splu in 2D, DirectSolver in 3D)
     modes: np.ndarray  #: (n_i, k) hub-fixed, mass-normalised
     mode_frequencies_Hz: np.ndarray
     rigid_rotation: np.ndarray  #: (n_i,) u_i of theta = 1
@@ -75,19 +77,30 @@ def body_operators(free: BodyModel, fixed: BodyModel | None, cutoff_Hz: float, m
         if keep < len(freqs) or count >= largest:
             break
         count *= 2
-    nodes = free.mesh.nodes[free.central.free_nodes]
-    rigid = np.column_stack([-nodes[:, 1], nodes[:, 0]]).ravel()
+    rigid = rigid_rotation_field(free.mesh.nodes[free.central.free_nodes])
     rigid = np.concatenate([rigid, np.zeros(k_ii.shape[0] - len(rigid))])  # the hub does not translate
+    factor = (
+        spla.splu(k_ii.tocsc())
+        if free.mesh.dim == 2  # SuperLU, bit for bit as before
+        else DirectSolver(k_ii, "auto", positive_definite=True, large_from=LARGE_SYSTEM_DOFS)
+    )
     return BodyOperators(
         name=free.mesh.name,
         stiffness=free.central.stiffness.tocsr(),
         mass=free.central.mass.tocsr(),
-        factor=spla.splu(k_ii.tocsc()),
+        factor=factor,
         modes=result.mode_shapes[:, :keep],
         mode_frequencies_Hz=freqs[:keep],
         rigid_rotation=rigid,
         free_model=free,
     )
+
+
+def rigid_rotation_field(nodes: np.ndarray) -> np.ndarray:
+    """Nodal displacements (interleaved) of a unit rotation about the z axis: (-y, x) in 2D,
+    (-y, x, 0) in 3D."""
+    columns = [-nodes[:, 1], nodes[:, 0]] + ([np.zeros(len(nodes))] if nodes.shape[1] == 3 else [])
+    return np.column_stack(columns).ravel()
 
 
 @dataclass(frozen=True)

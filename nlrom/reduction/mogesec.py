@@ -15,10 +15,15 @@ import math
 import numpy as np
 
 
+def _distance(a: np.ndarray, b: np.ndarray) -> float:
+    return np.hypot(*(a - b)) if len(a) == 2 else float(np.linalg.norm(a - b))
+
+
 def select_auxiliary_nodes(
     nodes: np.ndarray, nodal_modes: np.ndarray, count: int, candidates: np.ndarray, spacing: float | None = None
 ) -> np.ndarray:
-    """``count`` node indices among ``candidates`` (nodal_modes: (k, n_nodes, dim))."""
+    """``count`` node indices among ``candidates`` (nodal_modes: (k, n_nodes, dim); 2D or 3D
+    nodes, the spacing measured in space, the spread over the annulus the candidates cover)."""
     if count == 0:
         return np.zeros(0, dtype=np.int64)
     content = np.einsum("knd,knd->n", nodal_modes, nodal_modes)[candidates]
@@ -29,7 +34,7 @@ def select_auxiliary_nodes(
     chosen: list[int] = []
     for k in np.argsort(-content, kind="stable"):
         point = nodes[candidates[k]]
-        if all(np.hypot(*(point - nodes[c])) >= spacing for c in chosen):
+        if all(_distance(point, nodes[c]) >= spacing for c in chosen):
             chosen.append(int(candidates[k]))
             if len(chosen) == count:
                 break

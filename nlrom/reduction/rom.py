@@ -36,9 +36,11 @@ from pathlib import Path
 import h5py
 import numpy as np
 import scipy.linalg
+import scipy.sparse as sp
 
 from nlrom.case import Case, NlromInputError, content_hash, study_torques
 from nlrom.contact.compliance import contact_weight_vectors
+from nlrom.contact.compliance3d import face_weight_vectors
 from nlrom.contact.local import LocalLaw, local_approach
 from nlrom.contact.ltca import contact_setup, ltca
 from nlrom.fe.body_model import body_model
@@ -194,8 +196,10 @@ def _tooth_shift(pair) -> tuple[int, int]:
 
 
 def _shift_basis(t: np.ndarray, ops: BodyOperators, shift: int) -> np.ndarray:
-    """Pi T: the basis moved by ``shift`` teeth (nodes re-indexed, vectors turned)."""
+    """Pi T: the basis moved by ``shift`` teeth (nodes re-indexed, vectors turned about the axis;
+    in 3D the axial component moves with its node unturned)."""
     mesh, free = ops.free_model.mesh, ops.free_model.central.free_nodes
+    dim = mesh.dim
     perm = mesh.tooth_permutation
     target = np.arange(len(perm))
     for _ in range(abs(shift)):
@@ -206,10 +210,14 @@ def _shift_basis(t: np.ndarray, ops: BodyOperators, shift: int) -> np.ndarray:
     angle = shift * 2 * math.pi / mesh.teeth
     c, s = math.cos(angle), math.sin(angle)
     out = np.zeros_like(t)
-    nodal = 2 * len(free)
-    x, y = t[0:nodal:2], t[1:nodal:2]
-    out[2 * moved] = c * x - s * y
-    out[2 * moved + 1] = s * x + c * y
+    nodal = dim * len(free)
+    x, y = t[0:nodal:dim], t[1:nodal:dim]
+    out[dim * moved] = c * x - s * y
+    out[dim * moved + 1] = s * x + c * y
+    if dim == 3:
+        out[dim * moved + 2] = t[2:nodal:dim]
+        if t.shape[0] - 1 > nodal:
+            raise ValueError("3D hubs on bearings are not reduced yet; allowed: [rom] hub = 'free-rotation'")
     if t.shape[0] - 1 > nodal:  # hub translations on bearings turn with the body frame
         out[nodal], out[nodal + 1] = c * t[nodal] - s * t[nodal + 1], s * t[nodal] + c * t[nodal + 1]
     out[-1] = t[-1]
@@ -325,10 +333,11 @@ def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, prog
     )
 
 
-def prepare_body(case: Case, pair, mesh, slots, strip_half_width: float):
+def prepare_body(case: Case, pair, mesh, slots, strip_half_width: float, strips=None):
     """One body's operators, its full FE free-rotation modes, the interface columns W_z of every
-    position (contact slots, drive then coast) and the MoGeSeC auxiliary columns:
-    (ops, full modes, [W_z], W_aux, aux nodes in q order)."""
+    position (contact slots, drive then coast; 3D bodies: one column per face strip of each
+    contact line, ``strips`` the strip edges) and the MoGeSeC auxiliary columns (all ``dim``
+    DoFs of each node): (ops, full modes, [W_z], W_aux, aux nodes in q order)."""
     name = mesh.name
     gear = getattr(pair, name)
     if case.rom.hub == "bearing":  # the hub translations on springs become interior DoFs
@@ -337,7 +346,7 @@ def prepare_body(case: Case, pair, mesh, slots, strip_half_width: float):
         free, fixed = (body_model(case, name, hub, mesh=mesh) for hub in ("free-rotation", "fixed"))
     full = modal_analysis(free.central.stiffness, free.central.mass, ACCURACY_MODES + 4)  # +3: complete pairs
     ops = body_operators(free, fixed, max(case.rom.cutoff_frequency, 1.5 * full.frequencies_hz[ACCURACY_MODES]))
-    n_i = ops.interior_dofs
+    n_i, dim = ops.interior_dofs, mesh.dim
     interfaces = []
     for per_position in slots:
         columns = []
@@ -345,15 +354,20 @@ def prepare_body(case: Case, pair, mesh, slots, strip_half_width: float):
             for p in points:
                 tooth = p.pinion_tooth if name == "pinion" else p.gear_tooth
                 roll = pair.load_rolls(p.line_of_action_distance)[0 if name == "pinion" else 1]
-                columns.append(contact_weight_vectors(mesh, gear, flank, float(roll), tooth, strip_half_width))
-        interfaces.append((free.central.transformation.T @ np.hstack(columns))[:n_i])  # theta row dropped
+                if dim == 2:
+                    columns.append(contact_weight_vectors(mesh, gear, flank, float(roll), tooth, strip_half_width))
+                else:  # one master per face strip of the contact line
+                    columns.append(face_weight_vectors(mesh, gear, flank, float(roll), tooth, strip_half_width, strips))
+        stacked = np.hstack(columns) if dim == 2 else sp.hstack(columns).tocsc()
+        interfaces.append((free.central.transformation.T @ stacked)[:n_i])  # theta row dropped
     flank_nodes = np.unique(np.concatenate([mesh.node_groups[g].ravel() for g in ("drive_flank", "coast_flank")]))
     candidates = np.searchsorted(free.central.free_nodes, np.setdiff1d(free.central.free_nodes, flank_nodes))
-    nodal = ops.modes[: 2 * len(free.central.free_nodes)].T.reshape(ops.modes.shape[1], -1, 2)  # free nodes x (u, v)
+    nodal = ops.modes[: dim * len(free.central.free_nodes)].T.reshape(ops.modes.shape[1], -1, dim)  # free nodes x dim
     aux_local = select_auxiliary_nodes(mesh.nodes[free.central.free_nodes], nodal, case.rom.auxiliary_nodes, candidates)
-    aux_columns = np.zeros((n_i, 2 * len(aux_local)))
+    aux_columns = np.zeros((n_i, dim * len(aux_local)))
     for k, node in enumerate(aux_local):
-        aux_columns[2 * node, 2 * k] = aux_columns[2 * node + 1, 2 * k + 1] = 1.0
+        for c in range(dim):
+            aux_columns[dim * node + c, dim * k + c] = 1.0
     return ops, full, interfaces, aux_columns, aux_local
 
 
