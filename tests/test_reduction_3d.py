@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from nlrom.contact.compliance3d import face_strips
+from nlrom.contact.ltca import contact_setup, initial_separation, ltca, solve_unilateral
 from nlrom.fe.solver import pardiso_available
 from nlrom.mesh import body_meshes
 from nlrom.reduction.basis import position_basis
@@ -45,11 +46,12 @@ def test_one_tooth_shift_of_a_3d_basis_keeps_its_energies(tmp_path):
     assert _shift_basis(t, ops, free.mesh.teeth) == pytest.approx(t, abs=1e-9)
 
 
-@pytest.mark.slow  # about 3.5 minutes: four eigen solves of 3D bodies
+@pytest.mark.slow  # about 4 minutes: four eigen solves of 3D bodies
 @pytest.mark.skipif(not pardiso_available(), reason="3D bodies need pypardiso; SuperLU takes minutes")
 def test_3d_body_basis_reproduces_the_first_ten_flexible_modes_of_the_full_fe_model(tmp_path):
     """Seed 004: -0.05 % and MAC 88.9 %; required here 0.1 % and MAC 0.95, each body, at two
-    mesh positions (different contact lines, hence different masters)."""
+    mesh positions (different contact lines, hence different masters); and the static STE on
+    the bases' interface flexibilities against the 3D LTCA."""
     case = small_3d_case()
     meshes = {k: r.body for k, r in body_meshes(case, 3, tmp_path).items()}
     positions = np.array([0.0, 0.5])
@@ -57,6 +59,7 @@ def test_3d_body_basis_reproduces_the_first_ten_flexible_modes_of_the_full_fe_mo
     slots, _ = contact_slots(pair, positions)
     strips = face_strips(case)
     strip_half_width = 0.3 * pair.pinion.normal_module
+    drive_flexibility = {}  # (position, body) -> flexibility of the drive-flank masters, theta held
     for name, mesh in meshes.items():
         ops, full, interfaces, aux_columns, aux_nodes = prepare_body(case, pair, mesh, slots, strip_half_width, strips)
         assert len(aux_nodes) == case.rom.auxiliary_nodes and aux_columns.shape[1] == 3 * len(aux_nodes)
@@ -69,6 +72,10 @@ def test_3d_body_basis_reproduces_the_first_ten_flexible_modes_of_the_full_fe_mo
             print(f"{name} position {positions[z]}: max |error| {np.abs(error).max():.2e} %, min MAC {mac.min():.6f}")
             assert np.abs(error).max() < 0.1, (name, z, error)
             assert mac.min() >= 0.95, (name, z, mac)
+            drive = len(slots[z][0]) * (len(strips) - 1)  # drive masters come first, strips inner
+            drive_flexibility[z, name] = np.linalg.inv(basis.stiffness[1:, 1:])[:drive, :drive]
+            if name == "pinion":
+                drive_flexibility[z, "arm"] = np.abs(basis.rigid_interface[:drive])
         # the basis holds the rigid rotation, q = [1, W^T r, 0]: no strain energy, the body's polar inertia
         rigid = np.zeros(basis.stiffness.shape[0])
         rigid[0], rigid[1 : 1 + len(basis.rigid_interface)] = 1.0, basis.rigid_interface
@@ -76,3 +83,25 @@ def test_3d_body_basis_reproduces_the_first_ten_flexible_modes_of_the_full_fe_mo
         assert basis.transformation @ rigid == pytest.approx(full_rigid, abs=1e-12)
         assert abs(rigid @ basis.stiffness @ rigid) < 1e-9 * np.abs(np.diag(basis.stiffness)).max()
         assert rigid @ basis.mass @ rigid == pytest.approx(full_rigid @ (ops.mass @ full_rigid), rel=1e-9)
+    # the static problem on the bases' exact interface flexibilities is the 3D LTCA's (its table
+    # interpolated between profile stations): STE within 1 % (the issue's "static DTE of the ROM")
+    setup = dataclasses.replace(contact_setup(case, meshes), pair=pair)
+    torque = case.contact.torques[0]
+    for z, tau in enumerate(positions):
+        points = [p for p in slots[z][0] for _ in strips[1:]]
+        xi = np.array([p.line_of_action_distance for p in points])
+        axial = np.tile(setup.slices, len(slots[z][0]))
+        _, theta, _ = solve_unilateral(
+            drive_flexibility[z, "pinion"] + drive_flexibility[z, "gear"],
+            initial_separation(setup, "drive", xi, axial),
+            pair.reduced_radius(xi),
+            setup.point_width(axial),
+            torque,
+            setup.law,
+            drive_flexibility[z, "arm"],
+        )
+        ltca_ste = ltca(setup, [torque], [tau]).ste[0, 0]
+        print(
+            f"position {tau}: ROM-basis STE {pair.pinion.base_radius * theta * 1e6:.4f} um, LTCA {ltca_ste * 1e6:.4f} um"
+        )
+        assert pair.pinion.base_radius * theta == pytest.approx(ltca_ste, rel=0.01)
