@@ -195,7 +195,8 @@ def test_3d_stiffness_cli_reports_the_face_and_draws_the_load_intensity(tmp_path
     assert entry["dim"] == 3 and entry["full_fe_dofs"] == sum(3 * len(r.body.nodes) for r in meshes.values())
     drive = entry["drive"]
     assert len(drive["face_strips_mm"]) == 4 and drive["face_load_factor"] > 1.0
-    assert entry["contact_masters_per_line"] in (1, 2, 4) and "contact masters" not in err
+    errors = entry["contact_masters_ste_error_pct"]  # the rule: the first grouping within 1 %
+    assert errors[str(entry["contact_masters_per_line"])] <= 1.0 and all(e > 1.0 for e in list(errors.values())[:-1])
     loads = np.array(
         [[q if q is not None else np.nan for q in pair] for pos in drive["face_load_N_per_mm"] for pair in pos]
     )

@@ -24,6 +24,7 @@ import scipy.sparse.linalg as spla
 from scipy.interpolate import RectBivariateSpline
 
 from nlrom.fe.body_model import BodyModel
+from nlrom.fe.rigid_body import axial_rotation_field
 from nlrom.geometry.gear import GearGeometry
 
 _GAUSS_T, _GAUSS_W = np.polynomial.legendre.leggauss(6)
@@ -178,8 +179,7 @@ def flank_compliance(
     offsets = np.arange(-max_offset, max_offset + 1)
     table = np.stack([measure_vectors(int(k)).T @ displacement for k in offsets])  # (offsets, meas, load)
     table = np.transpose(table, (0, 2, 1))
-    rotation = np.column_stack([-mesh.nodes[:, 1], mesh.nodes[:, 0]]).ravel()
-    arm = np.abs(loads.T @ rotation)
+    arm = np.abs(loads.T @ axial_rotation_field(mesh.nodes))
     return FlankCompliance(
         body=mesh.name,
         flank=flank,

@@ -29,10 +29,16 @@ import scipy.sparse as sp
 from scipy.interpolate import make_interp_spline
 
 from nlrom.contact.compliance import load_direction, quadratic_integrals, station_grid, strip_weights, tooth_offset
+from nlrom.fe.rigid_body import axial_rotation_field
 from nlrom.fe.solver import DirectSolver
 
 #: right-hand sides solved at once (bounds the dense displacement block in memory)
 SOLVE_CHUNK = 64
+
+
+def strip_index(edges: np.ndarray, axial) -> np.ndarray:
+    """Index of the face strip (edges ``edges``) holding each axial position."""
+    return np.clip(np.searchsorted(edges, axial) - 1, 0, len(edges) - 2)
 
 
 @dataclass(frozen=True)
@@ -58,7 +64,7 @@ class FaceFlankCompliance:
 
     def strip_of(self, axial) -> np.ndarray:
         """Index of the face strip holding each axial position."""
-        return np.clip(np.searchsorted(self.strips, axial) - 1, 0, len(self.strips) - 2)
+        return strip_index(self.strips, axial)
 
     def point_arm(self, roll, axial) -> np.ndarray:
         """Lever arm of a contact load at roll distance ``roll`` on the strip at ``axial``."""
@@ -117,7 +123,9 @@ def face_weight_vectors(mesh, gear, flank: str, roll, tooth: int, strip_half_wid
     arc = (np.hypot(*mesh.nodes[tooth_zero, :2].T) ** 2 - gear.base_radius**2) / (2.0 * gear.base_radius)
     direction = load_direction(gear, flank, roll, tooth)  # (M, 2)
     count = len(strips) - 1
-    widths = np.diff(strips)
+    axial_weights = np.column_stack(  # (levels, S): a unit load per strip
+        [quadratic_integrals(levels, lo, hi) / (hi - lo) for lo, hi in zip(strips[:-1], strips[1:])]
+    )
     rows, cols, values = [], [], []
     for level_index, level in enumerate(levels):
         on_level = np.flatnonzero(z == level)
@@ -126,7 +134,7 @@ def face_weight_vectors(mesh, gear, flank: str, roll, tooth: int, strip_half_wid
             [strip_weights(arc[order], r * r / (2.0 * gear.base_radius), strip_half_width) for r in roll]
         )
         for s in range(count):
-            axial = quadratic_integrals(levels, strips[s], strips[s + 1])[level_index] / widths[s]
+            axial = axial_weights[level_index, s]
             if not axial:
                 continue
             for a in range(len(roll)):
@@ -159,9 +167,9 @@ def face_flank_compliance(
         raise ValueError("the face compliance is tabulated on 3D bodies")
     roll = station_grid(roll_range, stations, include)
     count = len(strips) - 1
-    loads = face_weight_vectors(mesh, gear, flank, roll, 0, strip_half_width, strips)
     offsets = np.arange(-max_offset, max_offset + 1)
     measures = [face_weight_vectors(mesh, gear, flank, roll, int(k), strip_half_width, strips) for k in offsets]
+    loads = measures[max_offset]  # tooth 0
     factor = factor or DirectSolver(central.stiffness, "auto", positive_definite=model.hub == "fixed")
     reduced_loads = (central.transformation.T @ loads).tocsc()
     table = np.zeros((len(offsets), loads.shape[1], loads.shape[1]))  # (K, load, measure)
@@ -171,8 +179,7 @@ def face_flank_compliance(
         for k, measure in enumerate(measures):
             table[k, chunk] = (measure.T @ displacement).T
     table = 0.5 * (table + np.transpose(table[::-1], (0, 2, 1)))  # C(0 -> k) = C(k -> 0) = C(0 -> -k)^T
-    rotation = np.column_stack([-mesh.nodes[:, 1], mesh.nodes[:, 0], np.zeros(len(mesh.nodes))]).ravel()
-    arm = np.abs(loads.T @ rotation).reshape(len(roll), count)
+    arm = np.abs(loads.T @ axial_rotation_field(mesh.nodes)).reshape(len(roll), count)
     return FaceFlankCompliance(
         body=mesh.name,
         flank=flank,

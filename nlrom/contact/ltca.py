@@ -39,6 +39,7 @@ import scipy.sparse.linalg as spla
 from nlrom.case import Case, NlromInputError, study_torques
 from nlrom.contact.breakdown import body_pitch_compliance, pitch_breakdown
 from nlrom.contact.compliance import flank_compliance
+from nlrom.contact.compliance3d import face_flank_compliance, face_strips, strip_index
 from nlrom.contact.local import LocalLaw, max_contact_pressure
 from nlrom.fe.body_model import body_model
 from nlrom.fe.plane_model import plane_strain_fraction, root_chord
@@ -74,7 +75,7 @@ class ContactSetup:
         """Face width each contact point carries: the slice width, or its face strip's width."""
         if self.dim == 2:
             return np.full(len(axial), self.slice_width)
-        return np.diff(self.strip_edges)[np.searchsorted(self.slices, axial)]
+        return np.diff(self.strip_edges)[strip_index(self.strip_edges, axial)]
 
 
 @dataclass(frozen=True)
@@ -185,7 +186,6 @@ def _face_contact_setup(case, pair, meshes, stations, mesh_dir, start, progress)
     """The 3D bodies' setup: face compliance tables on the profile stations x face strips
     (:mod:`nlrom.contact.compliance3d`); the strips are the LTCA's slices, coupled through the
     bodies."""
-    from nlrom.contact.compliance3d import face_flank_compliance, face_strips
     from nlrom.fe.solver import DirectSolver
     from nlrom.mesh.estimate import check_fe_work
 
@@ -519,6 +519,7 @@ def mesh_stiffness_study(
         breakdowns = {(f, l): pitch_breakdown(setup, f, t) for f in FLANKS for l, t in enumerate(torques)}
         single = {key: (b.single_pair_stiffness, b.load) for key, b in breakdowns.items()}
         plane = {"model": case.mesh.plane_model, "strain_fraction": setup.strain_fraction}
+        masters = None
     else:
         from nlrom.contact.face_groups import masters_per_contact_line
 
@@ -536,7 +537,7 @@ def mesh_stiffness_study(
         full_fe_dofs=setup.full_fe_dofs,
         single_pair=single,
         dim=setup.dim,
-        contact_masters=masters if setup.dim == 3 else None,
+        contact_masters=masters,
     )
 
 
@@ -553,13 +554,14 @@ def face_single_pair_stiffness(setup: ContactSetup, flank: str, torque: float) -
     matrix = cp.point_matrix(zero, np.full(len(axial), xi), axial, pair.pinion.teeth) + cg.point_matrix(
         zero, np.full(len(axial), length - xi), axial, pair.gear.teeth
     )
+    matrix = 0.5 * (matrix + matrix.T)
     arm = float(np.mean(cp.point_arm(np.full(len(axial), xi), axial)))
     widths = setup.point_width(axial)
     radius = np.full(len(axial), xi * (length - xi) / length)
 
     def approach(force):
         _, value, _ = solve_unilateral(
-            0.5 * (matrix + matrix.T), np.zeros(len(axial)), radius, widths, force, setup.law, np.ones(len(axial))
+            matrix, np.zeros(len(axial)), radius, widths, force, setup.law, np.ones(len(axial))
         )
         return value
 

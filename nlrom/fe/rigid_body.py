@@ -28,3 +28,10 @@ def rigid_body_modes(nodes, centre) -> np.ndarray:
     rotations = np.stack([np.cross(axis, arm)[:, :dimension] for axis in axes], axis=-1)
     translations = np.broadcast_to(np.eye(dimension), (len(nodes), dimension, dimension))
     return np.concatenate([translations, rotations], axis=-1)
+
+
+def axial_rotation_field(nodes) -> np.ndarray:
+    """Interleaved nodal displacements of a unit rotation about the z axis through the origin,
+    (-y, x) in 2D and (-y, x, 0) in 3D: the last column of :func:`rigid_body_modes`."""
+    nodes = np.asarray(nodes, dtype=float)
+    return rigid_body_modes(nodes, np.zeros(nodes.shape[1]))[:, :, -1].ravel()

@@ -36,6 +36,7 @@ import scipy.sparse.linalg as spla
 
 from nlrom.fe.body_model import BodyModel
 from nlrom.fe.modal import modal_analysis
+from nlrom.fe.rigid_body import axial_rotation_field
 from nlrom.fe.solver import LARGE_SYSTEM_DOFS, DirectSolver
 
 
@@ -77,7 +78,7 @@ def body_operators(free: BodyModel, fixed: BodyModel | None, cutoff_Hz: float, m
         if keep < len(freqs) or count >= largest:
             break
         count *= 2
-    rigid = rigid_rotation_field(free.mesh.nodes[free.central.free_nodes])
+    rigid = axial_rotation_field(free.mesh.nodes[free.central.free_nodes])
     rigid = np.concatenate([rigid, np.zeros(k_ii.shape[0] - len(rigid))])  # the hub does not translate
     factor = (
         spla.splu(k_ii.tocsc())
@@ -94,13 +95,6 @@ def body_operators(free: BodyModel, fixed: BodyModel | None, cutoff_Hz: float, m
         rigid_rotation=rigid,
         free_model=free,
     )
-
-
-def rigid_rotation_field(nodes: np.ndarray) -> np.ndarray:
-    """Nodal displacements (interleaved) of a unit rotation about the z axis: (-y, x) in 2D,
-    (-y, x, 0) in 3D."""
-    columns = [-nodes[:, 1], nodes[:, 0]] + ([np.zeros(len(nodes))] if nodes.shape[1] == 3 else [])
-    return np.column_stack(columns).ravel()
 
 
 @dataclass(frozen=True)

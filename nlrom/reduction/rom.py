@@ -200,6 +200,8 @@ def _shift_basis(t: np.ndarray, ops: BodyOperators, shift: int) -> np.ndarray:
     in 3D the axial component moves with its node unturned)."""
     mesh, free = ops.free_model.mesh, ops.free_model.central.free_nodes
     dim = mesh.dim
+    if dim == 3 and t.shape[0] - 1 > dim * len(free):
+        raise ValueError("3D hubs on bearings are not reduced yet; allowed: [rom] hub = 'free-rotation'")
     perm = mesh.tooth_permutation
     target = np.arange(len(perm))
     for _ in range(abs(shift)):
@@ -216,8 +218,6 @@ def _shift_basis(t: np.ndarray, ops: BodyOperators, shift: int) -> np.ndarray:
     out[dim * moved + 1] = s * x + c * y
     if dim == 3:
         out[dim * moved + 2] = t[2:nodal:dim]
-        if t.shape[0] - 1 > nodal:
-            raise ValueError("3D hubs on bearings are not reduced yet; allowed: [rom] hub = 'free-rotation'")
     if t.shape[0] - 1 > nodal:  # hub translations on bearings turn with the body frame
         out[nodal], out[nodal + 1] = c * t[nodal] - s * t[nodal + 1], s * t[nodal] + c * t[nodal + 1]
     out[-1] = t[-1]
