@@ -87,13 +87,15 @@ def test_run_output_that_cannot_be_written_is_refused(tmp_path, capsys):
 
 
 def test_a_3d_case_is_refused_where_only_2d_is_built(tmp_path, capsys):
-    """No silent fallback: a [mesh] dim = 3 case is not reduced or run as if it were 2D."""
+    """No silent fallback: what the 3D NL-ROM does not take yet (hubs on bearings) is refused by
+    reduce, run and campbell before any work, never reduced or run as if it were 2D."""
     case = tmp_path / "demo3d.toml"
-    case.write_text((CASES / "demo.toml").read_text().replace("dim = 2", "dim = 3"))
+    text = (CASES / "demo.toml").read_text().replace("dim = 2", "dim = 3")
+    case.write_text(text.replace("[rom]\n", '[rom]\nhub = "bearing"\n'))
     for verb in (("reduce",), ("run", "--quiet"), ("campbell",)):
         code, err = run_cli(capsys, verb[0], case, *verb[1:], "--mesh-dir", tmp_path)
-        assert code == 2 and one_line(err) and "dim = 3" in err, (verb, err)
-    assert not list(tmp_path.glob("demo/rom_*.h5"))
+        assert code == 2 and one_line(err) and "hub" in err and "dim = 3" in err, (verb, err)
+    assert not list(tmp_path.glob("demo/rom_*.h5")) and not list(tmp_path.glob("demo/*.msh"))
 
 
 def test_bad_values_are_refused(tmp_path, capsys):

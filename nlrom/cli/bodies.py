@@ -187,7 +187,7 @@ def with_rom_hub(case, hub):
 
 
 def _case_and_rom(args):
-    """The case and its (cached) ROM at ``--positions`` for the ROM picture verbs."""
+    """The case and its (cached) ROM at ``--positions`` for the ROM picture verbs (2D pairs so far)."""
     from nlrom.reduction.rom import reduced_model
 
     case = with_rom_hub(load_case(args.case), getattr(args, "hub", None))
@@ -197,9 +197,12 @@ def _case_and_rom(args):
 def cmd_coupled_modes(args) -> int:
     from nlrom.reduction.views import coupled_mode_shapes, render_coupled_modes
 
-    if args.dim == 3:
-        raise NlromInputError("--dim = 3 with --coupled: allowed: 2 (the NL-ROM reduces 2D spur pairs)")
     case, rom = _case_and_rom(args)
+    if args.dim is not None and args.dim != case.mesh.dim:
+        raise NlromInputError(
+            f"--dim = {args.dim} with --coupled: the pair is reduced on its case's bodies; allowed: "
+            f"{case.mesh.dim} ([mesh] dim of {case.path}) or no --dim"
+        )
     shapes = coupled_mode_shapes(case, rom, args.position, args.count, args.mesh_dir)
     summary = shapes.summary() | {"png": [str(p) for p in render_coupled_modes(shapes, args.png)] if args.png else []}
     if args.json:

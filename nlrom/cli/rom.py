@@ -76,10 +76,15 @@ def rom_summary(case, rom) -> dict:
 def rom_lines(case, rom, summary: dict) -> list[str]:
     acc = summary["accuracy"]
     lines = [
-        f"{case.name}: ROM at {summary['positions']} positions, DoFs pinion {rom.pinion.size}, gear "
-        f"{rom.gear.size}, coupled {rom.coupled_dofs}; built in {rom.build_s:.1f} s"
-        f"{' (cached)' if summary.get('cached') else ''}"
+        f"{case.name}: {summary['dim']}D ROM at {summary['positions']} positions, DoFs pinion {rom.pinion.size}, gear "
+        f"{rom.gear.size}, coupled {rom.coupled_dofs} (full FE {summary['full_fe_dofs']:,}); built in "
+        f"{rom.build_s:.1f} s{' (cached)' if summary.get('cached') else ''}"
     ]
+    if summary["dim"] == 3:
+        lines.append(
+            f"  contact masters per contact line: {summary['contact_masters_per_line']} (static STE within "
+            f"{summary['contact_masters_ste_error_pct']:.2f} % of the 3D LTCA over all face strips)"
+        )
     for body in ("pinion", "gear"):
         lines.append(
             f"  {body:6s}: first {10} flexible modes vs full FE at every position: max frequency error "

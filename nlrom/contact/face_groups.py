@@ -26,18 +26,26 @@ from nlrom.contact.compliance3d import FaceFlankCompliance
 from nlrom.geometry.pair import FLANKS
 
 
-def group_strips(setup, groups: int):
-    """The 3D setup with its S face strips merged into ``groups`` equal runs (S % groups == 0)."""
-    edges = setup.strip_edges
+def strip_group_weights(edges: np.ndarray, groups: int) -> np.ndarray:
+    """(S, groups) weights w_s / W_g of the S strips between ``edges`` in ``groups`` equal runs."""
     count = len(edges) - 1
-    if setup.dim != 3 or groups < 1 or count % groups:
-        raise ValueError(f"groups = {groups}: allowed: a divisor of the {count} face strips of a 3D setup")
+    if groups < 1 or count % groups:
+        raise ValueError(f"groups = {groups}: allowed: a divisor of the {count} face strips")
     size, widths = count // groups, np.diff(edges)
     weights = np.zeros((count, groups))
     for g in range(groups):
         run = slice(g * size, (g + 1) * size)
         weights[run, g] = widths[run] / widths[run].sum()
-    group_edges = edges[::size]
+    return weights
+
+
+def group_strips(setup, groups: int):
+    """The 3D setup with its S face strips merged into ``groups`` equal runs (S % groups == 0)."""
+    if setup.dim != 3:
+        raise ValueError("group_strips: allowed: a 3D setup")
+    edges = setup.strip_edges
+    weights = strip_group_weights(edges, groups)
+    group_edges = edges[:: weights.shape[0] // groups]
     compliance = {
         key: FaceFlankCompliance(
             body=c.body,

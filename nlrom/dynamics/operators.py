@@ -109,7 +109,7 @@ def slot_secant_stiffness(rom: CoupledROM, torque: float) -> np.ndarray:
     load = np.where(load > 0, load, mean_load)
     radius = np.where(exists, rom.slot_reduced_radius, 1.0)
     approach, _ = local_approach(
-        load / rom.face_width, radius, rom.strip_half_width, rom.youngs_modulus, rom.poisson_ratio
+        load / rom.slot_widths, radius, rom.strip_half_width, rom.youngs_modulus, rom.poisson_ratio
     )
     return np.where(exists, load / approach, 0.0)
 
@@ -117,7 +117,8 @@ def slot_secant_stiffness(rom: CoupledROM, torque: float) -> np.ndarray:
 def slot_profile_gaps(case, rom: CoupledROM) -> tuple[np.ndarray, np.ndarray]:
     """(N, 2, S) initial separation of each slot at its roll distance, and (N, 2, S) the same
     pair's one position on (p_b / N further along its flank's direction): tip relief, crowning
-    at mid-face and, outside the nominal path, the tip corner's separation; the same
+    at the slot's face position (2D: mid-face), the misalignment's lead slope (3D) and, outside
+    the nominal path, the tip corner's separation; the same
     micro-geometry as the LTCA that gave the STE (:func:`nlrom.contact.ltca.profile_separation`).
     Where a pair leaves the ROM the stepper takes its separation towards the second; without
     corner contact (``[contact] corner_contact_gap_um = 0``) a pair leaves at the end of the
@@ -131,7 +132,7 @@ def slot_profile_gaps(case, rom: CoupledROM) -> tuple[np.ndarray, np.ndarray]:
     step = pair.base_pitch / len(rom.positions)
     here, onward = np.zeros(rom.slot_roll.shape), np.zeros(rom.slot_roll.shape)
     for f, (flank, sign) in enumerate(zip(FLANKS, (1.0, -1.0))):
-        roll = np.nan_to_num(rom.slot_roll[:, f])
+        roll, axial = np.nan_to_num(rom.slot_roll[:, f]), np.nan_to_num(rom.slot_axial[:, f])
         gap = lambda r: profile_separation(
             pair,
             spec.tip_relief,
@@ -140,34 +141,40 @@ def slot_profile_gaps(case, rom: CoupledROM) -> tuple[np.ndarray, np.ndarray]:
             spec.lead_crowning,
             flank,
             r,
-            0.0,
+            axial,
+            spec.misalignment,
         )
         here[:, f] = gap(roll)
         onward[:, f] = gap(roll + sign * step) if spec.corner_contact_gap > 0 else here[:, f]
     return here, onward
 
 
-def tooth_pair_successors(slot_roll: np.ndarray) -> np.ndarray:
+def tooth_pair_successors(slot_roll: np.ndarray, masters_per_line: int = 1) -> np.ndarray:
     """(N, S2) index of each slot's tooth pair at the next position (-1 where it leaves).
 
     slot_roll (N, 2, S): a pair rolls p_b / N per position along the line of action, forwards
     on the drive flank and backwards on the coast flank; the other pairs of the flank are whole
-    base pitches p_b away, so the successor is the slot within p_b / (2 N) of the expected roll."""
+    base pitches p_b away, so the successor is the slot within p_b / (2 N) of the expected roll.
+    With G = ``masters_per_line`` slots per pair (3D face groups, slot = pair G + group), each
+    group follows its own group of the successor pair."""
     positions, _, per_flank = slot_roll.shape
-    spacings = [np.diff(np.sort(r[np.isfinite(r)])) for r in slot_roll.reshape(-1, per_flank)]
+    g = masters_per_line
+    pairs = slot_roll[:, :, ::g]
+    spacings = [np.diff(np.sort(r[np.isfinite(r)])) for r in pairs.reshape(-1, pairs.shape[2])]
     spacings = np.concatenate([d for d in spacings if len(d)])
     if not len(spacings):
         raise ValueError("no position with two tooth pairs on a flank: contact ratio below 1?")
     step = spacings.min() / positions
     successor = -np.ones((positions, 2 * per_flank), dtype=np.int64)
     for z in range(positions):
-        nxt = slot_roll[(z + 1) % positions]
+        nxt = pairs[(z + 1) % positions]
         for f, sign in ((0, 1.0), (1, -1.0)):
-            for s in range(per_flank):
-                if np.isfinite(slot_roll[z, f, s]):
-                    hit = np.flatnonzero(np.abs(nxt[f] - slot_roll[z, f, s] - sign * step) < 0.5 * step)
+            for s in range(pairs.shape[2]):
+                if np.isfinite(pairs[z, f, s]):
+                    hit = np.flatnonzero(np.abs(nxt[f] - pairs[z, f, s] - sign * step) < 0.5 * step)
                     if len(hit):
-                        successor[z, f * per_flank + s] = f * per_flank + hit[0]
+                        first = f * per_flank + s * g
+                        successor[z, first : first + g] = f * per_flank + hit[0] * g + np.arange(g)
     return successor
 
 
@@ -273,7 +280,7 @@ def stepper_operators(
         nxt = (z + 1) % positions
         transfer[z] = shapes[nxt].T @ masses[nxt] @ physical_transfer[z] @ shapes[z]
         transfer_displacement[z] = shapes[nxt].T @ masses[nxt] @ physical_displacement[z] @ shapes[z]
-    successor = tooth_pair_successors(rom.slot_roll)
+    successor = tooth_pair_successors(rom.slot_roll, rom.masters_per_line)
     entering = exists.copy()
     vectors_next = vectors.copy()
     for z in range(positions):
@@ -386,7 +393,8 @@ def at_torque(ops: StepperOperators, rom: CoupledROM, torque: float) -> StepperO
         eta, active = static_state(ops, z)
         compression = -(ops.slot_vectors[z].T @ eta) - ops.slot_gap[z]
         model_load[z] = np.where(active & ops.slot_exists[z], ops.slot_stiffness[z] * compression, 0.0)
-    loaded = model_load >= LOADED_SHARE * torque / rom.base_radius_pinion
+    face_share = np.tile(rom.slot_widths / rom.group_widths.sum(), 2)  # 3D: a face group's share of its pair
+    loaded = model_load >= LOADED_SHARE * torque / rom.base_radius_pinion * face_share
     at_next = _successor_values(loaded, ops.slot_next) & (ops.slot_next >= 0)
     return dataclasses.replace(ops, slot_loaded=loaded & at_next)
 

@@ -15,6 +15,7 @@ import numpy as np
 from nlrom.case import Case, NlromInputError
 from nlrom.fe.assembly import assemble_stiffness_and_mass
 from nlrom.fe.central_node import BOUNDARY_CONDITIONS, CentralNodeModel, reduce_to_central_node
+from nlrom.fe.solver import body_solver
 from nlrom.fe.modal import modal_analysis, polar_moment_of_inertia, total_mass
 from nlrom.fe.plane_model import element_strain_fractions
 from nlrom.geometry.pair import pair_geometry
@@ -128,7 +129,9 @@ def body_modes(
     if count >= dofs - 1:
         raise NlromInputError(f"--count = {count}: allowed: 1 to {dofs - 2} (the {name} model has {dofs} DoFs)")
     start = time.perf_counter()
-    result = modal_analysis(model.central.stiffness, model.central.mass, count, progress=progress)
+    result = modal_analysis(
+        model.central.stiffness, model.central.mass, count, progress=progress, solver=body_solver(model.mesh.dim)
+    )
     nodal = model.central.full_displacements(result.mode_shapes)
     dim = model.mesh.dim
     return BodyModes(

@@ -32,6 +32,15 @@ def pardiso_available() -> bool:
 LARGE_SYSTEM_DOFS = 100_000
 
 
+def body_solver(dim: int) -> str:
+    """The factorisation for a body of dimension ``dim``: ``"auto"`` in 2D (SuperLU below
+    LARGE_SYSTEM_DOFS, as the 2D results were made), Pardiso for every 3D body where installed
+    (a 3D body's fill-in makes SuperLU 10-20 times slower already at 30,000 DoFs)."""
+    if dim == 2:
+        return "auto"
+    return "pardiso" if pardiso_available() else "superlu"
+
+
 class DirectSolver:
     """One factorisation of a sparse matrix, reused for any number of right-hand sides.
 
@@ -62,5 +71,35 @@ class DirectSolver:
     def solve(self, rhs) -> np.ndarray:
         rhs = np.asarray(rhs, dtype=float)
         if self.method == "pardiso":
-            return self._pardiso.solve(self._matrix, rhs)
+            # phase 33 (solve) on the stored factorisation: pypardiso's solve() first compares the
+            # whole matrix with the factorised one, 0.1 s per call on a 3D gear's 20 M non-zeros,
+            # which dominated the single-vector solves of the eigen solver
+            self._pardiso.set_phase(33)
+            return self._pardiso._call_pardiso(self._matrix, self._pardiso._check_b(self._matrix, rhs))
         return self._lu.solve(rhs)
+
+    def __del__(self):
+        # MKL keeps a factorisation until it is released: without this every discarded Pardiso
+        # solver held its factors (3-4 GiB on the 3D gear) to the end of the process
+        if getattr(self, "method", None) == "pardiso" and hasattr(self, "_pardiso"):
+            try:
+                self._pardiso.free_memory()
+            except (AttributeError, TypeError, ImportError):  # interpreter shutdown: MKL goes with the process
+                pass
+
+
+def eigenvalue_count_below(stiffness, mass, shift: float) -> int:
+    """Number of eigenvalues of K x = lambda M x below ``shift`` (K, M symmetric, M positive
+    definite): by Sylvester's law of inertia, the negative pivots of the LDL^T factorisation of
+    K - shift M (Sturm count; Pardiso's symmetric indefinite factorisation, iparm(23)). Needs
+    pypardiso."""
+    import pypardiso
+
+    solver = pypardiso.PyPardisoSolver(mtype=-2)
+    matrix = sp.csr_matrix(sp.triu(stiffness - shift * mass))
+    matrix.sort_indices()
+    try:
+        solver.factorize(matrix)
+        return int(solver.get_iparm(23))
+    finally:
+        solver.free_memory()

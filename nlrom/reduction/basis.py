@@ -24,10 +24,18 @@ hub-fixed modes Phi with their interface motion removed, instead of a constraine
 per position: the span is that of {r, attachment modes, Phi}, so static loads at the masters are
 reproduced exactly, and one eigen solve per body serves all positions. The interface
 coordinates are the physical contact displacements, as the stepper needs.
+
+T is held as V E: V = [S, C] with the body's position-independent span S = [r, Phi] (and theta)
+and the position's attachment modes C = A, E a small combination matrix. Every reduced matrix
+and transfer is then a small product of the Gram blocks V_a^T X V_b (X = K, M): the blocks
+S^T X S come once per body, and a position costs sparse products with its m attachment modes
+only, not with all 1 + m + k columns of T (on a 458,000-DoF 3D gear, 2 s instead of 25 s per
+position).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,7 +45,7 @@ import scipy.sparse.linalg as spla
 from nlrom.fe.body_model import BodyModel
 from nlrom.fe.modal import modal_analysis
 from nlrom.fe.rigid_body import axial_rotation_field
-from nlrom.fe.solver import LARGE_SYSTEM_DOFS, DirectSolver
+from nlrom.fe.solver import DirectSolver, body_solver, eigenvalue_count_below, pardiso_available
 
 
 @dataclass
@@ -52,6 +60,9 @@ class BodyOperators:
     mode_frequencies_Hz: np.ndarray
     rigid_rotation: np.ndarray  #: (n_i,) u_i of theta = 1
     free_model: BodyModel  #: the free-rotation body (mesh, transformation to mesh DoFs)
+    span: np.ndarray  #: S = [r, Phi] with their theta row (n_i + 1, 1 + k)
+    span_products: dict  #: X -> X S (X = "stiffness", "mass")
+    span_gram: dict  #: X -> S^T X S
 
     @property
     def interior_dofs(self) -> int:
@@ -60,7 +71,9 @@ class BodyOperators:
 
 def body_operators(free: BodyModel, fixed: BodyModel | None, cutoff_Hz: float, min_modes: int = 0) -> BodyOperators:
     """Factorise K_ii and compute the hub-fixed modes below ``cutoff_Hz`` (at least
-    ``min_modes``), never splitting a degenerate pair (cyclic symmetry). ``fixed`` None: the
+    ``min_modes``), never splitting a degenerate pair (cyclic symmetry); 3D bodies count them
+    first (Sturm count, :func:`nlrom.fe.solver.eigenvalue_count_below`) instead of doubling the
+    request from 16 until it passes the cutoff (each try a new eigen solve). ``fixed`` None: the
     interior is the free model without its rotation theta (last DoF), e.g. a hub on bearing
     springs, whose two translations are then interior DoFs after the free nodes'."""
     if fixed is None:
@@ -69,8 +82,10 @@ def body_operators(free: BodyModel, fixed: BodyModel | None, cutoff_Hz: float, m
         k_ii, m_ii = fixed.central.stiffness, fixed.central.mass
     largest = k_ii.shape[0] - 1
     count = max(min_modes, 12) + 4
+    if free.mesh.dim == 3 and pardiso_available():  # the count below the cutoff, so one eigen solve
+        count = max(count, eigenvalue_count_below(k_ii, m_ii, (2 * np.pi * cutoff_Hz) ** 2) + 4)
     while True:
-        result = modal_analysis(k_ii, m_ii, min(count, largest))
+        result = modal_analysis(k_ii, m_ii, min(count, largest), solver=body_solver(free.mesh.dim))
         freqs = result.frequencies_hz
         keep = max(int(np.sum(freqs <= cutoff_Hz)), min_modes)
         while 0 < keep < len(freqs) and freqs[keep] - freqs[keep - 1] <= 1e-6 * freqs[keep]:
@@ -83,53 +98,107 @@ def body_operators(free: BodyModel, fixed: BodyModel | None, cutoff_Hz: float, m
     factor = (
         spla.splu(k_ii.tocsc())
         if free.mesh.dim == 2  # SuperLU, bit for bit as before
-        else DirectSolver(k_ii, "auto", positive_definite=True, large_from=LARGE_SYSTEM_DOFS)
+        else DirectSolver(k_ii, body_solver(3), positive_definite=True)
     )
+    stiffness, mass = free.central.stiffness.tocsr(), free.central.mass.tocsr()
+    modes = result.mode_shapes[:, :keep]
+    span, products, span_gram = _span_blocks(stiffness, mass, rigid, modes)
     return BodyOperators(
         name=free.mesh.name,
-        stiffness=free.central.stiffness.tocsr(),
-        mass=free.central.mass.tocsr(),
+        stiffness=stiffness,
+        mass=mass,
         factor=factor,
-        modes=result.mode_shapes[:, :keep],
+        modes=modes,
         mode_frequencies_Hz=freqs[:keep],
         rigid_rotation=rigid,
         free_model=free,
+        span=span,
+        span_products=products,
+        span_gram=span_gram,
     )
+
+
+def _span_blocks(stiffness, mass, rigid, modes):
+    """S = [r (theta = 1), Phi (theta = 0)] and X S, S^T X S for X = K, M."""
+    span = np.zeros((stiffness.shape[0], 1 + modes.shape[1]))
+    span[:-1, 0], span[-1, 0], span[:-1, 1:] = rigid, 1.0, modes
+    products = {"stiffness": stiffness @ span, "mass": mass @ span}
+    return span, products, {x: span.T @ v for x, v in products.items()}
 
 
 @dataclass(frozen=True)
 class PositionBasis:
-    """T (n_i + 1, 1 + m + k) and the reduced K, M of one body at one position."""
+    """T = V E (module docstring) and the reduced K, M of one body at one position."""
 
-    transformation: np.ndarray
+    span: np.ndarray  #: S (n_i + 1, p), shared by every position of the body
+    span_products: dict  #: X -> X S
+    span_gram: dict  #: X -> S^T X S
+    attachment: np.ndarray  #: C (n_i + 1, m), theta row 0
+    attachment_products: dict  #: X -> X C
+    combination: np.ndarray  #: E (p + m, 1 + m + k)
+    interface: object  #: W (n_i, m), sparse or dense
     stiffness: np.ndarray
     mass: np.ndarray
     interface_flexibility: np.ndarray  #: F_c = W^T K_ii^-1 W (hub held)
     rigid_interface: np.ndarray  #: W^T r, interface displacement of a unit rotation
 
+    def vectors(self, coefficients: np.ndarray) -> np.ndarray:
+        """V c: full (n_i + 1) vectors of coefficients on V (e.g. T q = V (E q))."""
+        p = self.span.shape[1]
+        return self.span @ coefficients[:p] + self.attachment @ coefficients[p:]
 
-def position_basis(ops: BodyOperators, interface: sp.csc_matrix) -> PositionBasis:
+    def products(self, x: str, coefficients: np.ndarray) -> np.ndarray:
+        """X V c without a sparse product."""
+        p = self.span.shape[1]
+        return self.span_products[x] @ coefficients[:p] + self.attachment_products[x] @ coefficients[p:]
+
+    @property
+    def transformation(self) -> np.ndarray:
+        """T (n_i + 1, 1 + m + k), formed on demand (views, tests)."""
+        return self.vectors(self.combination)
+
+
+def gram(a: PositionBasis, b: PositionBasis, x: str) -> np.ndarray:
+    """V_a^T X V_b (X = "stiffness" or "mass", symmetric): blocks shared with a basis of the same
+    span are reused, so a position's own Gram matrix costs products with its m columns only."""
+    same_span = a.span is b.span
+    top_left = a.span_gram[x] if same_span else a.span.T @ b.span_products[x]
+    top_right = a.span.T @ b.attachment_products[x]
+    bottom_left = (b.span.T @ a.attachment_products[x]).T if same_span else a.attachment.T @ b.span_products[x]
+    return np.block([[top_left, top_right], [bottom_left, a.attachment.T @ b.attachment_products[x]]])
+
+
+def position_basis(ops: BodyOperators, interface) -> PositionBasis:
     """Craig-Bampton basis for the interface columns W (n_i x m) (module docstring)."""
     w = interface.toarray() if sp.issparse(interface) else np.asarray(interface)
     attachment = ops.factor.solve(w)
     flexibility = w.T @ attachment
     flexibility = 0.5 * (flexibility + flexibility.T)
-    constraint = np.linalg.solve(flexibility, attachment.T).T  # A F_c^-1
     rigid_interface = w.T @ ops.rigid_rotation
-    psi_theta = ops.rigid_rotation - constraint @ rigid_interface
-    interior = ops.modes - constraint @ (w.T @ ops.modes)
     n_i, m, k = ops.interior_dofs, w.shape[1], ops.modes.shape[1]
-    t = np.zeros((n_i + 1, 1 + m + k))
-    t[:n_i, 0] = psi_theta
-    t[n_i, 0] = 1.0
-    t[:n_i, 1 : 1 + m] = constraint
-    t[:n_i, 1 + m :] = interior
-    stiffness = t.T @ (ops.stiffness @ t)
-    mass = t.T @ (ops.mass @ t)
-    return PositionBasis(
-        transformation=t,
-        stiffness=0.5 * (stiffness + stiffness.T),
-        mass=0.5 * (mass + mass.T),
+    p = 1 + k
+    c = np.zeros((n_i + 1, m))
+    c[:n_i] = attachment
+    # E: Psi_c = A F^-1, Psi_theta = r - Psi_c W^T r, Phi' = Phi - Psi_c W^T Phi
+    inverse = np.linalg.solve(flexibility, np.eye(m))
+    e = np.zeros((p + m, 1 + m + k))
+    e[0, 0] = 1.0
+    e[p:, 0] = -inverse @ rigid_interface
+    e[p:, 1 : 1 + m] = inverse
+    e[1:p, 1 + m :] = np.eye(k)
+    e[p:, 1 + m :] = -inverse @ (w.T @ ops.modes)
+    basis = PositionBasis(
+        span=ops.span,
+        span_products=ops.span_products,
+        span_gram=ops.span_gram,
+        attachment=c,
+        attachment_products={"stiffness": ops.stiffness @ c, "mass": ops.mass @ c},
+        combination=e,
+        interface=interface,
+        stiffness=np.zeros(0),
+        mass=np.zeros(0),
         interface_flexibility=flexibility,
         rigid_interface=rigid_interface,
     )
+    stiffness, mass = (e.T @ gram(basis, basis, x) @ e for x in ("stiffness", "mass"))
+    return dataclasses.replace(basis, stiffness=0.5 * (stiffness + stiffness.T), mass=0.5 * (mass + mass.T))

@@ -40,17 +40,19 @@ import scipy.sparse as sp
 
 from nlrom.case import Case, NlromInputError, content_hash, study_torques
 from nlrom.contact.compliance import contact_weight_vectors
-from nlrom.contact.compliance3d import face_weight_vectors
+from nlrom.contact.compliance3d import face_strips, face_weight_vectors
+from nlrom.contact.face_groups import group_strips, masters_per_contact_line, strip_group_weights
 from nlrom.contact.local import LocalLaw, local_approach
 from nlrom.contact.ltca import contact_setup, ltca
 from nlrom.fe.body_model import body_model
 from nlrom.fe.modal import modal_analysis
+from nlrom.fe.solver import body_solver
 from nlrom.geometry.pair import FLANKS, pair_geometry
 from nlrom.mesh import body_meshes, mesh_inputs_hash
-from nlrom.reduction.basis import BodyOperators, body_operators, position_basis
+from nlrom.reduction.basis import BodyOperators, PositionBasis, body_operators, gram, position_basis
 from nlrom.reduction.mogesec import select_auxiliary_nodes
 
-ROM_FORMAT_VERSION = 5
+ROM_FORMAT_VERSION = 6  #: 6: 3D ROMs (face groups: slot_axial, group_widths, dim)
 ACCURACY_MODES = 10
 
 
@@ -103,11 +105,25 @@ class CoupledROM:
     base_radius_gear: float
     coupled_modes_Hz: np.ndarray
     build_s: float
-    full_fe_dofs: float = 0.0  #: FE DoFs of both 2D bodies before reduction
+    full_fe_dofs: float = 0.0  #: FE DoFs of both bodies before reduction
+    dim: int = 2  #: 2: plane stress bodies; 3: tet10 bodies
+    slot_axial: np.ndarray | None = None  #: (N, 2, S) axial centre of each slot's face group (2D: 0)
+    group_widths: np.ndarray | None = None  #: (G,) face width of each of the G masters per contact line
+    masters_ste_error_pct: float = 0.0  #: 3D: STE of the G-group LTCA against all face strips (the rule's figure)
 
     @property
     def coupled_dofs(self) -> int:
         return self.pinion.size + self.gear.size
+
+    @property
+    def masters_per_line(self) -> int:
+        """G contact masters per contact line: slot s of a flank is pair s // G, face group s % G."""
+        return len(self.group_widths)
+
+    @property
+    def slot_widths(self) -> np.ndarray:
+        """(S,) face width each slot of a flank carries."""
+        return np.tile(self.group_widths, self.slot_roll.shape[2] // self.masters_per_line)
 
     def accuracy(self) -> dict:
         return {
@@ -128,8 +144,10 @@ class CoupledROM:
                 b.name: [float(f) for f in b.full_frequencies_Hz[1:]] for b in (self.pinion, self.gear)
             },
             "torques_Nm": [float(t) for t in self.torques],
-            "dim": 2,
+            "dim": int(self.dim),
             "full_fe_dofs": int(self.full_fe_dofs),
+            "contact_masters_per_line": self.masters_per_line,
+            "contact_masters_ste_error_pct": float(self.masters_ste_error_pct),
         }
 
 
@@ -140,7 +158,7 @@ def rom_inputs_hash(case: Case, positions: int) -> str:
     pair = pair_geometry(case)
     return content_hash(
         {
-            "meshes": [mesh_inputs_hash(case, pair, b, 2) for b in ("pinion", "gear")],
+            "meshes": [mesh_inputs_hash(case, pair, b, case.mesh.dim) for b in ("pinion", "gear")],
             "material": dataclasses.asdict(case.material),
             "rom": dataclasses.asdict(case.rom),
             "contact": dataclasses.asdict(case.contact),
@@ -156,15 +174,15 @@ def rom_inputs_hash(case: Case, positions: int) -> str:
 
 def check_reducible(case: Case) -> None:
     """What the reduction cannot take yet is refused, never quietly turned into what it can."""
-    if case.mesh.dim != 2:
-        raise NlromInputError(
-            f"{case.path}: [mesh] dim = {case.mesh.dim}: the NL-ROM (reduce, run, campbell, "
-            "modes --coupled, contact-view) is built on 2D bodies so far; allowed: 2"
-        )
     if case.pinion.helix_angle != 0.0:
         raise NlromInputError(
             f"{case.path}: [pinion] helix_angle_deg = {math.degrees(case.pinion.helix_angle):g}: "
-            "the NL-ROM reduces 2D spur pairs; allowed: 0 (helical pairs need 3D bodies)"
+            "the NL-ROM reduces spur pairs; allowed: 0"
+        )
+    if case.mesh.dim == 3 and case.rom.hub != "free-rotation":
+        raise NlromInputError(
+            f"{case.path}: [rom] hub = {case.rom.hub!r}: 3D hubs on bearings are not reduced yet; "
+            "allowed with [mesh] dim = 3: 'free-rotation' (or [mesh] dim = 2)"
         )
 
 
@@ -224,28 +242,50 @@ def _shift_basis(t: np.ndarray, ops: BodyOperators, shift: int) -> np.ndarray:
     return out
 
 
-def _interface_preserving_transfer(source_t, target_t, target_w, norm) -> np.ndarray:
+def _shifted_basis(basis: PositionBasis, ops: BodyOperators, shift: int) -> PositionBasis:
+    """Pi T: the basis moved by ``shift`` teeth, its reduced matrices unchanged (Pi^T X Pi = X)."""
+    move = lambda a: _shift_basis(a, ops, shift)
+    interface = basis.interface.toarray() if sp.issparse(basis.interface) else basis.interface
+    return dataclasses.replace(
+        basis,
+        span=move(basis.span),
+        span_products={x: move(v) for x, v in basis.span_products.items()},
+        attachment=move(basis.attachment),
+        attachment_products={x: move(v) for x, v in basis.attachment_products.items()},
+        interface=move(np.vstack([interface, np.zeros((1, interface.shape[1]))]))[:-1],
+    )
+
+
+def _interface_preserving_transfer(source: PositionBasis, target: PositionBasis, mu: float) -> np.ndarray:
     """Matrix P with q' = P q: the field u = T q in the target basis T' = [Psi_theta', Psi_c',
     Phi'] keeping its masters exactly (theta' = theta, q_c' = W'^T u: the contact and auxiliary
     displacements at the new points are the field's own) and projecting the rest on the interior
-    modes in the given norm N: eta' = (Phi'^T N Phi')^-1 Phi'^T N (u - [Psi_theta', Psi_c'] q_b').
+    modes in the norm N = K + mu M: eta' = (Phi'^T N Phi')^-1 Phi'^T N (u - [Psi_theta', Psi_c'] q_b').
     Contact springs therefore see continuous compressions across position changes; a plain
-    projection of the whole state changes them at every step and pumps energy into the mesh."""
-    n_i = target_w.shape[0]
-    m = target_w.shape[1]
-    masters = np.vstack([source_t[n_i : n_i + 1], target_w.T @ source_t[:n_i]])  # (1 + m, r)
-    remainder = source_t - target_t[:, : 1 + m] @ masters
-    interior = target_t[:, 1 + m :]
-    weighted = norm @ interior
-    modal = np.linalg.solve(interior.T @ weighted, weighted.T @ remainder)
+    projection of the whole state changes them at every step and pumps energy into the mesh.
+    In Gram form (T = V E): u = V E q, q_b' = [e_theta; W'^T V] E q."""
+    m = target.interface.shape[1]
+    theta_row = source.span[-1:], source.attachment[-1:]  # theta of each column of V
+    measure = np.vstack(
+        [
+            np.hstack(theta_row),
+            np.hstack([target.interface.T @ source.span[:-1], target.interface.T @ source.attachment[:-1]]),
+        ]
+    )
+    masters = measure @ source.combination  # (1 + m, r)
+    norm = lambda a, b: gram(a, b, "stiffness") + mu * gram(a, b, "mass")
+    e_masters, e_interior = target.combination[:, : 1 + m], target.combination[:, 1 + m :]
+    own = norm(target, target)
+    weighted = e_interior.T @ (norm(target, source) @ source.combination - own @ (e_masters @ masters))
+    modal = np.linalg.solve(e_interior.T @ own @ e_interior, weighted)
     return np.vstack([masters, modal])
 
 
-def _mass_projection(source_t, target_t, mass) -> np.ndarray:
+def _mass_projection(source: PositionBasis, target: PositionBasis) -> np.ndarray:
     """Matrix P with q' = P q: the M-orthogonal projection of the field T q on the target basis,
     P = (T'^T M T')^-1 T'^T M T, which never raises the kinetic energy q^T M_r q."""
-    weighted = mass @ target_t
-    return np.linalg.solve(target_t.T @ weighted, weighted.T @ source_t)
+    cross = target.combination.T @ gram(target, source, "mass") @ source.combination
+    return np.linalg.solve(target.combination.T @ gram(target, target, "mass") @ target.combination, cross)
 
 
 def _mode_clusters(freqs: np.ndarray) -> list[np.ndarray]:
@@ -263,9 +303,10 @@ def _accuracy(basis, ops, full_freqs, full_modes):
     values, vectors = scipy.linalg.eigh(basis.stiffness, basis.mass)
     count = ACCURACY_MODES + 1
     rom_freqs = np.sqrt(np.clip(values[:count], 0, None)) / (2 * math.pi)
-    rom_modes = basis.transformation @ vectors[:, :count]
+    coefficients = basis.combination @ vectors[:, :count]
+    rom_modes = basis.vectors(coefficients)
     error = (rom_freqs[1:] / full_freqs[1:count] - 1) * 100
-    m_rom = ops.mass @ rom_modes
+    m_rom = basis.products("mass", coefficients)
     cross = (full_modes.T @ m_rom) ** 2  # modes are mass-normalised
     norms = np.einsum("ij,ij->j", rom_modes, m_rom)
     mac = np.zeros(ACCURACY_MODES)
@@ -273,6 +314,21 @@ def _accuracy(basis, ops, full_freqs, full_modes):
         for k in cluster[(cluster > 0) & (cluster < count)]:
             mac[k - 1] = cross[cluster, k].sum() / norms[k]
     return error, mac
+
+
+def interface_columns(contact, auxiliary: np.ndarray):
+    """W of one position: the contact columns (dense in 2D, sparse in 3D) and the auxiliary ones."""
+    if sp.issparse(contact):
+        return sp.hstack([contact, sp.csc_matrix(auxiliary)]).tocsc()
+    return np.hstack([contact, auxiliary])
+
+
+def face_grouping(case: Case, rom: CoupledROM):
+    """(strip edges, (S, G) strip weights) of a 3D ROM's contact masters; (None, None) in 2D."""
+    if rom.dim == 2:
+        return None, None
+    strips = face_strips(case)
+    return strips, strip_group_weights(strips, rom.masters_per_line)
 
 
 def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, progress):
@@ -289,16 +345,9 @@ def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, prog
     rigid_interface, rigid_coordinates = [], np.zeros((n_pos, size))
 
     def interface_of(z):
-        return np.hstack([interfaces[z], aux_columns])
+        return interface_columns(interfaces[z], aux_columns)
 
-    def basis_at(z):
-        return position_basis(ops, interface_of(z))
-
-    shifted_interface = _shift_basis(np.vstack([interface_of(0), np.zeros((1, interface_of(0).shape[1]))]), ops, shift)[
-        :-1
-    ]
-
-    first = current = basis_at(0)
+    first = current = position_basis(ops, interface_of(0))
     for z in range(n_pos):
         r = current.stiffness.shape[0]
         dofs[z] = r
@@ -307,13 +356,9 @@ def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, prog
         rigid_interface.append(current.rigid_interface[: slot_counts[z]])
         rigid_coordinates[z, 0] = 1.0  # [theta, W^T r (slots and auxiliary DoFs), 0 (modes)]
         rigid_coordinates[z, 1 : 1 + len(current.rigid_interface)] = current.rigid_interface
-        nxt = basis_at(z + 1) if z + 1 < n_pos else None
-        target_t = nxt.transformation if nxt is not None else _shift_basis(first.transformation, ops, shift)
-        target_w = interface_of(z + 1) if nxt is not None else shifted_interface
-        velocity = _mass_projection(current.transformation, target_t, ops.mass)
-        displacement = _interface_preserving_transfer(
-            current.transformation, target_t, target_w, ops.stiffness + shift_squared * ops.mass
-        )
+        nxt = position_basis(ops, interface_of(z + 1)) if z + 1 < n_pos else _shifted_basis(first, ops, shift)
+        velocity = _mass_projection(current, nxt)
+        displacement = _interface_preserving_transfer(current, nxt, shift_squared)
         transfer[z, : velocity.shape[0], :r] = velocity
         transfer_displacement[z, : displacement.shape[0], :r] = displacement
         current = nxt
@@ -328,23 +373,31 @@ def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, prog
         frequency_error_pct=errors,
         mac=macs,
         full_frequencies_Hz=full.frequencies_hz[: ACCURACY_MODES + 1],
+        mode_frequencies_Hz=ops.mode_frequencies_Hz,
         rigid_interface=rigid_interface,
         rigid_coordinates=rigid_coordinates,
     )
 
 
-def prepare_body(case: Case, pair, mesh, slots, strip_half_width: float, strips=None):
+def prepare_body(
+    case: Case, pair, mesh, slots, strip_half_width: float, strips=None, strip_weights=None, auxiliary_nodes=None
+):
     """One body's operators, its full FE free-rotation modes, the interface columns W_z of every
     position (contact slots, drive then coast; 3D bodies: one column per face strip of each
-    contact line, ``strips`` the strip edges) and the MoGeSeC auxiliary columns (all ``dim``
-    DoFs of each node): (ops, full modes, [W_z], W_aux, aux nodes in q order)."""
+    contact line, ``strips`` the strip edges, or per group of strips with ``strip_weights``
+    (S, G), :func:`nlrom.contact.face_groups.strip_group_weights`) and the MoGeSeC auxiliary
+    columns (all ``dim`` DoFs of each node; ``auxiliary_nodes``: a ROM's own, as mesh node ids,
+    instead of a new selection, whose ties between symmetric nodes a multithreaded eigen solve
+    may break otherwise): (ops, full modes, [W_z], W_aux, aux nodes in q order)."""
+    grouping = None if strip_weights is None else sp.csc_matrix(strip_weights)
     name = mesh.name
     gear = getattr(pair, name)
     if case.rom.hub == "bearing":  # the hub translations on springs become interior DoFs
         free, fixed = body_model(case, name, "bearing", mesh=mesh), None
     else:
         free, fixed = (body_model(case, name, hub, mesh=mesh) for hub in ("free-rotation", "fixed"))
-    full = modal_analysis(free.central.stiffness, free.central.mass, ACCURACY_MODES + 4)  # +3: complete pairs
+    count = ACCURACY_MODES + 4  # +3: complete pairs
+    full = modal_analysis(free.central.stiffness, free.central.mass, count, solver=body_solver(mesh.dim))
     ops = body_operators(free, fixed, max(case.rom.cutoff_frequency, 1.5 * full.frequencies_hz[ACCURACY_MODES]))
     n_i, dim = ops.interior_dofs, mesh.dim
     interfaces = []
@@ -356,14 +409,20 @@ def prepare_body(case: Case, pair, mesh, slots, strip_half_width: float, strips=
                 roll = pair.load_rolls(p.line_of_action_distance)[0 if name == "pinion" else 1]
                 if dim == 2:
                     columns.append(contact_weight_vectors(mesh, gear, flank, float(roll), tooth, strip_half_width))
-                else:  # one master per face strip of the contact line
-                    columns.append(face_weight_vectors(mesh, gear, flank, float(roll), tooth, strip_half_width, strips))
+                else:  # one master per face strip (or group of strips) of the contact line
+                    face = face_weight_vectors(mesh, gear, flank, float(roll), tooth, strip_half_width, strips)
+                    columns.append(face if grouping is None else face @ grouping)
         stacked = np.hstack(columns) if dim == 2 else sp.hstack(columns).tocsc()
         interfaces.append((free.central.transformation.T @ stacked)[:n_i])  # theta row dropped
     flank_nodes = np.unique(np.concatenate([mesh.node_groups[g].ravel() for g in ("drive_flank", "coast_flank")]))
     candidates = np.searchsorted(free.central.free_nodes, np.setdiff1d(free.central.free_nodes, flank_nodes))
     nodal = ops.modes[: dim * len(free.central.free_nodes)].T.reshape(ops.modes.shape[1], -1, dim)  # free nodes x dim
-    aux_local = select_auxiliary_nodes(mesh.nodes[free.central.free_nodes], nodal, case.rom.auxiliary_nodes, candidates)
+    if auxiliary_nodes is None:
+        aux_local = select_auxiliary_nodes(
+            mesh.nodes[free.central.free_nodes], nodal, case.rom.auxiliary_nodes, candidates
+        )
+    else:
+        aux_local = np.searchsorted(free.central.free_nodes, auxiliary_nodes)
     aux_columns = np.zeros((n_i, dim * len(aux_local)))
     for k, node in enumerate(aux_local):
         for c in range(dim):
@@ -372,32 +431,55 @@ def prepare_body(case: Case, pair, mesh, slots, strip_half_width: float, strips=
 
 
 def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "meshes", progress=None) -> CoupledROM:
-    """Reduce both bodies at ``positions`` mesh positions (default ``[rom] positions_per_mesh``)."""
+    """Reduce both bodies at ``positions`` mesh positions (default ``[rom] positions_per_mesh``).
+
+    3D bodies: each contact line gets G masters, the face strips grouped by the contact-master
+    rule (:func:`nlrom.contact.face_groups.masters_per_contact_line`); slot s of a flank is then
+    pair s // G, group s % G, and the stiffness table and STE are those of the G-group LTCA, the
+    ROM's exact static solution."""
     check_reducible(case)
     start = time.perf_counter()
     positions = positions or case.rom.positions_per_mesh
     if positions < 2:
         raise NlromInputError(f"--positions = {positions}: allowed: at least 2")
+    dim = case.mesh.dim
     pair = rom_pair(case, positions)
-    meshes = {k: r.body for k, r in body_meshes(case, 2, mesh_dir).items()}
+    meshes = {k: r.body for k, r in body_meshes(case, dim, mesh_dir).items()}
     tau = np.arange(positions) / positions
-    slots, per_flank = contact_slots(pair, tau)
-    setup = dataclasses.replace(contact_setup(case, meshes), pair=pair)  # the LTCA on the ROM's slots
+    slots, pairs_per_flank = contact_slots(pair, tau)
+    setup = dataclasses.replace(
+        contact_setup(case, meshes, progress=progress), pair=pair
+    )  # the LTCA on the ROM's slots
     strip = setup.law.strip_half_width
     torques = np.array(study_torques(case, purpose="table"))
     shifts = dict(zip(("pinion", "gear"), _tooth_shift(pair)))
+    if dim == 3:
+        rule = masters_per_contact_line(setup, torques)
+        groups = rule["per_line"]
+        weights = strip_group_weights(setup.strip_edges, groups)
+        static_setup = group_strips(setup, groups)
+        group_widths = np.diff(static_setup.strip_edges)
+        masters_error = rule["ste_error_pct"][groups]
+        if progress:
+            progress(f"contact masters per line: {groups} (STE within {masters_error:.2f} % of all face strips)")
+    else:
+        weights, static_setup, group_widths, masters_error = None, setup, np.array([setup.slice_width]), 0.0
+    per_flank = pairs_per_flank * len(group_widths)
     bodies = {}
     for name in ("pinion", "gear"):
-        ops, full, interfaces, aux_columns, aux_local = prepare_body(case, pair, meshes[name], slots, strip)
-        counts = [sum(len(p) for p in per_position) for per_position in slots]
+        ops, full, interfaces, aux_columns, aux_local = prepare_body(
+            case, pair, meshes[name], slots, strip, setup.strip_edges, weights
+        )
+        counts = [sum(len(p) for p in per_position) * len(group_widths) for per_position in slots]
         free = ops.free_model
         built = _body_rom(name, ops, full, interfaces, aux_columns, counts, shifts[name], progress)
+        del ops, full, interfaces
         interface_index = np.full((positions, 2, per_flank), -1)
         rigid = np.full((positions, 2, per_flank), np.nan)
         for z, per_position in enumerate(slots):
             col = 0
             for f, points in enumerate(per_position):
-                for s in range(len(points)):
+                for s in range(len(points) * len(group_widths)):
                     interface_index[z, f, s] = 1 + col
                     rigid[z, f, s] = built["rigid_interface"][z][col]
                     col += 1
@@ -412,27 +494,35 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
             rigid_interface=rigid,
             rigid_coordinates=built["rigid_coordinates"],
             auxiliary_nodes=free.central.free_nodes[aux_local],
-            mode_frequencies_Hz=ops.mode_frequencies_Hz,
+            mode_frequencies_Hz=built["mode_frequencies_Hz"],
             full_frequencies_Hz=built["full_frequencies_Hz"],
             frequency_error_pct=built["frequency_error_pct"],
             mac=built["mac"],
             tooth_shift=shifts[name],
         )
 
+    groups = len(group_widths)
     roll = np.full((positions, 2, per_flank), np.nan)
+    axial = np.full((positions, 2, per_flank), np.nan)
     for z, per_position in enumerate(slots):
         for f, points in enumerate(per_position):
-            roll[z, f, : len(points)] = [p.line_of_action_distance for p in points]
+            roll[z, f, : groups * len(points)] = np.repeat([p.line_of_action_distance for p in points], groups)
+            axial[z, f, : groups * len(points)] = np.tile(static_setup.slices if dim == 3 else [0.0], len(points))
     reduced_radius = pair.reduced_radius(roll)  # as in the LTCA
     load = np.zeros((len(torques), positions, 2, per_flank))
     ste = np.zeros((len(torques), positions, 2))
     for f, flank in enumerate(FLANKS):
-        static = ltca(setup, torques, tau, flank)
+        static = ltca(static_setup, torques, tau, flank)
         ste[:, :, f] = static.ste
         count = np.isfinite(roll[:, f]).sum(axis=1)
+        pair_loads = (
+            static.pair_loads
+            if dim == 2
+            else np.nan_to_num(static.face_load * group_widths).reshape(len(torques), positions, -1)
+        )
         for z in range(positions):
-            load[:, z, f, : count[z]] = static.pair_loads[:, z, : count[z]]
-    width = setup.slice_width
+            load[:, z, f, : count[z]] = pair_loads[:, z, : count[z]]
+    width = np.tile(group_widths, pairs_per_flank)
     with np.errstate(invalid="ignore"):
         _, slope = local_approach(
             load / width,
@@ -455,7 +545,7 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
         contact_stiffness=stiffness_table,
         ste=ste,
         strip_half_width=strip,
-        face_width=width,
+        face_width=setup.slice_width if dim == 2 else pair.face_width,
         youngs_modulus=case.material.youngs_modulus,
         poisson_ratio=case.material.poisson_ratio,
         backlash_line_of_action=pair.backlash_line_of_action,
@@ -464,6 +554,10 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
         coupled_modes_Hz=np.zeros(0),
         build_s=0.0,
         full_fe_dofs=float(setup.full_fe_dofs),
+        dim=dim,
+        slot_axial=np.where(np.isfinite(roll), axial, np.nan) if dim == 3 else np.where(np.isfinite(roll), 0.0, np.nan),
+        group_widths=group_widths,
+        masters_ste_error_pct=masters_error,
     )
     rom.coupled_modes_Hz = coupled_modes(rom, 0, 0)
     rom.build_s = time.perf_counter() - start
@@ -522,7 +616,7 @@ def rom_static_ste(
     radius = rom.slot_reduced_radius[position, flank, slots]
     arm = np.abs(pinion.rigid_interface[position, flank, slots])
     force, theta, _ = solve_unilateral(
-        compliance, gaps[position, flank, slots], radius, np.full(len(slots), rom.face_width), torque, law, arm
+        compliance, gaps[position, flank, slots], radius, rom.slot_widths[slots], torque, law, arm
     )
     return rom.base_radius_pinion * theta, force
 
@@ -546,6 +640,8 @@ _BODY_ARRAYS = (
 )
 _ROM_ARRAYS = (
     "positions",
+    "slot_axial",
+    "group_widths",
     "torques",
     "slot_roll",
     "slot_reduced_radius",
@@ -564,6 +660,7 @@ _ROM_SCALARS = (
     "base_radius_gear",
     "build_s",
     "full_fe_dofs",
+    "masters_ste_error_pct",
 )
 
 
@@ -574,7 +671,9 @@ def save_rom(rom: CoupledROM, path: Path | str) -> Path:
     tmp = path.with_name(path.name + ".partial")
     try:
         with h5py.File(tmp, "w") as f:
-            f.attrs.update(format_version=ROM_FORMAT_VERSION, inputs_hash=rom.inputs_hash, case_name=rom.case_name)
+            f.attrs.update(
+                format_version=ROM_FORMAT_VERSION, inputs_hash=rom.inputs_hash, case_name=rom.case_name, dim=rom.dim
+            )
             for key in _ROM_ARRAYS:  # Fletcher-32 checksums, checked when the ROM is read back
                 f.create_dataset(key, data=getattr(rom, key), fletcher32=True)
             for key in _ROM_SCALARS:
@@ -612,6 +711,7 @@ def load_rom(path: Path | str, inputs_hash: str | None = None) -> CoupledROM | N
             return CoupledROM(
                 case_name=str(f.attrs["case_name"]),
                 inputs_hash=str(f.attrs["inputs_hash"]),
+                dim=int(f.attrs["dim"]),
                 pinion=bodies["pinion"],
                 gear=bodies["gear"],
                 **{k: f[k][()] for k in _ROM_ARRAYS},

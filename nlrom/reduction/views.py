@@ -19,6 +19,7 @@ transformation (``central.full_displacements``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,10 +29,19 @@ import scipy.linalg
 
 from nlrom.case import Case, NlromInputError
 from nlrom.contact.compliance import contact_weight_vectors
+from nlrom.contact.compliance3d import face_weight_vectors
 from nlrom.geometry.pair import FLANKS
 from nlrom.mesh import body_meshes
 from nlrom.reduction.basis import position_basis
-from nlrom.reduction.rom import CoupledROM, contact_slots, coupled_matrices, prepare_body, rom_pair
+from nlrom.reduction.rom import (
+    CoupledROM,
+    contact_slots,
+    coupled_matrices,
+    face_grouping,
+    interface_columns,
+    prepare_body,
+    rom_pair,
+)
 
 BODIES = ("pinion", "gear")
 #: drawn length of a contact spring, in normal modules (the springs have no physical length)
@@ -68,16 +78,19 @@ class PairPlacement:
     gear_angle: float
 
     def points(self, name: str, local: np.ndarray) -> np.ndarray:
-        """Body-local points (..., 2) -> pair frame."""
+        """Body-local points (..., 2) or (..., 3) -> pair frame (the axial coordinate kept)."""
         local = np.asarray(local, dtype=float)
         if name == "pinion":
-            return local @ _rotation(self.pinion_angle).T
-        return self.pair.gear_to_pair_frame(local, self.gear_angle)
+            planar = local[..., :2] @ _rotation(self.pinion_angle).T
+        else:
+            planar = self.pair.gear_to_pair_frame(local[..., :2], self.gear_angle)
+        return np.concatenate([planar, local[..., 2:]], axis=-1)
 
     def vectors(self, name: str, local: np.ndarray) -> np.ndarray:
-        """Body-local vectors (..., 2) -> pair frame (turned with the body)."""
+        """Body-local vectors (..., 2) or (..., 3) -> pair frame (turned with the body)."""
         angle = self.pinion_angle if name == "pinion" else math.pi - self.gear_angle
-        return np.asarray(local, dtype=float) @ _rotation(angle).T
+        local = np.asarray(local, dtype=float)
+        return np.concatenate([local[..., :2] @ _rotation(angle).T, local[..., 2:]], axis=-1)
 
     def centre(self, name: str) -> np.ndarray:
         return np.zeros(2) if name == "pinion" else np.array([self.pair.centre_distance, 0.0])
@@ -161,19 +174,17 @@ def position_bodies(case: Case, rom: CoupledROM, position: int, mesh_dir: Path |
 
 def _position_bodies(case, rom, position, mesh_dir) -> PositionBodies:
     pair = rom_pair(case, len(rom.positions))
-    meshes = {k: r.body for k, r in body_meshes(case, 2, mesh_dir).items()}
+    meshes = {k: r.body for k, r in body_meshes(case, rom.dim, mesh_dir).items()}
     tau = float(rom.positions[position])
     slots, _ = contact_slots(pair, [tau])
+    strips, weights = face_grouping(case, rom)
     operators, bases = {}, {}
     for name in BODIES:
-        ops, _, interfaces, aux_columns, _ = prepare_body(case, pair, meshes[name], slots, rom.strip_half_width)
-        basis = position_basis(ops, np.hstack([interfaces[0], aux_columns]))
-        body = getattr(rom, name)
-        r = int(body.dofs[position])
-        stored = body.stiffness[position, :r, :r]
-        if basis.stiffness.shape != stored.shape or not np.allclose(
-            basis.stiffness, stored, rtol=1e-6, atol=1e-9 * np.abs(stored).max()
-        ):
+        ops, _, interfaces, aux_columns, _ = prepare_body(
+            case, pair, meshes[name], slots, rom.strip_half_width, strips, weights, getattr(rom, name).auxiliary_nodes
+        )
+        basis = position_basis(ops, interface_columns(interfaces[0], aux_columns))
+        if not _same_body(basis, getattr(rom, name), position):
             raise NlromInputError(
                 f"{case.path}: the ROM of {rom.case_name} does not match the {name} body built "
                 "from the case (rebuild it with nlrom reduce)"
@@ -184,8 +195,42 @@ def _position_bodies(case, rom, position, mesh_dir) -> PositionBodies:
     )
 
 
+def _same_body(basis, body, position: int) -> bool:
+    """The rebuilt basis is the stored one's: the same size, the same masters' stiffness block
+    (theta, contact and auxiliary coordinates: independent of the interior modes) and the same
+    spectrum. Not the matrices entry by entry: a degenerate pair of hub-fixed modes (cyclic
+    symmetry) comes out of the eigen solver in any orthonormal rotation when the factorisation
+    is multithreaded (Pardiso on 3D bodies), which rotates the interior block."""
+    r = int(body.dofs[position])
+    stiffness, mass = body.stiffness[position, :r, :r], body.mass[position, :r, :r]
+    if basis.stiffness.shape != stiffness.shape:
+        return False
+    masters = 1 + basis.attachment.shape[1]
+    scale = np.abs(stiffness).max()
+    same_masters = np.allclose(
+        basis.stiffness[:masters, :masters], stiffness[:masters, :masters], rtol=1e-6, atol=1e-9 * scale
+    )
+    spectrum = scipy.linalg.eigh(stiffness, mass, eigvals_only=True)
+    rebuilt = scipy.linalg.eigh(basis.stiffness, basis.mass, eigvals_only=True)
+    return same_masters and np.allclose(rebuilt, spectrum, rtol=1e-6, atol=1e-9 * np.abs(spectrum).max())
+
+
+def with_rebuilt_bases(rom: CoupledROM, bodies: PositionBodies) -> CoupledROM:
+    """The ROM with the rebuilt bases' reduced matrices at the bodies' position, so that coupled
+    modes solved on it and expanded with those bases are the same vectors."""
+    z = int(np.flatnonzero(np.isclose(rom.positions, bodies.placement.mesh_position))[0])
+    replaced = {}
+    for name in BODIES:
+        body, basis = getattr(rom, name), bodies.bases[name]
+        r = basis.stiffness.shape[0]
+        stiffness, mass = body.stiffness.copy(), body.mass.copy()
+        stiffness[z, :r, :r], mass[z, :r, :r] = basis.stiffness, basis.mass
+        replaced[name] = dataclasses.replace(body, stiffness=stiffness, mass=mass)
+    return dataclasses.replace(rom, **replaced)
+
+
 def expand(bodies: PositionBodies, name: str, reduced: np.ndarray) -> np.ndarray:
-    """Body-local nodal displacements (n_nodes, 2) of one body's reduced vector at the position."""
+    """Body-local nodal displacements (n_nodes, dim) of one body's reduced vector at the position."""
     q_space = bodies.bases[name].transformation @ np.asarray(reduced)
     return bodies.operators[name].free_model.central.full_displacements(q_space)
 
@@ -223,9 +268,10 @@ def coupled_mode_shapes(
     mesh_dir: Path | str = "meshes",
     torque_index: int = 0,
 ) -> CoupledModeShapes:
-    """The ``count`` lowest flexible coupled modes at ``position``, expanded to both meshes."""
-    modes = coupled_mode_vectors(rom, position, torque_index, count)
+    """The ``count`` lowest flexible coupled modes at ``position``, expanded to both meshes (solved
+    on the rebuilt bases' matrices, :func:`with_rebuilt_bases`)."""
     bodies = position_bodies(case, rom, position, mesh_dir)
+    modes = coupled_mode_vectors(with_rebuilt_bases(rom, bodies), position, torque_index, count)
     placement = bodies.placement
     points, displacements = {}, {}
     for name in BODIES:
@@ -253,8 +299,8 @@ def coupled_mode_shapes(
 class ContactSpring:
     flank: str
     slot: int
-    point: np.ndarray  #: (2,) pair frame contact point (rigid, unloaded)
-    direction: np.ndarray  #: (2,) unit line-of-action direction (T1 towards T2)
+    point: np.ndarray  #: (dim,) pair frame contact point (rigid, unloaded; 3D: at its face group's centre)
+    direction: np.ndarray  #: (dim,) unit line-of-action direction (T1 towards T2)
     stiffness: float  #: N/m, rom.contact_stiffness[torque_index, z, flank, slot]
     strip_nodes: dict  #: name -> mesh node ids carrying the contact load (strip weights > 0)
     strip_points: dict  #: name -> (2,) strip-weighted centroid of those nodes, pair frame
@@ -297,42 +343,52 @@ def contact_view(
     each slot from the ROM's table and the auxiliary nodes, at one position of ``rom``."""
     position = check_position(rom, position)
     pair = rom_pair(case, len(rom.positions))
-    meshes = {k: r.body for k, r in body_meshes(case, 2, mesh_dir).items()}
+    meshes = {k: r.body for k, r in body_meshes(case, rom.dim, mesh_dir).items()}
     tau = float(rom.positions[position])
     placement = pair_placement(pair, tau)
     slots, _ = contact_slots(pair, [tau])
+    strips, weights = face_grouping(case, rom)
+    groups = rom.masters_per_line
     a_w = pair.working_pressure_angle
     springs = []
     for f, (flank, points) in enumerate(zip(FLANKS, slots[0])):
         direction = np.array([math.sin(a_w), (1.0 if flank == "drive" else -1.0) * math.cos(a_w)])
-        for s, p in enumerate(points):
-            if not math.isclose(rom.slot_roll[position, f, s], p.line_of_action_distance, rel_tol=1e-9):
+        for k, p in enumerate(points):
+            if not math.isclose(rom.slot_roll[position, f, k * groups], p.line_of_action_distance, rel_tol=1e-9):
                 raise NlromInputError(
                     f"{case.path}: the ROM of {rom.case_name} has other contact slots than the "
                     "case (rebuild it with nlrom reduce)"
                 )
-            nodes, centroids = {}, {}
+            columns = {}
             for name in BODIES:
                 tooth = p.pinion_tooth if name == "pinion" else p.gear_tooth
                 roll = float(pair.load_rolls(p.line_of_action_distance)[0 if name == "pinion" else 1])
-                w = contact_weight_vectors(meshes[name], getattr(pair, name), flank, roll, tooth, rom.strip_half_width)[
-                    :, 0
-                ]
-                weight = np.abs(w.reshape(-1, 2)).sum(axis=1)
-                ids = np.flatnonzero(weight > 0)
-                nodes[name] = ids
-                centroids[name] = placement.points(name, weight[ids] @ meshes[name].nodes[ids] / weight[ids].sum())
-            springs.append(
-                ContactSpring(
-                    flank=flank,
-                    slot=s,
-                    point=pair.load_point(p.line_of_action_distance, flank),
-                    direction=direction,
-                    stiffness=float(rom.contact_stiffness[torque_index, position, f, s]),
-                    strip_nodes=nodes,
-                    strip_points=centroids,
+                gear = getattr(pair, name)
+                if rom.dim == 2:
+                    columns[name] = contact_weight_vectors(meshes[name], gear, flank, roll, tooth, rom.strip_half_width)
+                else:
+                    face = face_weight_vectors(meshes[name], gear, flank, roll, tooth, rom.strip_half_width, strips)
+                    columns[name] = (face @ weights).reshape(face.shape[0], -1)
+            for g in range(groups):
+                s = k * groups + g
+                nodes, centroids = {}, {}
+                for name in BODIES:
+                    weight = np.abs(np.asarray(columns[name][:, g]).reshape(-1, rom.dim)).sum(axis=1)
+                    ids = np.flatnonzero(weight > 0)
+                    nodes[name] = ids
+                    centroids[name] = placement.points(name, weight[ids] @ meshes[name].nodes[ids] / weight[ids].sum())
+                point = pair.load_point(p.line_of_action_distance, flank)
+                springs.append(
+                    ContactSpring(
+                        flank=flank,
+                        slot=s,
+                        point=point if rom.dim == 2 else np.append(point, rom.slot_axial[position, f, s]),
+                        direction=direction if rom.dim == 2 else np.append(direction, 0.0),
+                        stiffness=float(rom.contact_stiffness[torque_index, position, f, s]),
+                        strip_nodes=nodes,
+                        strip_points=centroids,
+                    )
                 )
-            )
     return ContactView(
         case_name=rom.case_name,
         position=position,
@@ -353,14 +409,20 @@ def _grid(mesh, points):
 
     grid = quadratic_grid(mesh.nodes, mesh.elements, mesh.element_type)
     placed = np.array(grid.points)
-    placed[:, :2] = points
+    placed[:, : points.shape[1]] = points
     grid.points = placed
     return grid
 
 
 def _outline(grid):
-    return grid.extract_surface(algorithm="dataset_surface").extract_feature_edges(
-        boundary_edges=True, feature_edges=False, manifold_edges=False, non_manifold_edges=False
+    """The boundary of a plane body, the sharp edges (teeth, web, hub) of a 3D one."""
+    surface = grid.extract_surface(algorithm="dataset_surface")
+    if np.ptp(np.asarray(grid.points)[:, 2]) == 0.0:
+        return surface.extract_feature_edges(
+            boundary_edges=True, feature_edges=False, manifold_edges=False, non_manifold_edges=False
+        )
+    return surface.extract_feature_edges(
+        feature_angle=60.0, boundary_edges=False, feature_edges=True, manifold_edges=False, non_manifold_edges=False
     )
 
 
@@ -383,19 +445,26 @@ def _frame(points: np.ndarray) -> tuple[np.ndarray, float]:
     return centre - [0.0, 0.12 * half_height], 1.25 * half_height
 
 
-def _view(plotter, centre, half_height):
+#: 3D pairs are seen from below the line of centres and in front of the face (the axis z out of
+#: the drawing plane in 2D), so that out-of-plane (axial) web motion shows
+OBLIQUE_VIEW = np.array([0.0, -0.55, 1.0]) / math.hypot(0.55, 1.0)
+
+
+def _view(plotter, centre, half_height, oblique: bool = False):
     plotter.view_xy()
     plotter.enable_parallel_projection()
     camera = plotter.camera
     camera.focal_point = (centre[0], centre[1], 0.0)
-    camera.position = (centre[0], centre[1], 1.0)
-    camera.up = (0.0, 1.0, 0.0)
+    direction = OBLIQUE_VIEW if oblique else np.array([0.0, 0.0, 1.0])
+    camera.position = tuple(np.array([centre[0], centre[1], 0.0]) + direction)
+    camera.up = (0.0, 1.0, 0.0) if not oblique else (0.0, OBLIQUE_VIEW[2], -OBLIQUE_VIEW[1])
     camera.parallel_scale = half_height
+    plotter.reset_camera_clipping_range()
 
 
-def _finish(plotter, title, centre, half_height, path: Path) -> Path:
+def _finish(plotter, title, centre, half_height, path: Path, oblique: bool = False) -> Path:
     plotter.add_title(title, color="black", font_size=11)
-    _view(plotter, centre, half_height)
+    _view(plotter, centre, half_height, oblique)
     plotter.screenshot(str(path))
     plotter.close()
     return path
@@ -409,7 +478,8 @@ def render_coupled_modes(shapes: CoupledModeShapes, folder: Path | str, window_s
     folder.mkdir(parents=True, exist_ok=True)
     every = np.vstack([shapes.points[n] for n in BODIES])
     diagonal = float(np.linalg.norm(np.ptp(every, axis=0)))
-    centre, half_height = _frame(every)
+    centre, half_height = _frame(every[:, :2])
+    oblique = every.shape[1] == 3
     paths = []
     for k, freq in enumerate(shapes.frequencies_Hz):
         fields = {n: shapes.displacements[n][k] for n in BODIES}
@@ -438,7 +508,14 @@ def render_coupled_modes(shapes: CoupledModeShapes, folder: Path | str, window_s
             f"{shapes.positions}{ratio})"
         )
         paths.append(
-            _finish(plotter, title, centre, half_height, folder / f"coupled_z{shapes.position:02d}_mode{k + 1:02d}.png")
+            _finish(
+                plotter,
+                title,
+                centre,
+                half_height,
+                folder / f"coupled_z{shapes.position:02d}_mode{k + 1:02d}.png",
+                oblique,
+            )
         )
     return paths
 
@@ -455,26 +532,27 @@ def render_contact_view(view: ContactView, folder: Path | str, window_size=(1600
     module = pair.pinion.normal_module
     points = {n: placement.points(n, view.meshes[n].nodes) for n in BODIES}
     every = np.vstack(list(points.values()))
+    oblique = every.shape[1] == 3
     stiffness = np.array([s.stiffness for s in view.springs])
     loaded = stiffness > 0
     clim = (float(stiffness[loaded].min()), float(stiffness[loaded].max())) if loaded.any() else (0.0, 1.0)
     if clim[0] == clim[1]:
         clim = (0.95 * clim[0], 1.05 * clim[1])
     half = 0.5 * SPRING_LENGTH_MODULES * module
-    contact_points = np.array([s.point for s in view.springs]) if view.springs else np.zeros((0, 2))
+    contact_points = np.array([s.point[:2] for s in view.springs]) if view.springs else np.zeros((0, 2))
     pitch_point = np.array([pair.working_pitch_radii[0], 0.0])
     zoom_half = (float(np.abs(contact_points - pitch_point).max()) if len(contact_points) else 0.0) + 2.5 * module
-    views = [("", *_frame(every)), ("_zoom", pitch_point - [0.0, 0.15 * zoom_half], 1.15 * zoom_half)]
+    views = [("", *_frame(every[:, :2])), ("_zoom", pitch_point - [0.0, 0.15 * zoom_half], 1.15 * zoom_half)]
 
     def pad(xy):
-        return np.column_stack([xy, np.zeros(len(xy))])
+        return xy if xy.shape[1] == 3 else np.column_stack([xy, np.zeros(len(xy))])
 
     paths = []
     for suffix, centre, half_height in views:
         plotter = _plotter(window_size)
         for n, colour in zip(BODIES, ("#d9d9e6", "#e6e0d0")):
             grid = _grid(view.meshes[n], points[n])
-            plotter.add_mesh(grid, color=colour, show_edges=True, edge_color="#9a9a9a", line_width=0.5)
+            plotter.add_mesh(grid, color=colour, show_edges=not oblique, edge_color="#9a9a9a", line_width=0.5)
             plotter.add_mesh(_outline(grid), color="black", line_width=1.2)
         for flank, colour in (("drive", "#d62728"), ("coast", "#1f77b4")):
             strip = [points[n][s.strip_nodes[n]] for s in view.springs if s.flank == flank for n in BODIES]
@@ -520,5 +598,7 @@ def render_contact_view(view: ContactView, folder: Path | str, window_size=(1600
             f"{view.case_name}: contact nodes, springs and auxiliary nodes at position z = {view.position} of "
             f"{view.positions} (tau = {placement.mesh_position:.3f})"
         )
-        paths.append(_finish(plotter, title, centre, half_height, folder / f"contact_z{view.position:02d}{suffix}.png"))
+        paths.append(
+            _finish(plotter, title, centre, half_height, folder / f"contact_z{view.position:02d}{suffix}.png", oblique)
+        )
     return paths

@@ -1,0 +1,84 @@
+"""Benchmark: the 3D NL-ROM of hcr_spur at the seed's size (cases/hcr_spur_3d.toml, about 0.56
+million FE DoFs for both bodies): meshes, FE, 3D LTCA, the contact-master rule and the
+Craig-Bampton reduction at --positions positions, in one process.
+
+Prints each step's time as it goes, the peak resident memory, the ROM's size (per body and
+coupled), the contact masters per line, the accuracy against the full 3D FE model, and the
+coupled modes of the pair (both rotations free under torque, the run's boundary conditions)
+from --low-Hz to --high-Hz with their share of the static DTE at each table torque. With
+--gear-web-offset-mm the gear web sits off mid-face.
+Run:  python tools/bench_rom3d.py [--positions 32] [--gear-web-offset-mm 4]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import platform
+import resource
+import time
+from pathlib import Path
+
+from nlrom.case import load_case
+from nlrom.dynamics.run import run_campbell
+from nlrom.reduction.rom import build_rom, rom_path, save_rom
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def peak_GiB() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--positions", type=int, default=32)
+    ap.add_argument("--mesh-dir", default="meshes")
+    ap.add_argument("--gear-web-offset-mm", type=float, default=0.0)
+    ap.add_argument("--low-Hz", type=float, default=300.0)
+    ap.add_argument("--high-Hz", type=float, default=1500.0)
+    args = ap.parse_args()
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
+    case = load_case(ROOT / "cases" / "hcr_spur_3d.toml")
+    if args.gear_web_offset_mm:
+        offset = args.gear_web_offset_mm * 1e-3
+        case = dataclasses.replace(
+            case,
+            name=f"{case.name}_web{args.gear_web_offset_mm:g}mm",
+            gear=dataclasses.replace(case.gear, web_offset=offset),
+        )
+        print(f"gear web offset {args.gear_web_offset_mm:g} mm")
+    start = time.perf_counter()
+    stamp = lambda m: print(f"  {time.perf_counter() - start:7.1f} s  {m}", flush=True)
+    rom = build_rom(case, args.positions, args.mesh_dir, progress=stamp)
+    total = time.perf_counter() - start
+    save_rom(rom, rom_path(case, args.positions, args.mesh_dir))
+    summary = rom.summary()
+    print(
+        f"3D ROM at {args.positions} positions: {total:.1f} s (meshes, FE, LTCA, rule, reduction); "
+        f"peak memory {peak_GiB():.2f} GiB"
+    )
+    print(
+        f"  full FE DoFs {summary['full_fe_dofs']:,}; ROM DoFs {summary['dofs']}; interior modes "
+        f"{summary['interior_modes']}; contact masters per line {summary['contact_masters_per_line']} "
+        f"(STE within {summary['contact_masters_ste_error_pct']:.3f} % of all face strips)"
+    )
+    for name, acc in summary["accuracy"].items():
+        print(
+            f"  {name}: first 10 flexible modes max |error| {acc['max_freq_error_pct']:.2e} %, min MAC {acc['min_mac']:.6f}"
+        )
+    for torque in rom.torques:
+        diagram = run_campbell(case, rom, float(torque))
+        print(
+            f"  coupled modes {args.low_Hz:g}-{args.high_Hz:g} Hz at {torque:g} N m (mean over the cycle, share of the static DTE):"
+        )
+        for j, mode in enumerate(diagram.summary()["modes_Hz"], start=1):
+            if args.low_Hz <= mode["mean"] <= args.high_Hz:
+                print(
+                    f"    mode {j:3d}: {mode['mean']:8.1f} Hz ({mode['min']:.1f}-{mode['max']:.1f}), {100 * mode['participation']:.2e} %"
+                )
+
+
+if __name__ == "__main__":
+    main()
