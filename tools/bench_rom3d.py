@@ -6,23 +6,29 @@ Prints each step's time as it goes, the peak resident memory, the ROM's size (pe
 coupled), the contact masters per line, the accuracy against the full 3D FE model, and the
 coupled modes of the pair (both rotations free under torque, the run's boundary conditions)
 from --low-Hz to --high-Hz with their share of the static DTE at each table torque. With
---gear-web-offset-mm the gear web sits off mid-face.
-Run:  python tools/bench_rom3d.py [--positions 32] [--gear-web-offset-mm 4]
+--gear-web-offset-mm the gear web sits off mid-face. With --stepper-s S it then times the stepper
+on the 3D ROM and on the 2D ROM of hcr_spur.toml (both cached after their first build) over S
+seconds of a 2950-3050 rpm ramp at 50 N m, in the same process, and prints mesh cycles per
+second and the 20 s speed-up they imply (the seed's sweep, about 21,000 mesh cycles).
+Run:  python tools/bench_rom3d.py [--positions 32] [--gear-web-offset-mm 4] [--stepper-s 0.2]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import os
 import platform
 import resource
+import tempfile
 import time
 from pathlib import Path
 
 from nlrom.case import load_case
-from nlrom.dynamics.run import run_campbell
-from nlrom.reduction.rom import build_rom, rom_path, save_rom
+from nlrom.dynamics.run import Manoeuvre, run_campbell, simulate
+from nlrom.post.dte import report
+from nlrom.reduction.rom import build_rom, reduced_model, rom_path, save_rom
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -38,6 +44,7 @@ def main() -> None:
     ap.add_argument("--gear-web-offset-mm", type=float, default=0.0)
     ap.add_argument("--low-Hz", type=float, default=300.0)
     ap.add_argument("--high-Hz", type=float, default=1500.0)
+    ap.add_argument("--stepper-s", type=float, default=0.0, help="time the stepper over this part of a ramp")
     args = ap.parse_args()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     case = load_case(ROOT / "cases" / "hcr_spur_3d.toml")
@@ -49,6 +56,9 @@ def main() -> None:
             gear=dataclasses.replace(case.gear, web_offset=offset),
         )
         print(f"gear web offset {args.gear_web_offset_mm:g} mm")
+    if args.stepper_s:
+        time_stepper(case, args)
+        return
     start = time.perf_counter()
     stamp = lambda m: print(f"  {time.perf_counter() - start:7.1f} s  {m}", flush=True)
     rom = build_rom(case, args.positions, args.mesh_dir, progress=stamp)
@@ -78,6 +88,26 @@ def main() -> None:
                 print(
                     f"    mode {j:3d}: {mode['mean']:8.1f} Hz ({mode['min']:.1f}-{mode['max']:.1f}), {100 * mode['participation']:.2e} %"
                 )
+
+
+def time_stepper(case, args) -> None:
+    """Stepper speed on the 3D and 2D ROMs of hcr_spur (module docstring)."""
+    manoeuvre = Manoeuvre(2950 * math.pi / 30, 3050 * math.pi / 30, args.stepper_s)
+    plane = load_case(ROOT / "cases" / "hcr_spur.toml")
+    rates = {}
+    for label, variant in (("2D", plane), ("3D", case)):
+        rom, _ = reduced_model(variant, args.positions, args.mesh_dir)
+        start = time.perf_counter()
+        with tempfile.TemporaryDirectory() as work:
+            result = report(simulate(variant, rom, 50.0, Path(work) / "run.h5", manoeuvre, progress=False)).summary()
+        wall = time.perf_counter() - start
+        rates[label] = result["mesh_cycles"] / wall
+        print(
+            f"  {label}: {rom.coupled_dofs} coupled DoFs, {result['mesh_cycles']} mesh cycles in {wall:.1f} s = "
+            f"{rates[label]:.1f} cycles/s; the 20 s speed-up (21,000 cycles) {21000 / rates[label] / 60:.1f} min; "
+            f"peak mean DTE {result['peak_mean_dte_um']:.3f} um, contact loss steps {result['contact_loss_steps']}"
+        )
+    print(f"  3D / 2D time per mesh cycle: {rates['2D'] / rates['3D']:.2f}")
 
 
 if __name__ == "__main__":
