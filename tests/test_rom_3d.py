@@ -19,7 +19,7 @@ from nlrom.dynamics.run import run_operators, static_state
 from nlrom.dynamics.stepper import StepperState, integrate
 from nlrom.fe.solver import pardiso_available
 from nlrom.mesh import body_meshes
-from nlrom.reduction.rom import ROM_FORMAT_VERSION, build_rom, load_rom, rom_pair, rom_path, rom_static_ste, save_rom
+from nlrom.reduction.rom import build_rom, load_rom, rom_pair, rom_path, rom_static_ste, save_rom
 
 from conftest import CASES
 
@@ -159,7 +159,7 @@ def test_reduce_json_reports_dim_and_full_fe_dofs(rom_3d, capsys):
     assert out["contact_masters_per_line"] == rom.masters_per_line
     loaded = load_rom(rom_path(case, POSITIONS, mesh_dir))
     assert loaded.dim == 3 and np.array_equal(loaded.slot_axial, rom.slot_axial, equal_nan=True)
-    assert ROM_FORMAT_VERSION >= 6
+    assert np.array_equal(loaded.group_widths, rom.group_widths)
 
 
 def test_3d_coupled_modes_expand_to_both_bodies_and_render(rom_3d, tmp_path):

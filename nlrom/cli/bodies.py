@@ -187,7 +187,7 @@ def with_rom_hub(case, hub):
 
 
 def _case_and_rom(args):
-    """The case and its (cached) ROM at ``--positions`` for the ROM picture verbs (2D pairs so far)."""
+    """The case and its (cached) ROM at ``--positions`` for the ROM picture verbs."""
     from nlrom.reduction.rom import reduced_model
 
     case = with_rom_hub(load_case(args.case), getattr(args, "hub", None))

@@ -141,6 +141,7 @@ class PositionBasis:
     mass: np.ndarray
     interface_flexibility: np.ndarray  #: F_c = W^T K_ii^-1 W (hub held)
     rigid_interface: np.ndarray  #: W^T r, interface displacement of a unit rotation
+    own_grams: dict = dataclasses.field(default_factory=dict)  #: X -> V^T X V, filled by :func:`gram`
 
     def vectors(self, coefficients: np.ndarray) -> np.ndarray:
         """V c: full (n_i + 1) vectors of coefficients on V (e.g. T q = V (E q))."""
@@ -160,12 +161,18 @@ class PositionBasis:
 
 def gram(a: PositionBasis, b: PositionBasis, x: str) -> np.ndarray:
     """V_a^T X V_b (X = "stiffness" or "mass", symmetric): blocks shared with a basis of the same
-    span are reused, so a position's own Gram matrix costs products with its m columns only."""
+    span are reused, so a position's own Gram matrix costs products with its m columns only, and
+    is formed once (kept in ``a.own_grams``)."""
+    if a is b and x in a.own_grams:
+        return a.own_grams[x]
     same_span = a.span is b.span
     top_left = a.span_gram[x] if same_span else a.span.T @ b.span_products[x]
     top_right = a.span.T @ b.attachment_products[x]
     bottom_left = (b.span.T @ a.attachment_products[x]).T if same_span else a.attachment.T @ b.span_products[x]
-    return np.block([[top_left, top_right], [bottom_left, a.attachment.T @ b.attachment_products[x]]])
+    out = np.block([[top_left, top_right], [bottom_left, a.attachment.T @ b.attachment_products[x]]])
+    if a is b:
+        a.own_grams[x] = out
+    return out
 
 
 def position_basis(ops: BodyOperators, interface) -> PositionBasis:

@@ -253,17 +253,18 @@ def _shifted_basis(basis: PositionBasis, ops: BodyOperators, shift: int) -> Posi
         attachment=move(basis.attachment),
         attachment_products={x: move(v) for x, v in basis.attachment_products.items()},
         interface=move(np.vstack([interface, np.zeros((1, interface.shape[1]))]))[:-1],
+        own_grams={},  # computed again on the moved vectors
     )
 
 
-def _interface_preserving_transfer(source: PositionBasis, target: PositionBasis, mu: float) -> np.ndarray:
+def _interface_preserving_transfer(source: PositionBasis, target: PositionBasis, cross: dict, mu: float) -> np.ndarray:
     """Matrix P with q' = P q: the field u = T q in the target basis T' = [Psi_theta', Psi_c',
     Phi'] keeping its masters exactly (theta' = theta, q_c' = W'^T u: the contact and auxiliary
     displacements at the new points are the field's own) and projecting the rest on the interior
     modes in the norm N = K + mu M: eta' = (Phi'^T N Phi')^-1 Phi'^T N (u - [Psi_theta', Psi_c'] q_b').
     Contact springs therefore see continuous compressions across position changes; a plain
     projection of the whole state changes them at every step and pumps energy into the mesh.
-    In Gram form (T = V E): u = V E q, q_b' = [e_theta; W'^T V] E q."""
+    In Gram form (T = V E): u = V E q, q_b' = [e_theta; W'^T V] E q; ``cross``: X -> V'^T X V."""
     m = target.interface.shape[1]
     theta_row = source.span[-1:], source.attachment[-1:]  # theta of each column of V
     measure = np.vstack(
@@ -273,18 +274,19 @@ def _interface_preserving_transfer(source: PositionBasis, target: PositionBasis,
         ]
     )
     masters = measure @ source.combination  # (1 + m, r)
-    norm = lambda a, b: gram(a, b, "stiffness") + mu * gram(a, b, "mass")
     e_masters, e_interior = target.combination[:, : 1 + m], target.combination[:, 1 + m :]
-    own = norm(target, target)
-    weighted = e_interior.T @ (norm(target, source) @ source.combination - own @ (e_masters @ masters))
+    own = gram(target, target, "stiffness") + mu * gram(target, target, "mass")
+    between = cross["stiffness"] + mu * cross["mass"]
+    weighted = e_interior.T @ (between @ source.combination - own @ (e_masters @ masters))
     modal = np.linalg.solve(e_interior.T @ own @ e_interior, weighted)
     return np.vstack([masters, modal])
 
 
-def _mass_projection(source: PositionBasis, target: PositionBasis) -> np.ndarray:
+def _mass_projection(source: PositionBasis, target: PositionBasis, cross_mass: np.ndarray) -> np.ndarray:
     """Matrix P with q' = P q: the M-orthogonal projection of the field T q on the target basis,
-    P = (T'^T M T')^-1 T'^T M T, which never raises the kinetic energy q^T M_r q."""
-    cross = target.combination.T @ gram(target, source, "mass") @ source.combination
+    P = (T'^T M T')^-1 T'^T M T, which never raises the kinetic energy q^T M_r q
+    (``cross_mass`` = V'^T M V)."""
+    cross = target.combination.T @ cross_mass @ source.combination
     return np.linalg.solve(target.combination.T @ gram(target, target, "mass") @ target.combination, cross)
 
 
@@ -314,6 +316,20 @@ def _accuracy(basis, ops, full_freqs, full_modes):
         for k in cluster[(cluster > 0) & (cluster < count)]:
             mac[k - 1] = cross[cluster, k].sum() / norms[k]
     return error, mac
+
+
+def slot_weight_columns(mesh, pair, point, flank: str, strip_half_width: float, strips=None, strip_weights=None):
+    """The contact masters of one contact line on one body (its mesh DoFs x masters): the
+    strip-weighted normal displacement of the contact point (2D, dense), or one per face strip
+    (3D, sparse; ``strips`` the strip edges), or per group of strips with ``strip_weights`` (S, G)."""
+    name = mesh.name
+    tooth = point.pinion_tooth if name == "pinion" else point.gear_tooth
+    roll = float(pair.load_rolls(point.line_of_action_distance)[0 if name == "pinion" else 1])
+    gear = getattr(pair, name)
+    if mesh.dim == 2:
+        return contact_weight_vectors(mesh, gear, flank, roll, tooth, strip_half_width)
+    face = face_weight_vectors(mesh, gear, flank, roll, tooth, strip_half_width, strips)
+    return face if strip_weights is None else face @ sp.csc_matrix(strip_weights)
 
 
 def interface_columns(contact, auxiliary: np.ndarray):
@@ -357,8 +373,9 @@ def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, prog
         rigid_coordinates[z, 0] = 1.0  # [theta, W^T r (slots and auxiliary DoFs), 0 (modes)]
         rigid_coordinates[z, 1 : 1 + len(current.rigid_interface)] = current.rigid_interface
         nxt = position_basis(ops, interface_of(z + 1)) if z + 1 < n_pos else _shifted_basis(first, ops, shift)
-        velocity = _mass_projection(current, nxt)
-        displacement = _interface_preserving_transfer(current, nxt, shift_squared)
+        cross = {x: gram(nxt, current, x) for x in ("stiffness", "mass")}
+        velocity = _mass_projection(current, nxt, cross["mass"])
+        displacement = _interface_preserving_transfer(current, nxt, cross, shift_squared)
         transfer[z, : velocity.shape[0], :r] = velocity
         transfer_displacement[z, : displacement.shape[0], :r] = displacement
         current = nxt
@@ -389,9 +406,7 @@ def prepare_body(
     columns (all ``dim`` DoFs of each node; ``auxiliary_nodes``: a ROM's own, as mesh node ids,
     instead of a new selection, whose ties between symmetric nodes a multithreaded eigen solve
     may break otherwise): (ops, full modes, [W_z], W_aux, aux nodes in q order)."""
-    grouping = None if strip_weights is None else sp.csc_matrix(strip_weights)
     name = mesh.name
-    gear = getattr(pair, name)
     if case.rom.hub == "bearing":  # the hub translations on springs become interior DoFs
         free, fixed = body_model(case, name, "bearing", mesh=mesh), None
     else:
@@ -405,13 +420,7 @@ def prepare_body(
         columns = []
         for flank, points in zip(FLANKS, per_position):
             for p in points:
-                tooth = p.pinion_tooth if name == "pinion" else p.gear_tooth
-                roll = pair.load_rolls(p.line_of_action_distance)[0 if name == "pinion" else 1]
-                if dim == 2:
-                    columns.append(contact_weight_vectors(mesh, gear, flank, float(roll), tooth, strip_half_width))
-                else:  # one master per face strip (or group of strips) of the contact line
-                    face = face_weight_vectors(mesh, gear, flank, float(roll), tooth, strip_half_width, strips)
-                    columns.append(face if grouping is None else face @ grouping)
+                columns.append(slot_weight_columns(mesh, pair, p, flank, strip_half_width, strips, strip_weights))
         stacked = np.hstack(columns) if dim == 2 else sp.hstack(columns).tocsc()
         interfaces.append((free.central.transformation.T @ stacked)[:n_i])  # theta row dropped
     flank_nodes = np.unique(np.concatenate([mesh.node_groups[g].ravel() for g in ("drive_flank", "coast_flank")]))
@@ -464,13 +473,14 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
             progress(f"contact masters per line: {groups} (STE within {masters_error:.2f} % of all face strips)")
     else:
         weights, static_setup, group_widths, masters_error = None, setup, np.array([setup.slice_width]), 0.0
-    per_flank = pairs_per_flank * len(group_widths)
+    groups = len(group_widths)
+    per_flank = pairs_per_flank * groups
     bodies = {}
     for name in ("pinion", "gear"):
         ops, full, interfaces, aux_columns, aux_local = prepare_body(
             case, pair, meshes[name], slots, strip, setup.strip_edges, weights
         )
-        counts = [sum(len(p) for p in per_position) * len(group_widths) for per_position in slots]
+        counts = [sum(len(p) for p in per_position) * groups for per_position in slots]
         free = ops.free_model
         built = _body_rom(name, ops, full, interfaces, aux_columns, counts, shifts[name], progress)
         del ops, full, interfaces
@@ -479,7 +489,7 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
         for z, per_position in enumerate(slots):
             col = 0
             for f, points in enumerate(per_position):
-                for s in range(len(points) * len(group_widths)):
+                for s in range(len(points) * groups):
                     interface_index[z, f, s] = 1 + col
                     rigid[z, f, s] = built["rigid_interface"][z][col]
                     col += 1
@@ -501,7 +511,6 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
             tooth_shift=shifts[name],
         )
 
-    groups = len(group_widths)
     roll = np.full((positions, 2, per_flank), np.nan)
     axial = np.full((positions, 2, per_flank), np.nan)
     for z, per_position in enumerate(slots):
@@ -555,7 +564,7 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
         build_s=0.0,
         full_fe_dofs=float(setup.full_fe_dofs),
         dim=dim,
-        slot_axial=np.where(np.isfinite(roll), axial, np.nan) if dim == 3 else np.where(np.isfinite(roll), 0.0, np.nan),
+        slot_axial=axial,
         group_widths=group_widths,
         masters_ste_error_pct=masters_error,
     )

@@ -26,10 +26,9 @@ from pathlib import Path
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse as sp
 
 from nlrom.case import Case, NlromInputError
-from nlrom.contact.compliance import contact_weight_vectors
-from nlrom.contact.compliance3d import face_weight_vectors
 from nlrom.geometry.pair import FLANKS
 from nlrom.mesh import body_meshes
 from nlrom.reduction.basis import position_basis
@@ -41,6 +40,7 @@ from nlrom.reduction.rom import (
     interface_columns,
     prepare_body,
     rom_pair,
+    slot_weight_columns,
 )
 
 BODIES = ("pinion", "gear")
@@ -361,19 +361,13 @@ def contact_view(
                 )
             columns = {}
             for name in BODIES:
-                tooth = p.pinion_tooth if name == "pinion" else p.gear_tooth
-                roll = float(pair.load_rolls(p.line_of_action_distance)[0 if name == "pinion" else 1])
-                gear = getattr(pair, name)
-                if rom.dim == 2:
-                    columns[name] = contact_weight_vectors(meshes[name], gear, flank, roll, tooth, rom.strip_half_width)
-                else:
-                    face = face_weight_vectors(meshes[name], gear, flank, roll, tooth, rom.strip_half_width, strips)
-                    columns[name] = (face @ weights).reshape(face.shape[0], -1)
+                w = slot_weight_columns(meshes[name], pair, p, flank, rom.strip_half_width, strips, weights)
+                columns[name] = w.toarray() if sp.issparse(w) else w
             for g in range(groups):
                 s = k * groups + g
                 nodes, centroids = {}, {}
                 for name in BODIES:
-                    weight = np.abs(np.asarray(columns[name][:, g]).reshape(-1, rom.dim)).sum(axis=1)
+                    weight = np.abs(columns[name][:, g].reshape(-1, rom.dim)).sum(axis=1)
                     ids = np.flatnonzero(weight > 0)
                     nodes[name] = ids
                     centroids[name] = placement.points(name, weight[ids] @ meshes[name].nodes[ids] / weight[ids].sum())
