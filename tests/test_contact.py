@@ -56,6 +56,33 @@ def test_local_approach_slope_matches_finite_difference():
     assert np.all(np.diff(approach / q) < 0)  # compliance falls with load: Hertzian stiffening
 
 
+@pytest.mark.parametrize("engine", ["numba", "python"])
+def test_spring_law_is_the_local_approach_per_spring_and_its_inverse(engine):
+    """The stepper's spring law delta(F) = B F (Lambda - ln(F) / 2) of a face width w equals
+    the local approach of the load per width q = F / w (value and slope, to round-off); F(delta)
+    inverts it to 1e-12; the linearisation passes through (delta(F), F) with slope 1 / delta'(F);
+    above the cap the law goes on linearly with its tangent there, continuous in value and slope."""
+    from nlrom.contact.local import law_compression, law_constants, law_force, law_linearisation
+    from nlrom.engine import select
+
+    compression, force_of, linearise = (select(f, engine) for f in (law_compression, law_force, law_linearisation))
+    width, radius, args = 0.02, 6e-3, (0.9e-3, 207e9, 0.3)
+    b, lam = law_constants(width, radius, *args)
+    for force in (1e-3, 10.0, 500.0, 5e3):
+        delta, slope = compression(force, b, lam)
+        approach, q_slope = local_approach(force / width, radius, *args)
+        assert delta == pytest.approx(float(approach), rel=1e-12)
+        assert slope == pytest.approx(float(q_slope) / width, rel=1e-12)
+        assert force_of(delta, b, lam) == pytest.approx(force, rel=1e-12)
+        k, offset = linearise(force, b, lam, 1e-6, 1e-9)  # gap 1 um: F = k (reach - e')
+        assert k * (delta + 1e-6 - offset) == pytest.approx(force, rel=1e-12) and k == pytest.approx(1 / slope)
+    assert force_of(0.0, b, lam) == 0.0 and force_of(-1e-6, b, lam) == 0.0
+    cap = math.exp(2 * lam - 2)
+    below, above = compression(cap * (1 - 1e-9), b, lam), compression(cap * (1 + 1e-9), b, lam)
+    assert above[0] == pytest.approx(below[0], rel=1e-8) and above[1] == pytest.approx(below[1], rel=1e-6)
+    assert force_of(compression(3 * cap, b, lam)[0], b, lam) == pytest.approx(3 * cap, rel=1e-12)
+
+
 def test_result_is_independent_of_the_load_strip_width():
     """The FE strip load plus the half-space correction must not depend on the strip width c."""
     means = []

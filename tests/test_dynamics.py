@@ -10,8 +10,15 @@ import numpy as np
 import pytest
 
 from nlrom.case import NlromInputError, load_case
-from nlrom.dynamics.operators import at_torque, mesh_mode_frequencies, slot_profile_gaps, stepper_operators
+from nlrom.dynamics.operators import (
+    at_torque,
+    linearised_stiffness,
+    mesh_mode_frequencies,
+    slot_profile_gaps,
+    stepper_operators,
+)
 from nlrom.dynamics.run import Manoeuvre, simulate, static_state
+from nlrom.contact.local import law_linearisation
 from nlrom.dynamics.stepper import StepperState, integrate, modal_energy
 from nlrom.post.dte import report
 from nlrom.reduction.rom import build_rom
@@ -72,12 +79,15 @@ def test_numba_kernel_equals_the_numpy_twin_through_contact_loss_and_impacts(dem
     assert fast["impacts"].sum() > 0 and loss > 0  # the comparison covers located impacts
     assert np.abs(fast["dte"] - twin["dte"]).max() < 1e-9 * np.abs(twin["dte"]).max()
     assert np.array_equal(fast["closed"], twin["closed"]) and loss == twin_loss
+    assert fast["unconverged"].sum() == 0  # the spring laws converge through contact loss and impacts
 
 
 @pytest.mark.parametrize("resolved", [None, RESOLVED_HZ])
 def test_undamped_linear_fixed_position_conserves_energy(demo, resolved):
     """Every mode with inertia, or the modes above 20 kHz quasi-static (their strain energy
-    follows the dynamic ones): total energy constant to 1e-10 over 1e5 steps."""
+    follows the dynamic ones): total energy constant to 1e-10 over 1e5 steps. The drive
+    contacts are their laws linearised at the static loads (unilateral=False), springs with an
+    offset, and no brake: the pair swings about the springs' unloaded state."""
     case, rom = demo
     ops = stepper_operators(rom, 20.0, resolved_frequency=resolved, slot_gaps=slot_profile_gaps(case, rom))
     n = ops.eigenvalues.shape[1]
@@ -85,19 +95,27 @@ def test_undamped_linear_fixed_position_conserves_energy(demo, resolved):
     u0[np.argsort(ops.eigenvalues[0])[1:4]] = 1e-6  # a few low modes displaced, no load
     active = ops.slot_exists[0].copy()
     active[ops.slots // 2 :] = False  # drive contacts as linear springs (coast ones stand open)
-    k = ops.slot_stiffness[0] * active
-    a0 = -(ops.eigenvalues[0] * u0 + ops.slot_vectors[0] @ (k * (ops.slot_vectors[0].T @ u0)))
+    springs = [
+        law_linearisation(f, b, lam, e, 0.0)
+        for f, b, lam, e in zip(
+            ops.slot_linear_load[0], ops.slot_law_compliance[0], ops.slot_law_log[0], ops.slot_gap[0]
+        )
+    ]
+    k, offset = np.array(springs).T * np.array([active, np.ones_like(active)])
+    assert np.allclose(k[active], ops.slot_tangent_stiffness[0, active], rtol=1e-12)
+    a0 = -(ops.eigenvalues[0] * u0 + ops.slot_vectors[0] @ (k * (ops.slot_vectors[0].T @ u0 + offset)))
     state = StepperState(u0, np.zeros(n), ops.dynamic_modes[0] * a0, active, active.copy())
     dt = np.full(100_001, 2 * math.pi / (20 * POSITIONS) / (1000 * math.pi / 30) / 20)
-    energy = lambda: modal_energy(ops.eigenvalues[0], ops.slot_vectors[0], k, state.u, state.v)
+    energy = lambda: modal_energy(ops.eigenvalues[0], ops.slot_vectors[0], k, offset, state.u, state.v)
     integrate(ops, state, dt[:1], brake_torque=0.0, advance=False, unilateral=False)  # slaves the static modes
     start = energy()
     integrate(ops, state, dt[1:], brake_torque=0.0, advance=False, unilateral=False)
     assert abs(energy() / start - 1) < 1e-10
 
 
-def _two_masses(m_p, m_g, gap, stiffness=1e3):
-    """One contact between two point masses (one DoF each), modal coordinates of diag(m_p, m_g)."""
+def _two_masses(m_p, m_g, gap):
+    """One contact between two point masses (one DoF each), modal coordinates of diag(m_p, m_g);
+    its spring law delta = B F (Lambda - ln(F) / 2) about 1e3 N/m at 1 N."""
     phi = np.diag([1 / math.sqrt(m_p), 1 / math.sqrt(m_g)])
     slot = (phi.T @ np.array([1.0, 1.0])).reshape(1, 2, 1)
     zeros = np.zeros((1, 2))
@@ -107,8 +125,11 @@ def _two_masses(m_p, m_g, gap, stiffness=1e3):
         dynamic_modes=np.ones((1, 2)),
         slot_vectors=slot,
         slot_vectors_next=slot,
-        slot_stiffness=np.full((1, 1), stiffness),
-        slot_stiffness_next=np.full((1, 1), stiffness),
+        slot_law_compliance=np.full((1, 1), 1e-4),
+        slot_law_log=np.full((1, 1), 10.0),
+        slot_law_log_next=np.full((1, 1), 10.0),
+        slot_linear_load=np.ones((1, 1)),
+        slot_linear_load_next=np.ones((1, 1)),
         slot_damping=np.zeros((1, 1)),
         slot_damping_next=np.zeros((1, 1)),
         slot_gap=np.full((1, 1), gap),
@@ -186,27 +207,76 @@ def relieved(demo, mesh_dir):
 
 
 @pytest.mark.parametrize("zeta", [0.03, 0.1])
-def test_mesh_mode_free_decay_has_the_mesh_damping_ratio(demo, zeta):
-    """Released from its own shape at a fixed position (drive contacts as springs), the mesh mode
-    decays with the case's mesh damping ratio: log decrement / 2 pi = zeta_m within 5 %."""
+def test_mesh_mode_free_vibration_has_the_tangent_frequency_and_the_mesh_damping_ratio(demo, zeta):
+    """Released at a fixed position from its static equilibrium plus 1 % of the static DTE in
+    the mesh mode (every mode with inertia, the contacts on their laws), the pair rings at the
+    mesh mode of the laws' tangents at the static loads, damped (zeta_m 0.03: within 0.2 %; the
+    laws' secants would give a mode 1.1 % lower), and decays with the case's mesh damping ratio (log
+    decrement / 2 pi within 5 %)."""
     case, rom = demo
-    ops = stepper_operators(rom, 20.0, (0.0, 0.0), zeta, RESOLVED_HZ, slot_gaps=slot_profile_gaps(case, rom))
-    drive = np.flatnonzero(ops.slot_exists[0, : ops.slots // 2])
-    u_s, k = ops.slot_vectors[0][:, drive], ops.slot_stiffness[0, drive]
-    stiffness = np.diag(ops.eigenvalues[0]) + (u_s * k) @ u_s.T
+    ops = stepper_operators(rom, 20.0, (0.0, 0.0), zeta, None, slot_gaps=slot_profile_gaps(case, rom))
+    static, active = static_state(ops, 0)
+    stiffness = linearised_stiffness(ops, 0)
     values, vectors = np.linalg.eigh(stiffness)
     omega = 2 * math.pi * mesh_mode_frequencies(ops)[0]
-    x = vectors[:, np.argmin(np.abs(np.sqrt(np.clip(values, 0, None)) - omega))] * 1e-6
-    active = np.zeros(ops.slots, dtype=bool)
-    active[drive] = True
-    state = StepperState(x.copy(), np.zeros_like(x), -(stiffness @ x) * ops.dynamic_modes[0], active, active.copy())
-    out, _ = integrate(
-        ops, state, np.full(400, 2 * math.pi / omega / 40), brake_torque=0.0, advance=False, unilateral=False
+    x = vectors[:, np.argmin(np.abs(np.sqrt(np.clip(values, 0, None)) - omega))]
+    x *= 0.01 * (ops.dte_row[0] @ static) / abs(ops.dte_row[0] @ x)
+    state = StepperState(static + x, np.zeros_like(x), -(stiffness @ x), active, active.copy())
+    h = 2 * math.pi / omega / 80
+    out, loss = integrate(ops, state, np.full(800, h), advance=False)
+    assert loss == 0
+    d = out["dte"] - ops.dte_row[0] @ static
+    t = h * np.arange(1, len(d) + 1)
+    i = np.flatnonzero(np.sign(d[:-1]) != np.sign(d[1:]))
+    crossings = t[i] - d[i] * h / (d[i + 1] - d[i])
+    measured = (len(crossings) - 1) / (2 * (crossings[-1] - crossings[0]))
+    if zeta < 0.05:  # at 0.1 a dashpot on the DTE rate alone is far from modal damping: it couples the modes
+        assert measured == pytest.approx(omega / (2 * math.pi) * math.sqrt(1 - zeta**2), rel=2e-3)
+        closed = np.flatnonzero(active)
+        u_s = ops.slot_vectors[0][:, closed]
+        secant = np.linalg.eigvalsh(np.diag(ops.eigenvalues[0]) + (u_s * ops.slot_stiffness[0, closed]) @ u_s.T)
+        secant_mode = np.sqrt(secant[np.argmin(np.abs(np.sqrt(np.clip(secant, 0, None)) - omega))]) / (2 * math.pi)
+        assert measured > 1.008 * secant_mode
+    peaks = np.abs(d)[1:-1][(np.abs(d)[1:-1] >= np.abs(d)[:-2]) & (np.abs(d)[1:-1] >= np.abs(d)[2:])]
+    decrement = -math.log(peaks[-1] / peaks[0]) / (2 * math.pi * (len(peaks) - 1) / 2)
+    assert decrement == pytest.approx(zeta, rel=0.05)
+
+
+def _at_position(ops, z):
+    """The operators with position z first (for fixed-position runs, ``advance=False``)."""
+    rolled = {
+        f.name: np.roll(getattr(ops, f.name), -z, axis=0)
+        for f in dataclasses.fields(ops)
+        if isinstance(getattr(ops, f.name), np.ndarray) and getattr(ops, f.name).shape[:1] == (ops.positions,)
+    }
+    return dataclasses.replace(ops, **rolled)
+
+
+def test_springs_follow_their_laws_at_a_torque_other_than_the_linearisation_torque(demo):
+    """The operators linearised at 20 N m, the pair loaded by 60 N m at a fixed position (5: the
+    ROM's static solution and the LTCA agree there to 2e-6; at positions 0-4, where a strip is
+    clipped at a flank end, to 0.1-0.9 %), heavily damped (the pair's relative rotation has
+    inertia and no body stiffness) and the body modes quasi-static: the DTE settles on the ROM's
+    static solution at 60 N m on the spring laws (:func:`static_solution`, linearised there) to
+    1e-7 and on the LTCA's STE at 60 N m within 1e-3; springs fixed at their 20 N m secants
+    would be off by more than 1 %."""
+    case, rom = demo
+    gaps = slot_profile_gaps(case, rom)
+    z = 5
+    ops = _at_position(stepper_operators(rom, 20.0, (1e5, 0.0), resolved_frequency=1e-3, slot_gaps=gaps), z)
+    high = _at_position(stepper_operators(rom, 60.0, resolved_frequency=1e-3, slot_gaps=gaps), z)
+    static, active = static_state(ops, 0)
+    state = StepperState(static, np.zeros_like(static), np.zeros_like(static), active, active.copy())
+    out, loss = integrate(ops, state, np.full(400, 1e-5), brake_torque=60.0 * ops.gear_ratio, advance=False)
+    want = high.dte_row[0] @ static_state(high, 0)[0]
+    assert loss == 0 and out["dte"][-1] == pytest.approx(want, rel=1e-7)
+    assert out["dte"][-1] == pytest.approx(rom.ste[list(rom.torques).index(60.0), z, 0], rel=1e-3)
+    closed = np.flatnonzero(active)
+    u_s, k, e = ops.slot_vectors[0][:, closed], ops.slot_stiffness[0, closed], ops.slot_gap[0, closed]
+    secant = np.linalg.solve(
+        np.diag(ops.eigenvalues[0]) + (u_s * k) @ u_s.T, 60.0 * ops.gear_ratio * ops.brake[0] - u_s @ (k * e)
     )
-    d = np.abs(out["dte"])
-    peaks = d[1:-1][(d[1:-1] >= d[:-2]) & (d[1:-1] >= d[2:])]
-    measured = -math.log(peaks[-1] / peaks[0]) / (2 * math.pi * (len(peaks) - 1) / 2)
-    assert measured == pytest.approx(zeta, rel=0.05)
+    assert abs(ops.dte_row[0] @ secant / want - 1) > 0.01
 
 
 def test_speed_up_through_the_mesh_mode_peaks_where_the_mesh_frequency_meets_it(demo):

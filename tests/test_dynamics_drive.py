@@ -62,7 +62,7 @@ def test_speed_drive_reproduces_the_golden_result(demo_rom):
 
 def _free_pair_frequencies(rom, ops, z):
     """Eigenfrequencies of the full coupled ROM, both rotations free, with the stepper's drive
-    springs at position z, the rigid mode (lowest) and the dummy DoFs dropped."""
+    springs at position z (their laws' tangents at the static loads), the rigid mode (lowest) and the dummy DoFs dropped."""
     p, g = rom.pinion, rom.gear
     k = scipy.linalg.block_diag(p.stiffness[z], g.stiffness[z])
     m = scipy.linalg.block_diag(p.mass[z], g.mass[z])
@@ -70,20 +70,23 @@ def _free_pair_frequencies(rom, ops, z):
         i, j = p.interface[z, 0, s], g.interface[z, 0, s]
         if i >= 0:
             idx = [i, p.size + j]
-            k[np.ix_(idx, idx)] += ops.slot_stiffness[z, s]
+            k[np.ix_(idx, idx)] += ops.slot_tangent_stiffness[z, s]
     keep = np.concatenate([np.arange(p.dofs[z]), p.size + np.arange(g.dofs[z])])
     values = scipy.linalg.eigh(k[np.ix_(keep, keep)], m[np.ix_(keep, keep)], eigvals_only=True)
     return np.sqrt(np.clip(values, 0, None))[1:] / (2 * math.pi)
 
 
 def test_torque_drive_free_vibration_has_the_free_pair_eigenvalues(demo_rom):
-    """Linear, undamped, one position: released in a coupled mode, the stepper oscillates at the
-    free pair's eigenfrequency (both rotations free, rigid mode excluded) within 0.5 %."""
+    """Linear, undamped, one position: released from the static equilibrium in a coupled mode,
+    the stepper oscillates at the free pair's eigenfrequency (both rotations free, rigid mode
+    excluded) within 0.5 %."""
     case, rom = demo_rom
     ops = stepper_operators(rom, 20.0, slot_gaps=slot_profile_gaps(case, rom), pinion_drive="torque")
     z = 0
+    static, closed = static_state(ops, z)
     drive = np.flatnonzero(ops.slot_exists[z, : ops.slots // 2])
-    u_s, k = ops.slot_vectors[z][:, drive], ops.slot_stiffness[z, drive]
+    assert np.array_equal(np.flatnonzero(closed), drive)
+    u_s, k = ops.slot_vectors[z][:, drive], ops.slot_tangent_stiffness[z, drive]
     stiffness = np.diag(ops.eigenvalues[z]) + (u_s * k) @ u_s.T
     values, vectors = np.linalg.eigh(stiffness)
     reference = _free_pair_frequencies(rom, ops, z)
@@ -93,13 +96,11 @@ def test_torque_drive_free_vibration_has_the_free_pair_eigenvalues(demo_rom):
     for f_ref in reference[:2]:
         j = int(np.argmin(np.abs(modal - f_ref)))
         x = vectors[:, j] * 1e-6
-        state = StepperState(x.copy(), np.zeros_like(x), -(stiffness @ x), active.copy(), active.copy())
+        state = StepperState(static + x, np.zeros_like(x), -(stiffness @ x), active.copy(), active.copy())
         periods, per_period = 40, 100
         h = 1.0 / (f_ref * per_period)
-        out, _ = integrate(
-            ops, state, np.full(periods * per_period, h), brake_torque=0.0, advance=False, unilateral=False
-        )
-        signal = out["dte"] if abs(ops.dte_row[z] @ x) > 1e-12 else None
+        out, _ = integrate(ops, state, np.full(periods * per_period, h), advance=False, unilateral=False)
+        signal = out["dte"] - ops.dte_row[z] @ static if abs(ops.dte_row[z] @ x) > 1e-12 else None
         if signal is None:
             continue
         t = h * np.arange(1, len(signal) + 1)
@@ -152,26 +153,31 @@ def test_torque_drive_mean_speed_follows_a_ten_second_ramp_without_drift(demo_ro
 
 @pytest.fixture(scope="module", params=["corner-contact", "nominal-path"])
 def homogeneous_rom(request, tmp_path_factory):
-    """The demo pair with tip-corner contact (32 positions, so that the interpolated corner gaps
-    keep the mean DTE within 0.3 % of the STE) and on the nominal path alone (8 positions)."""
+    """(case, ROM, the two torques): the demo pair with tip-corner contact (32 positions, so
+    that the interpolated corner gaps keep the mean DTE within 0.3 % of the STE) at 15 and 100 N
+    m, and on the nominal path alone (8 positions) at 15 and 50 N m. (At 100 N m the nominal
+    path's entering pair, which appears with the others' whole deflection as its overlap, jolts
+    the pair on its stiffening contact law hard enough to open the leaving pair for about 6
+    steps a mesh cycle at 500 rpm: 114 loss steps in 20 mesh cycles; the tip-corner contact
+    removes that jolt.)"""
     if request.param == "corner-contact":
-        return request.getfixturevalue("demo_rom_32")
+        return *request.getfixturevalue("demo_rom_32"), (15.0, 100.0)
     case = load_case(CASES / "demo.toml")
-    contact = dataclasses.replace(case.contact, torques=(15.0, 100.0), corner_contact_gap=0.0)
-    case = dataclasses.replace(case, name="demo_15_100", contact=contact)
-    return case, build_rom(case, 8, tmp_path_factory.mktemp("meshes"))
+    contact = dataclasses.replace(case.contact, torques=(15.0, 50.0), corner_contact_gap=0.0)
+    case = dataclasses.replace(case, name="demo_15_50", contact=contact)
+    return case, build_rom(case, 8, tmp_path_factory.mktemp("meshes")), (15.0, 50.0)
 
 
 def test_dte_over_torque_is_homogeneous_without_contact_loss(homogeneous_rom):
     """Perfect involutes, constant 500 rpm (mesh harmonic 42 meets the mesh mode), no contact
-    loss: DTE / T at 15 and 100 N m agree within the change of the LTCA mesh stiffness between
+    loss: DTE / T at the two torques (15 and 100 N m; nominal path 15 and 50) agree within the change of the LTCA mesh stiffness between
     the two loads plus 1 %. On the nominal path alone (no tip-corner contact) the fluctuation
     per N m also changes only as the LTCA's STE fluctuation does (load sharing, Hertz); with
     corner contact the loaded path itself lengthens with the load, and the mesh mode's response
     to it at this speed is not homogeneous (measured: 25 % more per N m at 15 N m)."""
-    case, rom = homogeneous_rom
+    case, rom, (low, high) = homogeneous_rom
     per_torque = {}
-    for torque in (15.0, 100.0):
+    for torque in (low, high):
         ops = stepper_operators(
             rom,
             torque,
@@ -190,12 +196,12 @@ def test_dte_over_torque_is_homogeneous_without_contact_loss(homogeneous_rom):
         assert loss == 0
         per_torque[torque] = out["dte"][steps // 2 :] / torque
     # the change of the LTCA mean mesh stiffness T / STE between the two loads
-    ste = {t: rom.ste[list(rom.torques).index(t), :, 0] for t in (15.0, 100.0)}
-    change = abs((ste[100.0].mean() / 100.0) / (ste[15.0].mean() / 15.0) - 1)
-    a, b = per_torque[15.0], per_torque[100.0]
+    ste = {t: rom.ste[list(rom.torques).index(t), :, 0] for t in (low, high)}
+    change = abs((ste[high].mean() / high) / (ste[low].mean() / low) - 1)
+    a, b = per_torque[low], per_torque[high]
     assert a.mean() == pytest.approx(b.mean(), rel=change + 0.01)  # the mean DTE per N m
     if case.contact.corner_contact_gap == 0:
-        fluctuation = abs((ste[15.0] / 15.0).std() / (ste[100.0] / 100.0).std() - 1)
+        fluctuation = abs((ste[low] / low).std() / (ste[high] / high).std() - 1)
         assert a.std() == pytest.approx(b.std(), rel=fluctuation + 0.01)
 
 

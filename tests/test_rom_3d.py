@@ -26,7 +26,8 @@ from conftest import CASES
 pytestmark = pytest.mark.skipif(not pardiso_available(), reason="3D bodies need pypardiso; SuperLU takes minutes")
 
 POSITIONS = 8
-TORQUE = 30.0
+TORQUE = 30.0  #: the case's (and the ROM's) torque
+LOW_TORQUE = 10.0  #: a load the ROM's springs are not linearised at
 MISALIGNMENT_URAD = 1000.0
 #: coarse enough for the default run: two axial layers, four face strips
 MESH_TOML = "dim = 3\nflank_element_size_mm = 3.0\nbody_element_size_mm = 10.0\naxial_element_size_mm = 7.5\n"
@@ -85,11 +86,13 @@ def test_misaligned_contact_lines_get_several_masters_each_following_its_own_fac
 
 @pytest.fixture(scope="module")
 def all_strips_ltca(rom_3d):
-    """The 3D LTCA over all face strips on the ROM's positions (drive flank)."""
+    """The 3D LTCA over all face strips on the ROM's positions (drive flank) at LOW_TORQUE and
+    TORQUE (index 0 and 1)."""
     case, rom, mesh_dir = rom_3d
     meshes = {k: r.body for k, r in body_meshes(case, 3, mesh_dir).items()}
     setup = dataclasses.replace(contact_setup(case, meshes), pair=rom_pair(case, POSITIONS))
-    return setup, ltca(setup, rom.torques, rom.positions)
+    assert list(rom.torques) == [TORQUE]
+    return setup, ltca(setup, [LOW_TORQUE, TORQUE], rom.positions)
 
 
 def _group_share(face_force: np.ndarray, groups: int) -> np.ndarray:
@@ -111,10 +114,10 @@ def test_3d_rom_static_dte_equals_the_3d_ltca_ste(rom_3d, all_strips_ltca):
     rom_groups, ltca_groups = [], []
     for z in range(POSITIONS):
         ste, force = rom_static_ste(rom, z, TORQUE, gaps)
-        assert ste == pytest.approx(reference.ste[0, z], rel=0.01), z
+        assert ste == pytest.approx(reference.ste[1, z], rel=0.01), z
         assert ste == pytest.approx(rom.ste[0, z, 0], rel=1e-3), z  # the G-group LTCA, the ROM's own model
         rom_groups.append(force.reshape(-1, g))
-        strips = np.nan_to_num(reference.face_load[0, z]) * np.diff(setup.strip_edges)
+        strips = np.nan_to_num(reference.face_load[1, z]) * np.diff(setup.strip_edges)
         ltca_groups.append(strips[: len(force) // g])
     share_rom = _group_share(np.concatenate(rom_groups), g)
     share_ltca = _group_share(np.concatenate(ltca_groups), g)
@@ -122,31 +125,58 @@ def test_3d_rom_static_dte_equals_the_3d_ltca_ste(rom_3d, all_strips_ltca):
     assert np.abs(share_rom - share_ltca).max() < 0.02, (share_rom, share_ltca)
 
 
-def test_quasi_static_run_carries_the_ltca_load_across_the_face(rom_3d, all_strips_ltca):
+@pytest.mark.parametrize("torque", [TORQUE, LOW_TORQUE])
+def test_quasi_static_run_carries_the_ltca_load_across_the_face(rom_3d, all_strips_ltca, torque):
     """The stepper on the 3D ROM at 20 rpm (about 6 Hz mesh frequency, far below the pair's
     modes; at 100 rpm each position change still rings the pair by +-2.7 % of the DTE, at 20
     rpm by +-0.7 %), sampled where each position's interval ends (the geometry of the next
-    position): the load split over the face groups within 2 % of the 3D LTCA's over all strips
-    (measured 0.8 %), no contact loss, and the DTE the LTCA's STE within 2 % (measured 1.4 %:
-    between positions the slots' vectors and springs are interpolated, which at 8 positions is
-    not quite the LTCA's path; the 2D stepper needs 32 positions for 1 %, tests/test_dynamics.py)."""
+    position), at the ROM's torque and at a third of it (the springs linearised at 30 N m, the
+    pair loaded by 10 N m: the face groups follow their contact laws at their instantaneous
+    compression): the load split over the face groups within 2 % of the 3D LTCA's over all
+    strips at that torque (measured 0.8 % at 30 N m), no contact loss, and the DTE the LTCA's STE
+    within 2 % (measured 1.4 %: between positions the slots' vectors and springs are
+    interpolated, which at 8 positions is not quite the LTCA's path; the 2D stepper needs 32
+    positions for 1 %, tests/test_dynamics.py). At 10 N m springs fixed at their 30 N m secants
+    would miss the LTCA's STE by more than 2 %."""
     case, rom, _ = rom_3d
     setup, reference = all_strips_ltca
+    t = [LOW_TORQUE, TORQUE].index(torque)
     ops = run_operators(case, rom, TORQUE)
     u, active = static_state(ops, 0)
     state = StepperState.at_rest(u, active)
     substeps, cycles, rpm = 40, 4, 20.0
     steps = cycles * POSITIONS * substeps
     dt = np.full(steps, 2 * math.pi / (case.pinion.teeth * POSITIONS * substeps) / (rpm * math.pi / 30))
-    out, loss = integrate(ops, state, dt, substeps=substeps)
-    assert loss == 0 and out["impacts"].sum() == 0
+    out, loss = integrate(ops, state, dt, substeps=substeps, brake_torque=torque * ops.gear_ratio)
+    assert out["impacts"].sum() == 0
+    assert loss == 0 or torque != TORQUE  # (at 10 N m groups loaded at 30 N m stand open: "lost" by the count)
     last_cycle = (cycles - 1) * POSITIONS * substeps + substeps * np.arange(POSITIONS) + substeps - 1
     following = (np.arange(POSITIONS) + 1) % POSITIONS
-    assert out["dte"][last_cycle] == pytest.approx(reference.ste[0, following], rel=0.02)
+    assert out["dte"][last_cycle] == pytest.approx(reference.ste[t, following], rel=0.02)
     g, half = rom.masters_per_line, ops.slots // 2
     dynamic = _group_share(out["force"][last_cycle, :half].reshape(POSITIONS, -1, g), g)  # slot = pair G + group
-    strips = np.nan_to_num(reference.face_load[0]) * np.diff(setup.strip_edges)  # (N, P, S)
+    strips = np.nan_to_num(reference.face_load[t]) * np.diff(setup.strip_edges)  # (N, P, S)
     assert np.abs(dynamic - _group_share(strips, g)).max() < 0.02, (dynamic, _group_share(strips, g))
+    if torque != TORQUE:
+        secant = [_secant_static_dte(ops, z, torque) for z in range(POSITIONS)]
+        assert np.abs(np.array(secant) / reference.ste[t] - 1).max() > 0.02
+
+
+def _secant_static_dte(ops, z, torque):
+    """The static DTE at position z under ``torque`` with every slot a linear spring fixed at its
+    secant of the ROM's torque (the stepper before its springs followed their laws)."""
+    exists, u_s, k, e = ops.slot_exists[z], ops.slot_vectors[z], ops.slot_stiffness[z], ops.slot_gap[z]
+    active = exists & (np.arange(ops.slots) < ops.slots // 2)
+    for _ in range(2 * ops.slots):
+        kk = k * active
+        eta = np.linalg.solve(
+            np.diag(ops.eigenvalues[z]) + (u_s * kk) @ u_s.T, torque * ops.gear_ratio * ops.brake[z] - u_s @ (kk * e)
+        )
+        update = exists & (-(u_s.T @ eta) - e >= 0)
+        if np.array_equal(update, active):
+            break
+        active = update
+    return ops.dte_row[z] @ eta
 
 
 def test_reduce_json_reports_dim_and_full_fe_dofs(rom_3d, capsys):

@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nlrom.engine import kernel
+
 
 @dataclass(frozen=True)
 class LocalLaw:
@@ -76,3 +78,77 @@ def max_contact_pressure(load_per_width, reduced_radius, youngs_modulus, poisson
     """Hertz line-contact peak pressure p0 = sqrt(q E* / (pi R*)) (Johnson 1985, eq. 4.45)."""
     e_star = contact_modulus(youngs_modulus, poisson_ratio)
     return np.sqrt(np.maximum(load_per_width, 0.0) * e_star / (math.pi * reduced_radius))
+
+
+# ----------------------------------------------------------------------------- the law per spring
+#
+# For a contact spring of face width w carrying the force F (q = F / w) the approach above is
+#     delta(F) = B F (Lambda - ln(F) / 2),  B = 2 / (pi E* w),
+#     Lambda = ln(4 c) - ln(4 R* / (pi E*)) / 2 - 5/4 + ln(w) / 2,
+# (F in N), with d delta / dF = B (Lambda - ln(F) / 2 - 1/2). It holds for a << c; where
+# ln(4 c / a) - 5/4 falls to 1 (F_cap = exp(2 Lambda - 2), a = 0.42 c) it stops, and above it
+# the spring goes on with its tangent there, B / 2, so that the law stays monotone.
+
+LAW_NEWTON_ITERATIONS = 60  #: iterations of the force of a given compression (converges in 3-6)
+
+
+def law_constants(width, reduced_radius, strip_half_width, youngs_modulus, poisson_ratio):
+    """(B, Lambda) of the spring law delta(F) = B F (Lambda - ln(F) / 2) (comment above) for
+    springs of face width ``width`` at the reduced radii ``reduced_radius`` (arrays broadcast)."""
+    e_star = contact_modulus(youngs_modulus, poisson_ratio)
+    width = np.asarray(width, dtype=float)
+    compliance = 2.0 / (math.pi * e_star * width)
+    log_constant = (
+        math.log(4.0 * strip_half_width)
+        - 0.5 * np.log(4.0 * np.asarray(reduced_radius, dtype=float) / (math.pi * e_star))
+        - 1.25
+        + 0.5 * np.log(width)
+    )
+    return compliance, log_constant
+
+
+@kernel
+def law_compression(force, compliance, log_constant):
+    """(delta, d delta / dF) of the spring law at the force ``force`` > 0 (N)."""
+    log_cap = 2.0 * log_constant - 2.0
+    if math.log(force) > log_cap:
+        cap = math.exp(log_cap)
+        return compliance * cap + 0.5 * compliance * (force - cap), 0.5 * compliance
+    log_term = log_constant - 0.5 * math.log(force)
+    return compliance * force * log_term, compliance * (log_term - 0.5)
+
+
+@kernel
+def law_force(compression, compliance, log_constant):
+    """F(delta) of the spring law, the inverse of :func:`law_compression` (0 for delta <= 0):
+    Newton's method on ln F, ln B + ln F + ln(Lambda - ln(F) / 2) = ln delta, concave and
+    increasing in ln F below the cap, from the secant guess ln F = ln(delta / (B Lambda'))."""
+    if compression <= 0.0:
+        return 0.0
+    log_cap = 2.0 * log_constant - 2.0
+    cap = math.exp(log_cap)
+    if compression >= compliance * cap:
+        return cap + (compression - compliance * cap) / (0.5 * compliance)
+    target = math.log(compression / compliance)
+    x = target - math.log(max(log_constant - 0.5 * target, 1.0))
+    for _ in range(LAW_NEWTON_ITERATIONS):
+        x = min(x, log_cap)
+        log_term = log_constant - 0.5 * x
+        step = (x + math.log(log_term) - target) / (1.0 - 0.5 / log_term)
+        x -= step
+        if abs(step) < 1e-13:
+            break
+    return math.exp(min(x, log_cap))
+
+
+@kernel
+def law_linearisation(force, compliance, log_constant, gap, floor):
+    """(k, e'): the spring law (:func:`law_compression`) linearised at the
+    force F, as the linear spring k (-(U.u) - e') = F + k (delta - delta(F)): k = 1 / delta'(F),
+    e' = e + delta(F) - F / k. At or below ``floor`` (N): the tangent at the floor through the
+    origin (e' = e)."""
+    if force <= floor:
+        _, slope = law_compression(floor, compliance, log_constant)
+        return 1.0 / slope, gap
+    delta, slope = law_compression(force, compliance, log_constant)
+    return 1.0 / slope, gap + delta - force * slope

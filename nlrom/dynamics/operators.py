@@ -36,7 +36,7 @@ import numpy as np
 import scipy.linalg
 
 from nlrom.case import NlromInputError
-from nlrom.contact.local import local_approach
+from nlrom.contact.local import law_compression, law_constants, law_force, law_linearisation
 from nlrom.reduction.rom import CoupledROM
 
 
@@ -52,7 +52,19 @@ class StepperOperators:
     modal_damping: np.ndarray  #: (N, n) Rayleigh a + b omega^2
     dynamic_modes: np.ndarray  #: (N, n) 1.0 for modes at or below the resolved frequency, 0.0 (quasi-static) above
     slot_vectors: np.ndarray  #: (N, n, S2) U = Phi^T b
-    slot_stiffness: np.ndarray  #: (N, S2) contact spring, 0 for empty slots
+    slot_stiffness: (
+        np.ndarray
+    )  #: (N, S2) secant of the spring law at the static load (the static solution), 0 for empty slots
+    slot_tangent_stiffness: (
+        np.ndarray
+    )  #: (N, S2) the law's tangent there: the pair linearised about its static equilibrium
+    slot_law_compliance: np.ndarray  #: (N, S2) B of the spring law delta = B F (Lambda - ln(F) / 2) (m/N)
+    slot_law_log: np.ndarray  #: (N, S2) its Lambda (R* at the slot's roll distance)
+    slot_law_log_next: np.ndarray  #: (N, S2) the pair's Lambda at z + 1
+    slot_linear_load: (
+        np.ndarray
+    )  #: (N, S2) the static load, the mean pair load where it is 0 (N): where the law is linearised
+    slot_linear_load_next: np.ndarray  #: (N, S2) the pair's linearisation load at z + 1
     slot_damping: np.ndarray  #: (N, S2) each pair's share of its flank's mesh dashpot on the DTE rate
     slot_gap: np.ndarray  #: (N, S2) initial separation e_s: backlash (coast) plus profile modifications
     slot_gap_next: np.ndarray  #: (N, S2) the pair's separation at z + 1
@@ -64,7 +76,6 @@ class StepperOperators:
         np.ndarray
     )  #: (N, S2) bool: the static solution loads this pair with LOADED_SHARE of T / r_bp at z and z + 1
     slot_vectors_next: np.ndarray  #: (N, n, S2) the pair's slot vector at z + 1 in z's coordinates, T_z^T U_{z+1}
-    slot_stiffness_next: np.ndarray  #: (N, S2) its stiffness at z + 1
     slot_damping_next: np.ndarray  #: (N, S2) its dashpot at z + 1
     brake: np.ndarray  #: (N, n) Phi^T f of the gear brake torque, per N m
     inertia_pinion: np.ndarray  #: (N, n) Phi^T (-M r_p), per rad/s^2 of the pinion
@@ -99,19 +110,29 @@ def _interpolate_in_torque(table: np.ndarray, torques: np.ndarray, torque: float
     return (1 - w) * table[k] + w * table[k + 1]
 
 
-def slot_secant_stiffness(rom: CoupledROM, torque: float) -> np.ndarray:
-    """(N, 2, S) secant stiffness F / delta_c of each slot's local contact law at its static
-    load (mean pair load T / (r_b1 eps) where the slot carries none, e.g. the coast flanks)."""
+def slot_linear_loads(rom: CoupledROM, torque: float) -> np.ndarray:
+    """(N, 2, S) the load at which each slot's spring law is linearised: its static LTCA load,
+    the mean pair load T / (r_b1 eps) where the slot carries none (e.g. the coast flanks)."""
     load = _interpolate_in_torque(rom.slot_load, rom.torques, torque)
     exists = np.isfinite(rom.slot_roll)
     pairs_per_position = np.maximum(exists[:, 0].sum(axis=1), 1)
     mean_load = torque / rom.base_radius_pinion / pairs_per_position.mean()
-    load = np.where(load > 0, load, mean_load)
-    radius = np.where(exists, rom.slot_reduced_radius, 1.0)
-    approach, _ = local_approach(
-        load / rom.slot_widths, radius, rom.strip_half_width, rom.youngs_modulus, rom.poisson_ratio
-    )
-    return np.where(exists, load / approach, 0.0)
+    return np.where(exists, np.where(load > 0, load, mean_load), 0.0)
+
+
+def law_springs(load, compliance, log_constant, exists) -> tuple[np.ndarray, np.ndarray]:
+    """Secant F / delta(F) and tangent 1 / delta'(F) of the spring laws (B, Lambda) at the
+    loads ``load`` (:func:`nlrom.contact.local.law_compression`); 0 where ``exists`` is False."""
+    delta, slope = np.vectorize(law_compression)(np.where(exists, load, 1.0), compliance, log_constant)
+    return np.where(exists, load / delta, 0.0), np.where(exists, 1.0 / slope, 0.0)
+
+
+def slot_law(rom: CoupledROM) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 2, S) the constants B and Lambda of each slot's spring law
+    (:func:`nlrom.contact.local.law_constants`: the slot's face width and R* at its roll distance)."""
+    radius = np.where(np.isfinite(rom.slot_roll), rom.slot_reduced_radius, 1.0)
+    width = np.broadcast_to(rom.slot_widths, radius.shape)
+    return law_constants(width, radius, rom.strip_half_width, rom.youngs_modulus, rom.poisson_ratio)
 
 
 def slot_profile_gaps(case, rom: CoupledROM) -> tuple[np.ndarray, np.ndarray]:
@@ -195,7 +216,7 @@ def stepper_operators(
     dashpot on the DTE rate (as in the lumped models, [Backside-6DOF] and [Du2020]) sized at each position so
     that zeta_m is the damping ratio of the mesh mode (:func:`_mesh_mode`, the run's boundary conditions):
     c_m = 2 zeta_m omega / (dte . x)^2, x mass-normalised; each pair carries the share
-    c_s = c_m k_s / sum_flank k of it while closed. (Dashpots on the contact nodes' own
+    c_s = c_m k_s / sum_flank k of it while closed (k_s the tangent of its spring law). (Dashpots on the contact nodes' own
     compression rate damp the mesh mode 20 to 100 times less: most of the mesh compliance is in
     the teeth and bodies, not in the contact springs.)
 
@@ -292,6 +313,7 @@ def stepper_operators(
     backlash = np.concatenate([np.zeros(per_flank), np.full(per_flank, rom.backlash_line_of_action)])[None, :]
     gap, onward = (backlash + np.where(exists, np.nan_to_num(g.reshape(positions, s2)), 0.0) for g in slot_gaps)
     gap_next = np.where(successor >= 0, _successor_values(gap, successor), onward)
+    law_b, law_log = (x.reshape(positions, s2) for x in slot_law(rom))
     zeros = np.zeros((positions, s2))
     ops = StepperOperators(
         eigenvalues=out["eigenvalues"],
@@ -299,6 +321,12 @@ def stepper_operators(
         dynamic_modes=dynamic,
         slot_vectors=vectors,
         slot_stiffness=zeros,
+        slot_tangent_stiffness=zeros,
+        slot_law_compliance=law_b,
+        slot_law_log=law_log,
+        slot_law_log_next=_successor_values(law_log, successor),
+        slot_linear_load=zeros,
+        slot_linear_load_next=zeros,
         slot_damping=zeros,
         slot_gap=gap,
         slot_gap_next=gap_next,
@@ -308,7 +336,6 @@ def stepper_operators(
         slot_static_load=zeros,
         slot_loaded=zeros.astype(bool),
         slot_vectors_next=vectors_next,
-        slot_stiffness_next=zeros,
         slot_damping_next=zeros,
         brake=out["brake"],
         inertia_pinion=out["inertia_pinion"],
@@ -349,20 +376,32 @@ def check_table_torque(rom: CoupledROM, torque: float) -> None:
 
 
 def at_torque(ops: StepperOperators, rom: CoupledROM, torque: float) -> StepperOperators:
-    """The operators at another pinion torque: the contact springs (secant stiffness at the
-    LTCA's static pair loads), the mesh dashpots, the static loads and the STE; the modal bases
-    and transfers do not depend on the load."""
+    """The operators at another pinion torque: the model's static solution on the spring laws
+    (:func:`static_solution`), its slot forces as the laws' linearisation loads with their secant
+    and tangent there, the mesh dashpots, the LTCA's static loads and STE; the modal bases,
+    transfers and the laws themselves do not depend on the load."""
     check_table_torque(rom, torque)
     positions, s2 = ops.slot_exists.shape
     per_flank = s2 // 2
-    stiffness = slot_secant_stiffness(rom, torque).reshape(positions, s2)
     static_load = _interpolate_in_torque(rom.slot_load, rom.torques, torque).reshape(positions, s2)
+    ltca_load = slot_linear_loads(rom, torque).reshape(positions, s2)
+    start, _ = law_springs(ltca_load, ops.slot_law_compliance, ops.slot_law_log, ops.slot_exists)
+    ops = dataclasses.replace(
+        ops,
+        slot_stiffness=start,
+        slot_static_load=static_load,
+        torque=torque,
+        ste=_interpolate_in_torque(rom.ste[:, :, 0], rom.torques, torque),
+    )
+    model_load = np.array([static_solution(ops, z)[2] for z in range(positions)])
+    linear_load = np.where(model_load > 0, model_load, ltca_load)
+    secant, tangent = law_springs(linear_load, ops.slot_law_compliance, ops.slot_law_log, ops.slot_exists)
     dashpot = np.zeros(positions)
     for z in range(positions):
         omega, x = _mesh_mode(
             ops.eigenvalues[z],
             ops.slot_vectors[z],
-            stiffness[z],
+            tangent[z],
             np.flatnonzero(static_load[z, :per_flank] > 0),
             ops.dte_row[z],
             ops.brake[z],
@@ -371,63 +410,83 @@ def at_torque(ops: StepperOperators, rom: CoupledROM, torque: float) -> StepperO
     # the drive flank's dashpot is shared by its statically loaded pairs (a tip-corner pair that
     # stands open statically takes none), the coast flank's by all its pairs
     carries = np.concatenate([static_load[:, :per_flank] > 0, np.ones((positions, per_flank), dtype=bool)], axis=1)
-    share = (stiffness * carries).reshape(positions, 2, per_flank)
+    share = (tangent * carries).reshape(positions, 2, per_flank)
     share = (share / np.maximum(share.sum(axis=2, keepdims=True), 1e-300)).reshape(positions, s2)
     damping = dashpot[:, None] * share
-    ops = dataclasses.replace(
-        ops,
-        slot_stiffness=stiffness,
-        slot_stiffness_next=_successor_values(stiffness, ops.slot_next),
-        slot_damping=damping,
-        slot_damping_next=_successor_values(damping, ops.slot_next),
-        slot_static_load=static_load,
-        torque=torque,
-        ste=_interpolate_in_torque(rom.ste[:, :, 0], rom.torques, torque),
-    )
     # "loaded" (its opening counts as contact loss, its re-closing as an impact): the model's own
     # static solution gives the pair LOADED_SHARE of T / r_bp at both ends of the position's
     # interval, z and z + 1 (a pair inside its tip relief unloads within the interval; the model
     # and the LTCA differ by up to 2 % where a strip is clipped at a flank end)
-    model_load = np.zeros((positions, s2))
-    for z in range(positions):
-        eta, active = static_state(ops, z)
-        compression = -(ops.slot_vectors[z].T @ eta) - ops.slot_gap[z]
-        model_load[z] = np.where(active & ops.slot_exists[z], ops.slot_stiffness[z] * compression, 0.0)
     face_share = np.tile(rom.slot_widths / rom.group_widths.sum(), 2)  # 3D: a face group's share of its pair
     loaded = model_load >= LOADED_SHARE * torque / rom.base_radius_pinion * face_share
     at_next = _successor_values(loaded, ops.slot_next) & (ops.slot_next >= 0)
-    return dataclasses.replace(ops, slot_loaded=loaded & at_next)
+    return dataclasses.replace(
+        ops,
+        slot_stiffness=secant,
+        slot_tangent_stiffness=tangent,
+        slot_linear_load=linear_load,
+        slot_linear_load_next=_successor_values(linear_load, ops.slot_next),
+        slot_damping=damping,
+        slot_damping_next=_successor_values(damping, ops.slot_next),
+        slot_loaded=loaded & at_next,
+    )
 
 
-def static_state(ops: StepperOperators, position: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Modal displacements and closed slots of the static equilibrium at a position: the
-    unilateral contacts by an active-set iteration (start with the drive slots closed, open the
-    tensile, close the penetrating), (Lambda + sum_A k_s U_s U_s^T) eta = T_g f_b - sum_A k_s e_s U_s."""
+STATIC_TOLERANCE = 1e-10  #: spring-law force error of the static solution, relative to T / r_bp-sized loads
+STATIC_ITERATIONS = 100  #: active-set and Newton iterations of the static solution (converges in 4-10)
+
+
+def static_solution(ops: StepperOperators, position: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Modal displacements, closed slots and slot forces (N) of the static equilibrium at a
+    position under the brake torque, every closed contact on its spring law delta = delta(F):
+        (Lambda + sum_A k_s U_s U_s^T) eta = T_g f_b - sum_A k_s e'_s U_s,
+    each law linearised (:func:`nlrom.contact.local.law_linearisation`) at the last iteration's
+    force (the first: the secant ``slot_stiffness`` through the origin), and the unilateral
+    contacts by an active-set iteration (start with the drive slots closed, open the tensile,
+    close the penetrating), until the set stands and every force is within STATIC_TOLERANCE of
+    its law."""
     z = position
     exists = ops.slot_exists[z]
     active = exists.copy()
     active[ops.slots // 2 :] = False
-    u_s, k, e = ops.slot_vectors[z], ops.slot_stiffness[z], ops.slot_gap[z]
-    for _ in range(2 * ops.slots + 1):
+    u_s, e = ops.slot_vectors[z], ops.slot_gap[z]
+    law_b, law_log = ops.slot_law_compliance[z], ops.slot_law_log[z]
+    k, offset = ops.slot_stiffness[z].copy(), e.copy()
+    tolerance = STATIC_TOLERANCE * max(float(np.max(ops.slot_static_load[z], initial=0.0)), 1.0)
+    for _ in range(STATIC_ITERATIONS):
         kk = k * active
         eta = np.linalg.solve(
-            np.diag(ops.eigenvalues[z]) + (u_s * kk) @ u_s.T, gear_brake_torque(ops) * ops.brake[z] - u_s @ (kk * e)
+            np.diag(ops.eigenvalues[z]) + (u_s * kk) @ u_s.T,
+            gear_brake_torque(ops) * ops.brake[z] - u_s @ (kk * offset),
         )
-        compression = -(u_s.T @ eta) - e
-        update = exists & (compression >= 0.0)
-        if np.array_equal(update, active):
-            break
+        reach = -(u_s.T @ eta)
+        update = exists & (reach - e >= 0.0)
+        forces = np.where(update, k * (reach - offset), 0.0)
+        converged = np.array_equal(update, active)
+        for s in np.flatnonzero(update):
+            law = law_force(reach[s] - e[s], law_b[s], law_log[s])
+            converged &= abs(law - forces[s]) <= tolerance
+            k[s], offset[s] = law_linearisation(law, law_b[s], law_log[s], e[s], tolerance)
         active = update
+        if converged:
+            break
+    return eta, active, np.where(active, forces, 0.0)
+
+
+def static_state(ops: StepperOperators, position: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Modal displacements and closed slots of :func:`static_solution`."""
+    eta, active, _ = static_solution(ops, position)
     return eta, active
 
 
 def linearised_stiffness(ops: StepperOperators, position: int) -> np.ndarray:
-    """Lambda + sum_A k_s U_s U_s^T at ``position``, A the slots its static solution closes: the
-    pair linearised about its static equilibrium (modal coordinates, M = I)."""
+    """Lambda + sum_A k_s U_s U_s^T at ``position``, A the slots its static solution closes, k_s
+    their spring laws' tangents: the pair linearised about its static equilibrium (modal
+    coordinates, M = I)."""
     z = position
     _, active = static_state(ops, z)
     closed = np.flatnonzero(active & ops.slot_exists[z])
-    u, k = ops.slot_vectors[z][:, closed], ops.slot_stiffness[z, closed]
+    u, k = ops.slot_vectors[z][:, closed], ops.slot_tangent_stiffness[z, closed]
     return np.diag(ops.eigenvalues[z]) + (u * k) @ u.T
 
 
@@ -470,7 +529,7 @@ def mesh_mode_frequencies(ops: StepperOperators) -> np.ndarray:
             _mesh_mode(
                 ops.eigenvalues[z],
                 ops.slot_vectors[z],
-                ops.slot_stiffness[z],
+                ops.slot_tangent_stiffness[z],
                 np.flatnonzero(ops.slot_static_load[z, :half] > 0),
                 ops.dte_row[z],
                 ops.brake[z],

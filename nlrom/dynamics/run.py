@@ -300,6 +300,7 @@ def _create(
     for name in ("chunk_end_step", "chunk_loss_steps"):  # contact loss per pinion revolution
         f.create_dataset(name, shape=(0,), maxshape=(None,), dtype="i8", chunks=(4096,), fletcher32=True)
     f.attrs["contact_loss_steps"] = 0
+    f.attrs["spring_law_unconverged_steps"] = 0
     f.attrs["impacts_logged"] = 0
     return f
 
@@ -528,6 +529,9 @@ def simulate(
             )
             _checkpoint(f, state, done)
             f.attrs["contact_loss_steps"] = int(f.attrs["contact_loss_steps"]) + int(loss)
+            f.attrs["spring_law_unconverged_steps"] = int(f.attrs.get("spring_law_unconverged_steps", 0)) + int(
+                out["unconverged"].sum()
+            )
             f.attrs["wall_s"] = wall_before + time.perf_counter() - start_wall
             if bad:
                 f.attrs["status"] = "diverged"

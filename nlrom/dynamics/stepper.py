@@ -11,10 +11,20 @@ flank's mesh dashpot on the DTE rate, a low-rank update inverted by the Woodbury
 no matrix is refactorised per step; one step of iterative refinement on the Woodbury residual
 keeps the round-off at the level of a direct solve (the modal stiffnesses span 13 decades).
 
+Contact springs: each closed contact carries the local contact law at its instantaneous
+compression, F_s(delta_s) (:func:`nlrom.contact.local.law_force`: the Hertzian approach over
+the FE strip load, delta = B F (Lambda - ln(F) / 2)), not a spring fixed at the static load, so
+that a face strip or a pair the static solution leaves unloaded, or one loaded far above it,
+meets its true stiffness. Each step is Newton's method on the laws, every iteration the linear
+step above with each closed law replaced by its tangent spring (:func:`nlrom.contact.local.law_linearisation`), started at
+the predicted compressions; most steps take one iteration (the law is smooth, the predictor
+second order). At the static load the law gives the static solution exactly (the LTCA's
+STE); small vibrations about it see the law's tangent, stiffer than its secant.
+
 Time steps: each mesh position is crossed in ``substeps`` equal pinion-angle increments
 (dt = dtheta / Omega(t)), so that the contact dynamics is resolved however coarse the position
 grid. The contact geometry moves continuously: within position z the slot vector and
-stiffness go linearly from position z's values to those of the same tooth pair at z + 1,
+the law's constant Lambda go linearly from position z's values to those of the same tooth pair at z + 1,
 expressed in z's coordinates (U_next = T_z^T U_{z+1}, T_z the displacement transfer), so the
 compression of a pair is continuous across the transfer instead of jumping by the
 discretisation of the contact path.
@@ -49,11 +59,14 @@ from typing import NamedTuple
 import numpy as np
 
 from nlrom.bracketing import illinois_step
+from nlrom.contact.local import law_compression, law_force, law_linearisation
 from nlrom.engine import kernel, select
 
 BETA, GAMMA = 0.25, 0.5
 LOCATE_ITERATIONS = 30  #: Illinois iterations to locate a closing instant
 LOCATE_TOLERANCE = 1e-6  #: relative compression left at the located instant
+NEWTON_ITERATIONS = 30  #: linearisations of the spring laws per step (2 to 4 where the contact set changes)
+LAW_TOLERANCE = 1e-7  #: spring-law force error accepted per step, relative to the largest linearisation load
 
 
 class KernelOperators(NamedTuple):
@@ -65,8 +78,11 @@ class KernelOperators(NamedTuple):
     dynamic_modes: np.ndarray
     slot_vectors: np.ndarray
     slot_vectors_next: np.ndarray
-    slot_stiffness: np.ndarray
-    slot_stiffness_next: np.ndarray
+    slot_law_compliance: np.ndarray
+    slot_law_log: np.ndarray
+    slot_law_log_next: np.ndarray
+    slot_linear_load: np.ndarray
+    slot_linear_load_next: np.ndarray
     slot_damping: np.ndarray
     slot_damping_next: np.ndarray
     slot_gap: np.ndarray
@@ -100,6 +116,7 @@ class Steps(NamedTuple):
     restitution: float
     advance: bool  #: False: position 0, fixed geometry, no transfers
     unilateral: bool  #: False: every drive pair a spring, also in tension
+    force_tolerance: float  #: N: the spring law's linearisation error accepted at the end of a step
 
 
 class StepperState(NamedTuple):
@@ -128,23 +145,36 @@ class Records(NamedTuple):
     force: np.ndarray  #: (rows, S2) slot forces (N)
     closed: np.ndarray  #: (rows, S2) bool
     impacts: np.ndarray  #: (rows,) impacts since the previous record
+    unconverged: np.ndarray  #: (rows,) trial steps since the previous record whose spring laws missed the tolerance
     events: np.ndarray  #: (E, 3) step + fraction, slot, approach velocity of each impact while there is room
 
 
 @kernel
-def _geometry(tables, z, xi, out_u, out_k, out_c, out_e):
-    """Slot vectors (rows of ``out_u``), stiffness, damping and initial separation at the
-    fraction xi of position z's angular interval, from ``tables`` = (slot_vectors,
-    slot_vectors_next, slot_stiffness, slot_stiffness_next, slot_damping, slot_damping_next,
-    slot_gap, slot_gap_next) of :class:`KernelOperators` (only these eight: numba passes every
-    array of a tuple argument, and a call with all the operators cost 3-5 % of the stepper's speed)."""
-    vectors, vectors_next, stiffness, stiffness_next, damping, damping_next, gaps, gaps_next = tables
+def _geometry(tables, z, xi, out_u, out_log, out_load, out_c, out_e):
+    """Slot vectors (rows of ``out_u``), spring-law constant Lambda, linearisation load, damping
+    and initial separation at the fraction xi of position z's angular interval, from ``tables``
+    = (slot_vectors, slot_vectors_next, slot_law_log, slot_law_log_next, slot_linear_load,
+    slot_linear_load_next, slot_damping, slot_damping_next, slot_gap, slot_gap_next) of
+    :class:`KernelOperators` (only these: numba passes every array of a tuple argument, and a
+    call with all the operators cost 3-5 % of the stepper's speed)."""
+    vectors, vectors_next, log, log_next, load, load_next, damping, damping_next, gaps, gaps_next = tables
     for k in range(vectors.shape[1]):  # (S2, n): contiguous slot rows, no temporaries
         for s in range(vectors.shape[2]):
             out_u[s, k] = (1.0 - xi) * vectors[z, k, s] + xi * vectors_next[z, k, s]
     out_e[:] = (1.0 - xi) * gaps[z] + xi * gaps_next[z]
-    out_k[:] = (1.0 - xi) * stiffness[z] + xi * stiffness_next[z]
+    out_log[:] = (1.0 - xi) * log[z] + xi * log_next[z]
+    out_load[:] = (1.0 - xi) * load[z] + xi * load_next[z]
     out_c[:] = (1.0 - xi) * damping[z] + xi * damping_next[z]
+
+
+@kernel
+def _slot_force(delta, unilateral, compliance, log_constant, linear_load, floor):
+    """Spring force at the compression delta: the law F(delta) (0 when open); ``unilateral``
+    False: the law linearised at ``linear_load``, also in tension."""
+    if unilateral:
+        return law_force(delta, compliance, log_constant)
+    k, offset = law_linearisation(linear_load, compliance, log_constant, 0.0, floor)
+    return k * (delta - offset)
 
 
 @kernel
@@ -187,7 +217,7 @@ def _dense_solve(diag, left_vectors, right_vectors, rhs):
 
 
 @kernel
-def _trial(
+def _linear_trial(
     h,
     lam,
     cdamp,
@@ -199,6 +229,7 @@ def _trial(
     unilateral,
     vec,
     k,
+    offset,
     c,
     u,
     v,
@@ -210,9 +241,11 @@ def _trial(
     active_new,
     removed,
 ):
-    """One Newmark step of length h from (u, v, a) with the contact-loss iteration ([Bruzzone-NLROM]
-    Fig. 2): closed springs that end tensile are opened one at a time (the most tensile first)
-    and the step is repeated. Writes the end state; ``removed`` flags the springs opened.
+    """One Newmark step of length h from (u, v, a) with the closed contacts as the linear springs
+    k_s (-(U_s.u) - e'_s) (:func:`nlrom.contact.local.law_linearisation`) and the contact-loss iteration ([Bruzzone-NLROM]
+    Fig. 2): closed springs whose compression -(U_s.u) - e_s (the true gap e_s) ends negative
+    are opened one at a time (the most open first) and the step is repeated. Writes the end
+    state; ``removed`` flags the springs opened.
 
     Unknowns w: the end accelerations of the dynamic modes (``dynamic`` = 1; Newmark,
     u = u* + beta h^2 a, v = v* + gamma h a) and the end displacements of the quasi-static
@@ -221,7 +254,7 @@ def _trial(
     (S = beta h^2 on dynamic modes, 1 on quasi-static ones, u~* the predictor on the dynamic
     modes) the step solves (:func:`_woodbury_solve`)
         [D + sum_A k_s U_s (S o U_s)^T + sum_f c_f gamma h r r^T] w
-            = f - d o (c v* + lambda u*) - sum_A k_s U_s (U_s.u~* + e_s) - sum_f c_f r (r.v*),
+            = f - d o (c v* + lambda u*) - sum_A k_s U_s (U_s.u~* + e'_s) - sum_f c_f r (r.v*),
     D = d o (1 + gamma h c + beta h^2 lambda) + (1 - d) o lambda. The mesh dashpot of a flank
     in contact, c_f, acts on the DTE rate r.v (r = ``mesh_rate``, the DTE row on the dynamic
     modes), as the lumped models' mesh damping does."""
@@ -256,7 +289,7 @@ def _trial(
             us = vec[s]
             left_vectors[:, j] = us
             right_vectors[:, j] = k[s] * scale * us
-            rhs -= us * (k[s] * (us @ u_star + gap[s]))
+            rhs -= us * (k[s] * (us @ u_star + offset[s]))
         if dashpot > 0.0:
             left_vectors[:, m] = mesh_rate
             right_vectors[:, m] = dashpot * GAMMA * h * mesh_rate
@@ -280,17 +313,100 @@ def _trial(
 
 
 @kernel
-def _equilibrium_acceleration(lam, cdamp, dynamic, force, mesh_rate, gap, exists, vec, k, c, u, v, active, a):
-    """a = f - c v - lambda u - sum_A k_s U_s (U_s.u + e_s) - sum_f c_f r (r.v) on the dynamic
-    modes (mass-normalised modal coordinates), 0 on the quasi-static ones."""
+def _trial(
+    h,
+    lam,
+    cdamp,
+    dynamic,
+    force,
+    mesh_rate,
+    gap,
+    exists,
+    unilateral,
+    tolerance,
+    vec,
+    law_b,
+    law_log,
+    linear_load,
+    spring_force,
+    k,
+    offset,
+    c,
+    u,
+    v,
+    a,
+    active,
+    u_new,
+    v_new,
+    a_new,
+    active_new,
+    removed,
+    spring_force_new,
+):
+    """One Newmark step of length h with every closed contact on its spring law
+    delta_s = delta(F_s) (:func:`nlrom.contact.local.law_compression`, the local contact law at
+    the instantaneous compression): Newton's method on the forces, each iteration a
+    :func:`_linear_trial` with the laws linearised at the last iteration's forces (the first at
+    ``spring_force``, the forces expected at the step end), until every closed spring's force is within
+    ``tolerance`` (N) of its law at the end compression (the error (delta(F) - delta) / delta'(F));
+    the end forces go to ``spring_force_new``. The contact-loss iteration runs inside each, on
+    the true gaps. ``unilateral`` False: one linear step, each law linearised at ``linear_load``.
+    ``k`` and ``offset``: work arrays. Returns False where NEWTON_ITERATIONS did not converge
+    (the last iteration's state is kept)."""
+    s2 = gap.shape[0]
+    for s in range(s2):
+        if exists[s]:
+            f0 = spring_force[s] if unilateral else linear_load[s]
+            k[s], offset[s] = law_linearisation(f0, law_b[s], law_log[s], gap[s], tolerance)
+    for _ in range(NEWTON_ITERATIONS):
+        _linear_trial(
+            h, lam, cdamp, dynamic, force, mesh_rate, gap, exists, unilateral, vec, k, offset, c, u, v, a,
+            active, u_new, v_new, a_new, active_new, removed,
+        )  # fmt: skip
+        converged = True
+        for s in range(s2):
+            spring_force_new[s] = 0.0
+            if active_new[s] and exists[s]:
+                reach = -(vec[s] @ u_new)
+                linear = k[s] * (reach - offset[s])
+                spring_force_new[s] = linear
+                if not unilateral:
+                    continue
+                if linear > tolerance:
+                    law, slope = law_compression(linear, law_b[s], law_log[s])
+                    error = (law - (reach - gap[s])) / slope
+                else:  # (nearly) unloaded by the linearisation though compressed: the law's own force
+                    linear = law_force(reach - gap[s], law_b[s], law_log[s])
+                    error = linear - spring_force_new[s]
+                if abs(error) > tolerance:
+                    converged = False
+                    k[s], offset[s] = law_linearisation(linear, law_b[s], law_log[s], gap[s], tolerance)
+        if converged:
+            return True
+    return False
+
+
+@kernel
+def _equilibrium_acceleration(lam, cdamp, dynamic, force, mesh_rate, exists, vec, c, u, v, active, spring_force, a):
+    """a = f - c v - lambda u + sum_A F_s U_s - sum_f c_f r (r.v) on the dynamic modes
+    (mass-normalised modal coordinates, F_s the springs' forces), 0 on the quasi-static ones."""
     a[:] = force - cdamp * v - lam * u
     flank = np.zeros(2)
     _flank_dashpots(c, active, exists, flank)
     a -= mesh_rate * ((flank[0] + flank[1]) * (mesh_rate @ v))
-    for s in range(gap.shape[0]):
+    for s in range(exists.shape[0]):
         if active[s] and exists[s]:
-            a -= vec[s] * (k[s] * (vec[s] @ u + gap[s]))
+            a += vec[s] * spring_force[s]
     a *= dynamic
+
+
+@kernel
+def _spring_forces(unilateral, tolerance, exists, active, vec, u, gap, law_b, law_log, linear_load, out):
+    """Each closed spring's force at the displacements u (:func:`_slot_force`), 0 for the open."""
+    for s in range(exists.shape[0]):
+        out[s] = 0.0
+        if active[s] and exists[s]:
+            out[s] = _slot_force(-(vec[s] @ u) - gap[s], unilateral, law_b[s], law_log[s], linear_load[s], tolerance)
 
 
 @kernel
@@ -316,8 +432,10 @@ def run_steps(ops, steps, state, records):
     tables = (
         ops.slot_vectors,
         ops.slot_vectors_next,
-        ops.slot_stiffness,
-        ops.slot_stiffness_next,
+        ops.slot_law_log,
+        ops.slot_law_log_next,
+        ops.slot_linear_load,
+        ops.slot_linear_load_next,
         ops.slot_damping,
         ops.slot_damping_next,
         ops.slot_gap,
@@ -330,10 +448,8 @@ def run_steps(ops, steps, state, records):
     loss_steps = 0
     vec = np.empty((s2, n))
     vec_start = np.empty((s2, n))
-    k = np.empty(s2)
-    c = np.empty(s2)
-    k_start = np.empty(s2)
-    c_start = np.empty(s2)
+    law_log, load, c = np.empty(s2), np.empty(s2), np.empty(s2)
+    log_start, load_start, c_start = np.empty(s2), np.empty(s2), np.empty(s2)
     e = np.empty(s2)
     e_start = np.empty(s2)
     u_new, v_new, a_new = np.empty(n), np.empty(n), np.empty(n)
@@ -341,7 +457,19 @@ def run_steps(ops, steps, state, records):
     removed = np.zeros(s2, dtype=np.bool_)
     engaged_next = np.zeros(s2, dtype=np.bool_)
     d_start = np.empty(s2)
+    tolerance = steps.force_tolerance
+    spring_force, spring_force_new, spring_force_last = np.zeros(s2), np.zeros(s2), np.zeros(s2)
+    guess = np.zeros(s2)
+    k_work, offset_work = np.zeros(s2), np.zeros(s2)
+    if dt.shape[0] > 0:  # the springs' forces at the start: the laws at the compressions
+        z = (first // substeps) % positions if advance else 0
+        _geometry(tables, z, (first % substeps) / substeps if advance else 0.0, vec, law_log, load, c, e)
+        _spring_forces(
+            unilateral, tolerance, slot_exists[z], active, vec, u, e, ops.slot_law_compliance[z], law_log, load,
+            spring_force,
+        )  # fmt: skip
     impacts = 0
+    unconverged = 0
     logged = 0
     for i in range(dt.shape[0]):
         g = first + i
@@ -356,12 +484,17 @@ def run_steps(ops, steps, state, records):
         )
         lam, cdamp, dynamic = ops.eigenvalues[z], ops.modal_damping[z], dynamic_modes[z]
         mesh_rate = dynamic * dte_row[z]
+        law_b = ops.slot_law_compliance[z]
+        for s in range(s2):  # Newton's start: the forces extrapolated from the last two steps
+            trend = 2.0 * spring_force[s] - spring_force_last[s]
+            guess[s] = trend if spring_force_last[s] > 0.0 and trend > 0.0 else spring_force[s]
+        spring_force_last[:] = spring_force
         left = 1.0  # fraction of the step still to integrate
         d_high = 0.0
         for event in range(2 * s2 + 2):
             xs = xi1 - left * (xi1 - xi0)
-            _geometry(tables, z, xi1, vec, k, c, e)
-            _trial(
+            _geometry(tables, z, xi1, vec, law_log, load, c, e)
+            unconverged += not _trial(
                 left * dt[i],
                 lam,
                 cdamp,
@@ -371,8 +504,14 @@ def run_steps(ops, steps, state, records):
                 e,
                 slot_exists[z],
                 unilateral,
+                tolerance,
                 vec,
-                k,
+                law_b,
+                law_log,
+                load,
+                guess,
+                k_work,
+                offset_work,
                 c,
                 u,
                 v,
@@ -383,6 +522,7 @@ def run_steps(ops, steps, state, records):
                 a_new,
                 active_new,
                 removed,
+                spring_force_new,
             )
             target, tau = -1, 2.0
             if unilateral and event < 2 * s2 + 1:
@@ -392,7 +532,7 @@ def run_steps(ops, steps, state, records):
                         d_end = -(vec[s] @ u_new) - e[s]
                         if d_end > 0.0:
                             if not starts_known:
-                                _geometry(tables, z, xs, vec_start, k_start, c_start, e_start)
+                                _geometry(tables, z, xs, vec_start, log_start, load_start, c_start, e_start)
                                 for q in range(s2):
                                     d_start[q] = -(vec_start[q] @ u) - e_start[q]
                                 starts_known = True
@@ -401,15 +541,15 @@ def run_steps(ops, steps, state, records):
                                 target, tau = s, t
                                 d_high = d_end
             if target < 0:
-                u[:], v[:], a[:], active[:] = u_new, v_new, a_new, active_new
+                u[:], v[:], a[:], active[:], spring_force[:] = u_new, v_new, a_new, active_new, spring_force_new
                 break
             if tau > 0.0:  # regula falsi (Illinois) on the compression of the closing contact
                 low, high, d_low = 0.0, 1.0, d_start[target]
                 side = 0
                 for _ in range(LOCATE_ITERATIONS):
                     x = xs + tau * left * (xi1 - xi0)
-                    _geometry(tables, z, x, vec, k, c, e)
-                    _trial(
+                    _geometry(tables, z, x, vec, law_log, load, c, e)
+                    unconverged += not _trial(
                         tau * left * dt[i],
                         lam,
                         cdamp,
@@ -419,8 +559,14 @@ def run_steps(ops, steps, state, records):
                         e,
                         slot_exists[z],
                         unilateral,
+                        tolerance,
                         vec,
-                        k,
+                        law_b,
+                        law_log,
+                        load,
+                        guess,
+                        k_work,
+                        offset_work,
                         c,
                         u,
                         v,
@@ -431,13 +577,14 @@ def run_steps(ops, steps, state, records):
                         a_new,
                         active_new,
                         removed,
+                        spring_force_new,
                     )
                     d = -(vec[target] @ u_new) - e[target]
                     if abs(d) <= LOCATE_TOLERANCE * abs(d_start[target]):
                         break
                     low, d_low, high, d_high, side = illinois_step(tau, d, low, d_low, high, d_high, side)
                     tau = low + (high - low) * (-d_low) / (d_high - d_low)
-                u[:], v[:], a[:], active[:] = u_new, v_new, a_new, active_new
+                u[:], v[:], a[:], active[:], spring_force[:] = u_new, v_new, a_new, active_new, spring_force_new
             else:
                 vec[:, :] = vec_start
             us = dynamic * vec[target]  # the impulse acts on the modes with inertia
@@ -455,7 +602,7 @@ def run_steps(ops, steps, state, records):
             left -= tau * left
             if left <= 1e-12:
                 break
-        _geometry(tables, z, xi1, vec, k, c, e)
+        _geometry(tables, z, xi1, vec, law_log, load, c, e)
         lost = False
         record = (g + 1) % stride == 0
         row = (i + 1) // stride - 1
@@ -467,20 +614,23 @@ def run_steps(ops, steps, state, records):
             if record:
                 records.closed[row, s] = closed
                 rate = mesh_rate @ v if s < half else -(mesh_rate @ v)  # compression rate of the flank
-                records.force[row, s] = k[s] * (-(vec[s] @ u) - e[s]) + c[s] * rate if closed else 0.0
+                records.force[row, s] = spring_force[s] + c[s] * rate if closed else 0.0
         if lost:
             loss_steps += 1
         if advance and j == substeps - 1:
             nxt = (z + 1) % positions
             u[:] = ops.transfer_displacement[z] @ u
             v[:] = dynamic_modes[nxt] * (ops.transfer[z] @ v)
-            _geometry(tables, nxt, 0.0, vec, k, c, e)
+            _geometry(tables, nxt, 0.0, vec, law_log, load, c, e)
             active_new[:] = False
             engaged_next[:] = False
+            spring_force_new[:] = 0.0
             for s in range(s2):  # each tooth pair keeps its state; entering pairs close where compressed
                 if ops.slot_next[z, s] >= 0:
                     active_new[ops.slot_next[z, s]] = active[s]
                     engaged_next[ops.slot_next[z, s]] = engaged[s]
+                    spring_force_new[ops.slot_next[z, s]] = spring_force_last[s]
+            spring_force_last[:] = spring_force_new
             for s in range(s2):
                 if ops.slot_entering[nxt, s]:
                     if unilateral:
@@ -496,32 +646,38 @@ def run_steps(ops, steps, state, records):
                 + alpha_pinion[i] * inertia_pinion[z]
                 + (alpha_pinion[i] / gear_ratio) * inertia_gear[z]
             )
+            _spring_forces(
+                unilateral, tolerance, slot_exists[z], active, vec, u, e, ops.slot_law_compliance[z], law_log, load,
+                spring_force,
+            )  # fmt: skip
             _equilibrium_acceleration(
                 ops.eigenvalues[z],
                 ops.modal_damping[z],
                 dynamic_modes[z],
                 force,
                 dynamic_modes[z] * dte_row[z],
-                e,
                 slot_exists[z],
                 vec,
-                k,
                 c,
                 u,
                 v,
                 active,
+                spring_force,
                 a,
             )
         if record:
             records.dte[row] = dte_row[z] @ u
             records.impacts[row] = impacts
+            records.unconverged[row] = unconverged
             impacts = 0
+            unconverged = 0
     return loss_steps
 
 
-def modal_energy(eigenvalues, slot_vectors, slot_stiffness, u, v) -> float:
-    """Kinetic plus strain energy of the linear coupled system (all contacts as springs)."""
-    contact = slot_vectors.T @ u
+def modal_energy(eigenvalues, slot_vectors, slot_stiffness, slot_offset, u, v) -> float:
+    """Kinetic plus strain energy of the linear coupled system, every contact the linear spring
+    k_s (-(U_s.u) - e'_s) (:func:`nlrom.contact.local.law_linearisation`)."""
+    contact = slot_vectors.T @ u + slot_offset
     return float(0.5 * v @ v + 0.5 * (eigenvalues * u) @ u + 0.5 * (slot_stiffness * contact) @ contact)
 
 
@@ -545,14 +701,17 @@ def integrate(
     T r_bg / r_bp at the operators' torque). ``engine="python"`` runs the plain Python/numpy
     twin of :func:`run_steps` (:mod:`nlrom.engine`) with the Newmark matrix assembled in full
     and solved by LAPACK every step (:func:`_dense_solve` in place of :func:`_woodbury_solve`).
-    Returns the records (``dte``, ``force``, ``closed``, ``impacts``; one per ``stride`` steps;
+    Returns the records (``dte``, ``force``, ``closed``, ``impacts``, ``unconverged``: trial steps
+    whose spring laws missed the tolerance; one per ``stride`` steps;
     ``events``: (E, 3) global step of each impact (with its fraction), slot, approach velocity)
     and the number of steps with contact loss on a statically loaded drive pair.
-    ``unilateral=False`` (a check of the linear mesh): every drive pair is a spring, also in
-    tension, and every pair entering the mesh one; meant for ROMs on the nominal path of contact
+    ``unilateral=False`` (a check of the linear mesh): every drive pair is a spring, its law
+    linearised at ``ops.slot_linear_load`` (the static load), also in tension, and every pair
+    entering the mesh one; meant for ROMs on the nominal path of contact
     (``[contact] corner_contact_gap_um = 0``), where a tip-corner pair would be a spring across
     its separation."""
     kernel_run = select(run_steps, engine, {_woodbury_solve: _dense_solve})
+    tolerance = LAW_TOLERANCE * max(float(np.max(ops.slot_linear_load)), 1e-300)
     dt = np.ascontiguousarray(dt, dtype=float)
     alpha = np.zeros_like(dt) if alpha is None else np.ascontiguousarray(alpha, dtype=float)
     if first % stride or len(dt) % stride:
@@ -566,11 +725,12 @@ def integrate(
         np.zeros((rows, s2)),
         np.zeros((rows, s2), dtype=np.bool_),
         np.zeros(rows, dtype=np.int64),
+        np.zeros(rows, dtype=np.int64),
         np.zeros((max(64, 4 * rows), 3)),
     )
     loss = kernel_run(
         KernelOperators.of(ops),
-        Steps(first, dt, alpha, brake_torque, substeps, stride, float(restitution), advance, unilateral),
+        Steps(first, dt, alpha, brake_torque, substeps, stride, float(restitution), advance, unilateral, tolerance),
         state,
         records,
     )
