@@ -209,6 +209,7 @@ def test_3d_stiffness_cli_reports_the_face_and_draws_the_load_intensity(tmp_path
 
 
 @needs_pardiso
+@pytest.mark.slow  # its own 3D meshes: 30 s
 def test_a_web_off_mid_face_draws_the_load_towards_its_side(tmp_path):
     """A 5 mm gear web under the 15 mm face: centred, the load per width is symmetric about
     mid-face; moved by 4 mm to +z, the rim is stiffer on that side and the load follows it."""

@@ -411,6 +411,7 @@ def test_torque_table_quasi_static_dte_follows_the_ste_at_the_current_torque(dem
         assert d == pytest.approx(at_torque(ops, rom, 20.0 + 40.0 * t / 0.6).ste.mean(), rel=0.01)
 
 
+@pytest.mark.slow  # a bearing ROM of its own: 30 s; tests/test_reduction.py keeps the bearing ROM against the full FE
 def test_bearing_hubs_add_the_bearings_deflection_to_the_quasi_static_dte(demo, mesh_dir, tmp_path):
     """[rom] hub = "bearing": at 500 rpm the mean DTE exceeds the LTCA's STE (bores held) by the
     two bearings' deflection along the line of action, (T / r_bp)(1 / k_p + 1 / k_g), within 1 %,

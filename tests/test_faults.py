@@ -81,9 +81,10 @@ def test_bad_sweep_files_and_catalogues_exit_2(tmp_path, capsys):
     assert code == 2 and one_line(err) and "catalogue" in err
 
 
-def test_run_output_that_cannot_be_written_is_refused(tmp_path, capsys):
-    code, err = run_cli(capsys, "run", CASES / "demo.toml", "-o", tmp_path, "--quiet")
+def test_run_output_that_cannot_be_written_is_refused_before_any_work(tmp_path, capsys):
+    code, err = run_cli(capsys, "run", CASES / "demo.toml", "-o", tmp_path, "--quiet", "--mesh-dir", tmp_path / "m")
     assert code == 2 and one_line(err) and "folder" in err
+    assert not (tmp_path / "m").exists()  # refused before meshing
 
 
 def test_a_3d_case_is_refused_where_only_2d_is_built(tmp_path, capsys):

@@ -192,6 +192,7 @@ def test_reduce_json_reports_dim_and_full_fe_dofs(rom_3d, capsys):
     assert np.array_equal(loaded.group_widths, rom.group_widths)
 
 
+@pytest.mark.slow  # rebuilds both 3D bases: 45-90 s
 def test_3d_coupled_modes_expand_to_both_bodies_and_render(rom_3d, tmp_path):
     """``nlrom modes --coupled`` on the 3D pair: the eigenpairs of the coupled ROM, expanded to
     both tet10 meshes; each face group's strip-weighted normal displacement is the ROM's slot

@@ -121,7 +121,7 @@ def default_result(case, torque: float | None) -> Path:
 
 
 def cmd_run(args) -> int:
-    from nlrom.dynamics.run import simulate
+    from nlrom.dynamics.run import check_output_path, simulate
     from nlrom.reduction.rom import reduced_model
 
     case = load_case(args.case)
@@ -136,9 +136,11 @@ def cmd_run(args) -> int:
         raise NlromInputError(f"{case.path}: [manoeuvre] torques_Nm: missing; give --torque")
     if args.output and len(torques) > 1:
         raise NlromInputError("-o: one output file needs one --torque")
+    outputs = [Path(args.output) if args.output else default_result(case, torque) for torque in torques]
+    for output in outputs:  # before any work
+        check_output_path(output)
     rom, _ = reduced_model(case, None, args.mesh_dir, progress_printer(args.quiet))
-    for torque in torques:
-        output = Path(args.output) if args.output else default_result(case, torque)
+    for torque, output in zip(torques, outputs):
         path = simulate(case, rom, torque, output, resume=args.resume, force=args.force, progress=not args.quiet)
         print(f"{case.name}: {'torque table' if torque is None else f'{torque:g} N m'} -> {path}")
     return 0

@@ -353,7 +353,8 @@ def run_inputs(
     }
 
 
-def _check_output_path(output: Path) -> None:
+def check_output_path(output: Path) -> None:
+    """Refuse a result path that is a folder or lies where nothing can be written."""
     if output.is_dir():
         raise NlromInputError(f"-o {output}: is a folder; allowed: a result file name (.h5)")
     probe = output.parent
@@ -421,7 +422,7 @@ def simulate(
     chunk = case.pinion.teeth * plan.steps_per_mesh_cycle  # one pinion revolution
     total = int(manoeuvre.total_angle() / plan.angle_step) // plan.stride * plan.stride
     inputs = run_inputs(case, rom, torque, manoeuvre, settings, e, plan)
-    _check_output_path(output)
+    check_output_path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     f = _open_partial(partial, inputs, force) if resume and partial.exists() else None
     if f is not None:
