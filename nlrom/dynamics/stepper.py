@@ -355,7 +355,7 @@ def _trial(
     (the last iteration's state is kept)."""
     s2 = gap.shape[0]
     for s in range(s2):
-        if exists[s]:
+        if exists[s] and active[s]:  # the iteration only opens springs: the open ones need no linearisation
             f0 = spring_force[s] if unilateral else linear_load[s]
             k[s], offset[s] = law_linearisation(f0, law_b[s], law_log[s], gap[s], tolerance)
     for _ in range(NEWTON_ITERATIONS):
