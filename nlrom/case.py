@@ -232,6 +232,15 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
             default="free-rotation",
             doc="hub of both bodies: translations held, or on the radial bearing springs of [lumped]",
         ),
+        Key(
+            "contact_masters_per_line",
+            int,
+            0,
+            1000,
+            default=0,
+            doc="3D: contact masters per contact line, a divisor of the face strips; 0: the rule of "
+            "nlrom.contact.face_groups (static STE and mesh tilt stiffness)",
+        ),
     ),
     "contact": (
         Key("restitution_coefficient", float, 0, 1, default=0.6, doc="coefficient of restitution e"),
@@ -588,6 +597,7 @@ class RomSpec:
     auxiliary_nodes: int
     cutoff_frequency: float
     hub: str = "free-rotation"
+    contact_masters_per_line: int = 0
 
 
 @dataclass(frozen=True)

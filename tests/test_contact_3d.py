@@ -104,25 +104,65 @@ def test_lead_crowning_narrows_the_contact_at_low_torque_and_the_stiffness_rises
 
 
 @needs_pardiso
-def test_contact_masters_per_line_follow_the_load_distribution(setup_3d):
-    """The rule of nlrom.contact.face_groups: one master per contact line for the aligned solid
-    pair, more where the load varies across the face; the chosen grouping's STE within 1 % of
-    the all-strips LTCA, coarser ones outside it; grouping all strips singly changes nothing."""
+def test_contact_masters_per_line_follow_the_load_distribution_and_hold_the_tilt(setup_3d):
+    """The rule of nlrom.contact.face_groups: the static STE alone asks one master per contact
+    line for the aligned solid pair and more where the load varies across the face; one master
+    holds no mesh tilt stiffness (100 % off), so the aligned pair gets more for the tilt. The
+    chosen grouping is within 1 % (STE) and 10 % (tilt) of all strips, every coarser one
+    outside one of them; grouping all strips singly changes nothing."""
     from nlrom.contact.face_groups import group_strips, masters_per_contact_line
 
     torques = [5.0, 30.0, 100.0]
     assert ltca(group_strips(setup_3d, 10), torques, 4).ste == pytest.approx(ltca(setup_3d, torques, 4).ste, rel=1e-12)
-    counts = {}
+    counts, static = {}, {}
     for label, setup in (
         ("aligned", setup_3d),
         ("misaligned", dataclasses.replace(setup_3d, misalignment=200e-6)),
         ("crowned", dataclasses.replace(setup_3d, lead_crowning=20e-6)),
     ):
         rule = masters_per_contact_line(setup, torques, positions=4)
-        errors = rule["ste_error_pct"]
-        counts[label] = rule["per_line"]
-        assert errors[counts[label]] <= 1.0 and all(e > 1.0 for n, e in errors.items() if n < counts[label])
-    assert counts["aligned"] == 1 and counts["misaligned"] > 1 and counts["crowned"] > 1  # 1, 5, 10 measured
+        errors, tilt = rule["ste_error_pct"], rule["tilt_error_pct"]
+        counts[label] = n = rule["per_line"]
+        static[label] = min(g for g, e in errors.items() if e <= 1.0)
+        assert tilt[1] == pytest.approx(100.0)
+        assert errors[n] <= 1.0 and tilt[n] <= 10.0
+        assert all(errors[g] > 1.0 or tilt[g] > 10.0 for g in errors if g < n)
+    assert static == {"aligned": 1, "misaligned": 5, "crowned": 10}  # the static STE part alone
+    assert counts == {"aligned": 5, "misaligned": 10, "crowned": 10}  # aligned: 2 groups miss the tilt by 13 %
+
+
+@needs_pardiso
+def test_mesh_tilt_stiffness_is_the_moment_of_a_rigid_tilt_and_its_closed_form(setup_3d):
+    """k_psi of the LTCA (nlrom.contact.ltca.tilt_stiffness) against a second method: the
+    change of the moment sum z F of the face loads under a small lead slope gamma (a rigid tilt
+    of the gear, the torque held), central differences; and the closed form of a line of
+    uniform, uncoupled strips, k b^2 / 12 (1 - 1 / S^2)."""
+    from nlrom.contact.ltca import solve_unilateral, tilt_stiffness
+
+    torque, slope = 30.0, 2e-8
+    widths = np.diff(setup_3d.strip_edges)
+
+    def moment(gamma):
+        result = ltca(dataclasses.replace(setup_3d, misalignment=gamma), [torque], 4)
+        return np.nansum(result.face_load[0] * widths * setup_3d.slices, axis=(1, 2)), result
+
+    plus, minus = moment(slope)[0], moment(-slope)[0]
+    centre = moment(0.0)[1]
+    assert np.all(centre.tilt_stiffness > 0)
+    assert (plus - minus) / (2 * slope) == pytest.approx(centre.tilt_stiffness[0], rel=2e-3)
+    # uniform uncoupled strips of stiffness k_s at centres z_s: sum k_s z_s^2
+    strips, face, k_strip = 8, 0.02, 1e8
+    z = (np.arange(strips) + 0.5) * face / strips - face / 2
+    _, _, k = solve_unilateral(
+        np.eye(strips) / k_strip, np.zeros(strips), np.full(strips, 0.01), np.full(strips, 1e3), 100.0,
+        setup_3d.law, np.full(strips, 0.05),
+    )  # fmt: skip
+    local = 1.0 / np.diag(k)  # the local law's tangent in series with 1 / k_strip
+    assert np.allclose(local, local[0]) and local[0] > 1.0 / k_strip
+    line = strips / local[0]
+    assert tilt_stiffness(k, np.full(strips, 0.05), z) == pytest.approx(
+        line * face**2 / 12 * (1 - 1 / strips**2), rel=1e-12
+    )
 
 
 def test_web_offset_moves_the_web_and_is_refused_where_it_cannot_act(tmp_path, capsys):
@@ -145,6 +185,25 @@ def test_web_offset_moves_the_web_and_is_refused_where_it_cannot_act(tmp_path, c
     path.write_text(text)
     assert main(["mesh", str(path), "--mesh-dir", str(tmp_path)]) == 2
     assert "web_offset_mm" in capsys.readouterr().err
+
+
+def test_contact_masters_given_where_they_cannot_apply_are_refused_before_any_work(tmp_path, capsys):
+    """``[rom] contact_masters_per_line``: in 3D a divisor of the face strips (10 here), in 2D
+    0 or 1; otherwise exit 2, one line naming the key and the allowed values, nothing meshed."""
+    text = SMALL.read_text().replace("[mesh]\n", "[mesh]\ndim = 3\n")
+    rom = "[rom]\ncontact_masters_per_line = {}\n\n[contact]\n"
+    cases = {
+        "3d": (text.replace("[contact]\n", rom.format(3)), "1, 2, 5, 10"),
+        "2d": (SMALL.read_text().replace("[contact]\n", rom.format(2)), "0 or 1"),
+    }
+    for label, (body, allowed) in cases.items():
+        path = tmp_path / f"{label}.toml"
+        path.write_text(body)
+        for verb in ("stiffness", "reduce"):
+            assert main([verb, str(path), "--mesh-dir", str(tmp_path / label)]) == 2
+            err = capsys.readouterr().err.strip().splitlines()
+            assert len(err) == 1 and "contact_masters_per_line" in err[0] and allowed in err[0], (label, err)
+            assert not (tmp_path / label).exists()
 
 
 def test_what_the_3d_ltca_does_not_take_is_refused(tmp_path, capsys):

@@ -187,6 +187,7 @@ def test_reduce_json_reports_dim_and_full_fe_dofs(rom_3d, capsys):
     dofs = {k: 3 * len(r.body.nodes) for k, r in body_meshes(case, 3, mesh_dir).items()}
     assert out["full_fe_dofs"] == sum(dofs.values())
     assert out["contact_masters_per_line"] == rom.masters_per_line
+    assert out["contact_masters_ste_error_pct"] <= 1.0 and out["contact_masters_tilt_error_pct"] <= 10.0  # the rule
     loaded = load_rom(rom_path(case, POSITIONS, mesh_dir))
     assert loaded.dim == 3 and np.array_equal(loaded.slot_axial, rom.slot_axial, equal_nan=True)
     assert np.array_equal(loaded.group_widths, rom.group_widths)

@@ -72,7 +72,8 @@ def main() -> None:
     print(
         f"  full FE DoFs {summary['full_fe_dofs']:,}; ROM DoFs {summary['dofs']}; interior modes "
         f"{summary['interior_modes']}; contact masters per line {summary['contact_masters_per_line']} "
-        f"(STE within {summary['contact_masters_ste_error_pct']:.3f} % of all face strips)"
+        f"(STE within {summary['contact_masters_ste_error_pct']:.3f} %, mesh tilt stiffness within "
+        f"{summary['contact_masters_tilt_error_pct']:.2f} % of all face strips)"
     )
     for name, acc in summary["accuracy"].items():
         print(

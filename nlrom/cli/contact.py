@@ -64,10 +64,14 @@ def stiffness_lines(study, summary: list[dict], name: str) -> list[str]:
         )
     plane = summary[0]["plane_model"]
     if summary[0]["dim"] == 3:
-        errors = ", ".join(f"{n}: {e:.2f} %" for n, e in summary[0]["contact_masters_ste_error_pct"].items())
+        errors = ", ".join(
+            f"{n}: {e:.2f} % / {summary[0]['contact_masters_tilt_error_pct'][n]:.1f} %"
+            for n, e in summary[0]["contact_masters_ste_error_pct"].items()
+        )
         lines.append(
             f"  3D tet10 bodies, {summary[0]['full_fe_dofs']:,} FE DoFs; contact masters per line for a ROM: "
-            f"{summary[0]['contact_masters_per_line']} (static STE error by masters per line: {errors})"
+            f"{summary[0]['contact_masters_per_line']} (error of the static STE / of the mesh tilt stiffness "
+            f"by masters per line: {errors})"
         )
     else:
         lines.append(

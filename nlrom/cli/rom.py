@@ -83,7 +83,8 @@ def rom_lines(case, rom, summary: dict) -> list[str]:
     if summary["dim"] == 3:
         lines.append(
             f"  contact masters per contact line: {summary['contact_masters_per_line']} (static STE within "
-            f"{summary['contact_masters_ste_error_pct']:.2f} % of the 3D LTCA over all face strips)"
+            f"{summary['contact_masters_ste_error_pct']:.2f} %, mesh tilt stiffness within "
+            f"{summary['contact_masters_tilt_error_pct']:.1f} % of the 3D LTCA over all face strips)"
         )
     for body in ("pinion", "gear"):
         lines.append(

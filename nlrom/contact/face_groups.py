@@ -9,11 +9,23 @@ measure its mean displacement) gives the group compliance
 
     C_gh = sum_{s in g, t in h} (w_s / W_g) (w_t / W_h) C_st,
 
-and the lever arms the same weighted means. The rule: the fewest groups (a divisor of the S
-strips, so that groups are equal runs of strips) whose static transmission error is within
-``tolerance`` of the all-strips LTCA at every position, torque and flank of the case's
-micro-geometry. An aligned, uncrowned solid pair needs one master per line; crowning and
-misalignment need more (tests/test_contact_3d.py).
+and the lever arms the same weighted means.
+
+A contact line must also resist the tilt of a rim about the radius through the mesh: its mesh
+tilt stiffness k_psi (:func:`nlrom.contact.ltca.tilt_stiffness`, the moment sum z_i F_i per unit
+tilt with the torque held). One master per line is a point across the face and has none; G
+equal groups of a uniform line hold (1 - 1 / G^2) of it (centres at the run midpoints). A
+coupled mode with a share phi of its strain energy in the mesh tilt has its eigenvalue lowered
+by at most phi eps by a tilt stiffness eps too low (Rayleigh quotient; its frequency by
+phi eps / 2), so ``tilt_tolerance`` = 10 % bounds that at 5 % for a mode all in the mesh tilt.
+
+The rule: the fewest groups (a divisor of the S strips, so that groups are equal runs of
+strips) whose static transmission error is within ``tolerance`` of the all-strips LTCA at every
+position, torque and flank of the case's micro-geometry, and whose mesh tilt stiffness is
+within ``tilt_tolerance`` of the all-strips one (relative to its largest value over the cycle,
+per torque and flank). The static part alone gives one master per line for an aligned,
+uncrowned solid pair, more for crowning and misalignment (tests/test_contact_3d.py); the tilt
+part asks at least two in 3D.
 """
 
 from __future__ import annotations
@@ -22,6 +34,7 @@ import dataclasses
 
 import numpy as np
 
+from nlrom.case import NlromInputError
 from nlrom.contact.compliance3d import FaceFlankCompliance
 from nlrom.geometry.pair import FLANKS
 
@@ -66,20 +79,62 @@ def group_strips(setup, groups: int):
     )
 
 
-def masters_per_contact_line(setup, torques, positions: int = 8, tolerance: float = 0.01) -> dict:
+#: mesh tilt stiffness a grouping may miss, relative to all face strips (module docstring)
+TILT_TOLERANCE = 0.10
+
+
+def masters_per_contact_line(
+    setup, torques, positions: int = 8, tolerance: float = 0.01, tilt_tolerance: float = TILT_TOLERANCE, given=0
+) -> dict:
     """The rule (module docstring): ``{"per_line": n, "ste_error_pct": {groups: largest |STE_n /
-    STE_S - 1| in %}}`` over the divisors of S tried in ascending order up to the first within
-    ``tolerance``."""
+    STE_S - 1| in %}, "tilt_error_pct": {groups: largest |k_psi,n - k_psi,S| / max k_psi,S in
+    %}}`` over the divisors of S tried in ascending order up to the first within both
+    tolerances; ``given`` > 0 (``[rom] contact_masters_per_line``): that many, with its errors."""
     from nlrom.contact.ltca import ltca
 
     count = len(setup.strip_edges) - 1
-    reference = {f: ltca(setup, torques, positions, f).ste for f in FLANKS}
-    errors = {}
-    for groups in (n for n in range(1, count + 1) if count % n == 0):
-        grouped = group_strips(setup, groups) if groups < count else setup
-        errors[groups] = 100 * max(
-            float(np.abs(ltca(grouped, torques, positions, f).ste / reference[f] - 1).max()) for f in FLANKS
+    divisors = [n for n in range(1, count + 1) if count % n == 0]
+    if given and given not in divisors:
+        raise NlromInputError(_given_error(given, count, divisors))
+    reference = {f: ltca(setup, torques, positions, f) for f in FLANKS}
+    errors, tilt_errors = {}, {}
+    for groups in [given] if given else divisors:
+        grouped = [ltca(group_strips(setup, groups), torques, positions, f) if groups < count else reference[f]
+                   for f in FLANKS]  # fmt: skip
+        errors[groups] = 100 * max(float(np.abs(g.ste / reference[f].ste - 1).max()) for g, f in zip(grouped, FLANKS))
+        tilt_errors[groups] = 100 * max(
+            float((np.abs(g.tilt_stiffness - r.tilt_stiffness).max(axis=1) / r.tilt_stiffness.max(axis=1)).max())
+            for g, r in zip(grouped, (reference[f] for f in FLANKS))
         )
-        if errors[groups] <= 100 * tolerance:
-            return {"per_line": groups, "ste_error_pct": errors}
+        if given or (errors[groups] <= 100 * tolerance and tilt_errors[groups] <= 100 * tilt_tolerance):
+            return {"per_line": groups, "ste_error_pct": errors, "tilt_error_pct": tilt_errors}
     raise AssertionError("all strips reproduce the LTCA by construction")
+
+
+def _given_error(given: int, count: int, divisors) -> str:
+    return (
+        f"[rom] contact_masters_per_line = {given}: allowed: 0 (the rule) or a divisor of the {count} face "
+        f"strips: {', '.join(map(str, divisors))}"
+    )
+
+
+def check_masters_given(case) -> None:
+    """``[rom] contact_masters_per_line`` refused before any work where it cannot apply: in 2D
+    (one master per line) anything but 0 or 1, in 3D anything but 0 or a divisor of the face
+    strips (:func:`nlrom.contact.compliance3d.face_strips`)."""
+    given = case.rom.contact_masters_per_line
+    if not given:
+        return
+    if case.mesh.dim == 2:
+        if given != 1:
+            raise NlromInputError(
+                f"{case.path}: [rom] contact_masters_per_line = {given}: a 2D contact line has one master; "
+                "allowed with [mesh] dim = 2: 0 or 1 (or [mesh] dim = 3)"
+            )
+        return
+    from nlrom.contact.compliance3d import face_strips
+
+    count = len(face_strips(case)) - 1
+    divisors = [n for n in range(1, count + 1) if count % n == 0]
+    if given not in divisors:
+        raise NlromInputError(f"{case.path}: " + _given_error(given, count, divisors))

@@ -88,6 +88,7 @@ class FlankLTCA:
     ste: np.ndarray  #: (L, N) static transmission error along the transverse line of action
     secant_stiffness: np.ndarray  #: (L, N) F / STE
     tangent_stiffness: np.ndarray  #: (L, N) dF / dSTE
+    tilt_stiffness: np.ndarray  #: (L, N) mesh tilt stiffness dM / dpsi (N m / rad), :func:`tilt_stiffness`
     pair_loads: np.ndarray  #: (L, N, P) load of each pair in contact, by contact order (P: most pairs at a position)
     pair_roll: (
         np.ndarray
@@ -291,7 +292,9 @@ def profile_separation(
 def solve_unilateral(compliance, gaps, curvature, width, torque, law: LocalLaw, arm):
     """Loads F >= 0 and pinion rotation theta of one set of contacts (module docstring, with
     each load's lever arm a_i): a_i theta - e_i = sum_j C_ij F_j + delta_c(F_i) for loaded
-    pairs, sum a_i F_i = T. Returns (F, theta, tangent torsional stiffness a^T (C + D)^-1 a)."""
+    pairs, sum a_i F_i = T. Returns (F, theta, K): K = (C + D)^-1 over the loaded points (zero
+    rows and columns for the open ones), the tangent stiffness of the contacts, so that the
+    tangent torsional stiffness is a^T K a."""
     n = len(gaps)
     active = np.ones(n, dtype=bool)
     scale = torque / arm.mean()
@@ -333,10 +336,21 @@ def solve_unilateral(compliance, gaps, curvature, width, torque, law: LocalLaw, 
             active[free[np.argmax(penetration)]] = True
             force[free[np.argmax(penetration)]] = scale * 1e-3
             continue
-        a = arm[idx]
-        tangent = a @ np.linalg.solve(jac[:-1, :-1], a)
-        return force, theta, tangent
+        stiffness = np.zeros((n, n))
+        stiffness[np.ix_(idx, idx)] = np.linalg.inv(jac[:-1, :-1])
+        return force, theta, stiffness
     raise RuntimeError("LTCA active set did not settle")
+
+
+def tilt_stiffness(stiffness: np.ndarray, arm: np.ndarray, axial: np.ndarray) -> float:
+    """Mesh tilt stiffness k_psi = z^T K z - (a^T K z)^2 / (a^T K a) (N m / rad) of contacts
+    with tangent stiffness K (:func:`solve_unilateral`), lever arms a and axial positions z: the
+    moment sum_i z_i F_i that resists a rigid tilt psi of one body about the radius through the
+    face centre (approach z_i psi along the line of action) with the pinion rotation free (its
+    torque held). A uniform line of stiffness k per width over face b gives int k z^2 dz =
+    k b^3 / 12; G equal strips at their centres, (1 - 1 / G^2) of that."""
+    kz, ka = stiffness @ axial, stiffness @ arm
+    return float(axial @ kz - (arm @ kz) ** 2 / (arm @ ka))
 
 
 def ltca(setup: ContactSetup, torques, positions=32, flank: str = "drive") -> FlankLTCA:
@@ -358,7 +372,7 @@ def ltca(setup: ContactSetup, torques, positions=32, flank: str = "drive") -> Fl
     most = max(len({p.pinion_tooth for p in points}) for points in points_at)
     out = {k: np.full(shape + (most,), np.nan) for k in ("loads", "roll", "pressure")}
     face_load = None if setup.dim == 2 else np.full(shape + (most, len(setup.slices)), np.nan)
-    ste, secant, tangent = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    ste, secant, tangent, tilt = np.zeros(shape), np.zeros(shape), np.zeros(shape), np.zeros(shape)
     loaded = np.zeros(shape, dtype=int)
     for z, points in enumerate(points_at):
         xi = np.array([p.line_of_action_distance for p in points])
@@ -382,8 +396,9 @@ def ltca(setup: ContactSetup, torques, positions=32, flank: str = "drive") -> Fl
         order = sorted(set(tooth.tolist()), key=lambda t: mid_xi[t])
         arm = cp.point_arm(pinion_roll, axial)
         for l, torque in enumerate(torques):
-            force, theta, torsional = solve_unilateral(compliance, gaps, curvature, width, torque, setup.law, arm)
-            ste[l, z], tangent[l, z] = r_b1 * theta, torsional / r_b1**2
+            force, theta, stiffness = solve_unilateral(compliance, gaps, curvature, width, torque, setup.law, arm)
+            ste[l, z], tangent[l, z] = r_b1 * theta, arm @ stiffness @ arm / r_b1**2
+            tilt[l, z] = tilt_stiffness(stiffness, arm, axial)
             secant[l, z] = torque / (r_b1**2 * theta)
             pressure = max_contact_pressure(force / width, curvature, setup.law.youngs_modulus, setup.law.poisson_ratio)
             for k, t in enumerate(order):
@@ -401,6 +416,7 @@ def ltca(setup: ContactSetup, torques, positions=32, flank: str = "drive") -> Fl
         ste=ste,
         secant_stiffness=secant,
         tangent_stiffness=tangent,
+        tilt_stiffness=tilt,
         pair_loads=out["loads"],
         pair_roll=out["roll"],
         max_pressure=out["pressure"],
@@ -463,6 +479,7 @@ class MeshStiffnessStudy:
                     "phases_deg": np.degrees(phase).tolist(),
                     "ste_harmonics_um": (ste_amplitude * 1e6).tolist(),
                     "tangent_mean_N_per_m": float(result.tangent_stiffness[l].mean()),
+                    "tilt_stiffness_mean_N_m_per_rad": float(result.tilt_stiffness[l].mean()),
                     "pairs_in_contact": [int(result.loaded_pairs[l].min()), int(result.loaded_pairs[l].max())],
                     "max_pressure_MPa": float(np.nanmax(result.max_pressure[l]) / 1e6),
                 }
@@ -484,9 +501,8 @@ class MeshStiffnessStudy:
             entry["dim"] = self.dim
             if self.contact_masters:
                 entry["contact_masters_per_line"] = self.contact_masters["per_line"]
-                entry["contact_masters_ste_error_pct"] = {
-                    str(k): v for k, v in self.contact_masters["ste_error_pct"].items()
-                }
+                for key in ("ste_error_pct", "tilt_error_pct"):
+                    entry[f"contact_masters_{key}"] = {str(k): v for k, v in self.contact_masters[key].items()}
             entry["full_fe_dofs"] = self.full_fe_dofs
             entry["plane_model"] = self.plane_model
             entry["positions"] = len(self.drive.positions)
@@ -505,8 +521,10 @@ def mesh_stiffness_study(
 ) -> MeshStiffnessStudy:
     """LTCA of drive and coast flanks at the case's torques and positions (or those given);
     ``progress`` as in :func:`contact_setup`."""
+    from nlrom.contact.face_groups import check_masters_given
     from nlrom.stiffness.iso6336 import iso6336_mesh_stiffness
 
+    check_masters_given(case)
     torques = list(study_torques(case, torques, purpose="table"))
     positions = case.rom.positions_per_mesh if positions is None else positions
     if positions < 2:
@@ -525,7 +543,7 @@ def mesh_stiffness_study(
 
         breakdowns, plane = {}, {"model": "3D tet10", "strain_fraction": {}}
         single = {(f, l): face_single_pair_stiffness(setup, f, t) for f in FLANKS for l, t in enumerate(torques)}
-        masters = masters_per_contact_line(setup, torques, min(positions, 8))
+        masters = masters_per_contact_line(setup, torques, min(positions, 8), given=case.rom.contact_masters_per_line)
     return MeshStiffnessStudy(
         drive=drive,
         coast=coast,

@@ -491,6 +491,7 @@ def run_steps(ops, steps, state, records):
         spring_force_last[:] = spring_force
         left = 1.0  # fraction of the step still to integrate
         d_high = 0.0
+        at_end = False
         for event in range(2 * s2 + 2):
             xs = xi1 - left * (xi1 - xi0)
             _geometry(tables, z, xi1, vec, law_log, load, c, e)
@@ -542,6 +543,7 @@ def run_steps(ops, steps, state, records):
                                 d_high = d_end
             if target < 0:
                 u[:], v[:], a[:], active[:], spring_force[:] = u_new, v_new, a_new, active_new, spring_force_new
+                at_end = True  # vec holds the geometry at xi1
                 break
             if tau > 0.0:  # regula falsi (Illinois) on the compression of the closing contact
                 low, high, d_low = 0.0, 1.0, d_start[target]
@@ -602,7 +604,8 @@ def run_steps(ops, steps, state, records):
             left -= tau * left
             if left <= 1e-12:
                 break
-        _geometry(tables, z, xi1, vec, law_log, load, c, e)
+        if not at_end:  # the step ended on a located impact
+            _geometry(tables, z, xi1, vec, law_log, load, c, e)
         lost = False
         record = (g + 1) % stride == 0
         row = (i + 1) // stride - 1

@@ -41,7 +41,7 @@ import scipy.sparse as sp
 from nlrom.case import Case, NlromInputError, content_hash, study_torques
 from nlrom.contact.compliance import contact_weight_vectors
 from nlrom.contact.compliance3d import face_strips, face_weight_vectors
-from nlrom.contact.face_groups import group_strips, masters_per_contact_line, strip_group_weights
+from nlrom.contact.face_groups import check_masters_given, group_strips, masters_per_contact_line, strip_group_weights
 from nlrom.contact.local import LocalLaw, local_approach
 from nlrom.contact.ltca import contact_setup, ltca
 from nlrom.fe.body_model import body_model
@@ -52,7 +52,7 @@ from nlrom.mesh import body_meshes, mesh_inputs_hash
 from nlrom.reduction.basis import BodyOperators, PositionBasis, body_operators, gram, position_basis
 from nlrom.reduction.mogesec import select_auxiliary_nodes
 
-ROM_FORMAT_VERSION = 6  #: 6: 3D ROMs (face groups: slot_axial, group_widths, dim)
+ROM_FORMAT_VERSION = 7  #: 6: 3D ROMs (face groups: slot_axial, group_widths, dim); 7: the tilt rule
 ACCURACY_MODES = 10
 
 
@@ -110,6 +110,7 @@ class CoupledROM:
     slot_axial: np.ndarray | None = None  #: (N, 2, S) axial centre of each slot's face group (2D: 0)
     group_widths: np.ndarray | None = None  #: (G,) face width of each of the G masters per contact line
     masters_ste_error_pct: float = 0.0  #: 3D: STE of the G-group LTCA against all face strips (the rule's figure)
+    masters_tilt_error_pct: float = 0.0  #: 3D: its mesh tilt stiffness against all face strips (the rule's figure)
 
     @property
     def coupled_dofs(self) -> int:
@@ -148,6 +149,7 @@ class CoupledROM:
             "full_fe_dofs": int(self.full_fe_dofs),
             "contact_masters_per_line": self.masters_per_line,
             "contact_masters_ste_error_pct": float(self.masters_ste_error_pct),
+            "contact_masters_tilt_error_pct": float(self.masters_tilt_error_pct),
         }
 
 
@@ -184,6 +186,7 @@ def check_reducible(case: Case) -> None:
             f"{case.path}: [rom] hub = {case.rom.hub!r}: 3D hubs on bearings are not reduced yet; "
             "allowed with [mesh] dim = 3: 'free-rotation' (or [mesh] dim = 2)"
         )
+    check_masters_given(case)
 
 
 def rom_pair(case: Case, positions: int):
@@ -463,16 +466,20 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
     torques = np.array(study_torques(case, purpose="table"))
     shifts = dict(zip(("pinion", "gear"), _tooth_shift(pair)))
     if dim == 3:
-        rule = masters_per_contact_line(setup, torques)
+        rule = masters_per_contact_line(setup, torques, given=case.rom.contact_masters_per_line)
         groups = rule["per_line"]
         weights = strip_group_weights(setup.strip_edges, groups)
         static_setup = group_strips(setup, groups)
         group_widths = np.diff(static_setup.strip_edges)
-        masters_error = rule["ste_error_pct"][groups]
+        masters_error, tilt_error = rule["ste_error_pct"][groups], rule["tilt_error_pct"][groups]
         if progress:
-            progress(f"contact masters per line: {groups} (STE within {masters_error:.2f} % of all face strips)")
+            progress(
+                f"contact masters per line: {groups} ({'given' if case.rom.contact_masters_per_line else 'the rule'}; "
+                f"STE within {masters_error:.2f} %, mesh tilt stiffness within {tilt_error:.1f} % of all face strips)"
+            )
     else:
-        weights, static_setup, group_widths, masters_error = None, setup, np.array([setup.slice_width]), 0.0
+        weights, static_setup, group_widths = None, setup, np.array([setup.slice_width])
+        masters_error, tilt_error = 0.0, 0.0
     groups = len(group_widths)
     per_flank = pairs_per_flank * groups
     bodies = {}
@@ -567,6 +574,7 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
         slot_axial=axial,
         group_widths=group_widths,
         masters_ste_error_pct=masters_error,
+        masters_tilt_error_pct=tilt_error,
     )
     rom.coupled_modes_Hz = coupled_modes(rom, 0, 0)
     rom.build_s = time.perf_counter() - start
@@ -670,6 +678,7 @@ _ROM_SCALARS = (
     "build_s",
     "full_fe_dofs",
     "masters_ste_error_pct",
+    "masters_tilt_error_pct",
 )
 
 
