@@ -17,7 +17,7 @@ from nlrom.dynamics.operators import (
     slot_profile_gaps,
     stepper_operators,
 )
-from nlrom.dynamics.run import Manoeuvre, simulate, static_state
+from nlrom.dynamics.run import Manoeuvre, simulate, static_state, step_plan
 from nlrom.contact.local import law_linearisation
 from nlrom.dynamics.stepper import StepperState, integrate, modal_energy
 from nlrom.post.dte import report
@@ -325,6 +325,53 @@ def test_contact_loss_and_impacts_near_resonance_at_small_torque_none_far_from_i
         )
 
 
+def test_step_plan_resolves_every_revolution_with_the_steps_of_a_constant_time_step():
+    """The seed's speed-up (1000 to 5000 rpm in 20 s, hcr_spur, 32 positions, 60 kHz resolved
+    with 10 steps per period): every pinion revolution's largest step dt = dtheta / Omega_min
+    resolves 60 kHz with at least 10 steps, one substep multiple fewer would not, and the run
+    takes about 10 x 60 kHz x 20 s steps (a constant time step) instead of the 54 substeps
+    of 1000 rpm all the way (36.3 million)."""
+    case = load_case(CASES / "hcr_spur.toml")
+    manoeuvre = Manoeuvre(1000 * math.pi / 30, 5000 * math.pi / 30, 20.0)
+    plan = step_plan(case, 32, manoeuvre, 60000.0)
+    multiple = plan.samples // math.gcd(plan.samples, 32)
+    for r in range(len(plan.steps)):
+        angles = np.linspace(2 * math.pi * r, min(2 * math.pi * (r + 1), manoeuvre.total_angle()), 5)
+        slowest = manoeuvre.speed_at(manoeuvre.time_at_angle(angles)).min()
+        assert plan.angle_step(r) / slowest * 60000.0 <= 1 / 10 + 1e-12
+        coarser = 2 * math.pi / (21 * 32 * (plan.substeps[r] - multiple))
+        assert plan.substeps[r] - multiple < plan.samples / 32 or coarser / slowest * 60000.0 > 1 / 10
+    assert plan.substeps[0] == 54 and plan.substeps[-1] == 12
+    assert 12.0e6 <= plan.total <= 1.07 * 12.0e6  # the ceilings per revolution (5000 rpm: 12 for 11.2)
+    assert plan.records == (len(plan.steps) - 1) * 21 * 64 + plan.steps[-1] // plan.stride(len(plan.steps) - 1)
+
+
+def test_speed_following_steps_give_the_fixed_steps_dte(demo_rom_32, tmp_path):
+    """A speed-up from 1500 to 6000 rpm (demo, 32 positions, 20 N m): the plan that follows
+    the speed (38 substeps per position down to 10) against every revolution at the first one's 38
+    substeps (twice the steps): no contact loss in either, mean and peak-to-peak DTE per gear
+    revolution within 0.3 % and 0.5 %, its first mesh harmonic within 0.05 % (measured 0.09 /
+    0.1 / 0.006 %; the Newmark period error of the 7.2 kHz mesh mode at the coarsest step,
+    (omega h)^2 / 12, is 0.05 %)."""
+    case, rom = demo_rom_32
+    manoeuvre = Manoeuvre(1500 * math.pi / 30, 6000 * math.pi / 30, 0.1)
+    following = simulate(case, rom, 20.0, tmp_path / "following.h5", manoeuvre, progress=False)
+    with h5py.File(following) as f:
+        substeps = f.attrs["revolution_substeps"]
+        steps = int(f.attrs["total_steps"])
+    fixed_case = dataclasses.replace(
+        case, dynamics=dataclasses.replace(case.dynamics, steps_per_position=int(substeps[0]))
+    )
+    fixed = simulate(fixed_case, rom, 20.0, tmp_path / "fixed.h5", manoeuvre, progress=False)
+    with h5py.File(fixed) as f:
+        assert substeps[-1] < substeps[0] / 3 and steps < 0.6 * int(f.attrs["total_steps"])
+    a, b = report(following), report(fixed)
+    assert a.contact_loss_steps == b.contact_loss_steps == 0 and len(a.mean_dte_um) == len(b.mean_dte_um) >= 3
+    assert np.abs(a.mean_dte_um / b.mean_dte_um - 1).max() < 3e-3
+    assert np.abs(a.p2p_dte_um / b.p2p_dte_um - 1).max() < 5e-3
+    assert np.abs(a.harmonics_um[:, 0] / b.harmonics_um[:, 0] - 1).max() < 5e-4
+
+
 def test_run_file_checkpoint_resume_and_report(demo, tmp_path, monkeypatch):
     case, rom = demo
     manoeuvre = Manoeuvre(900 * math.pi / 30, 1000 * math.pi / 30, 0.15)  # three pinion revolutions
@@ -355,7 +402,11 @@ def test_run_file_checkpoint_resume_and_report(demo, tmp_path, monkeypatch):
         assert np.array_equal(a["dte_m"][()], b["dte_m"][()])
         samples = int(b.attrs["samples_per_mesh_cycle"])
         assert samples >= case.dynamics.samples_per_mesh_cycle
-        assert len(b["dte_m"]) == b.attrs["total_steps"] // b.attrs["record_stride"]
+        # one chunk per pinion revolution, each with the same records per mesh cycle however many steps it takes
+        rows = np.diff(b["chunk_end_record"][()], prepend=0)
+        assert len(b["dte_m"]) == rows.sum() and b["chunk_end_step"][-1] == b.attrs["total_steps"]
+        assert np.all(rows[:-1] == case.pinion.teeth * samples) and 0 < rows[-1] <= case.pinion.teeth * samples
+        assert np.all(np.diff(b.attrs["revolution_substeps"]) <= 0)  # a speed-up: fewer steps as it speeds up
     rep = report(target).summary()
     assert rep["torque_Nm"] == 20.0 and rep["speed_range_rpm"][0] >= 900
     assert rep["mesh_cycles"] == len(h5py.File(target)["dte_m"]) // samples

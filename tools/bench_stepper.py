@@ -46,9 +46,9 @@ from nlrom.reduction.rom import reduced_model  # noqa: E402
 def _block(ops, plan, steps, engine="numba") -> float:
     u, active = static_state(ops, 0)
     state = StepperState.at_rest(u, active)
-    dt = np.full(steps, plan.angle_step / (3000 * math.pi / 30))
+    dt = np.full(steps, plan.angle_step(0) / (3000 * math.pi / 30))
     start = time.perf_counter()
-    integrate(ops, state, dt, substeps=plan.substeps, engine=engine)
+    integrate(ops, state, dt, substeps=plan.substeps[0], engine=engine)
     return steps / (time.perf_counter() - start)
 
 
@@ -76,19 +76,20 @@ def main() -> None:
     plan = step_plan(case, ops.positions, manoeuvre, settings["resolved_frequency"])
     print(
         f"stepper: {ops.eigenvalues.shape[1]} modal DoFs per position ({int(ops.dynamic_modes[0].sum())} with "
-        f"inertia below {settings['resolved_frequency']:.0f} Hz), {plan.substeps} steps per position"
+        f"inertia below {settings['resolved_frequency']:.0f} Hz), {plan.substeps[0]} to {plan.substeps[-1]} steps per "
+        "position over the sweep (the first revolution's for the blocks below)"
     )
-    block = 4 * plan.steps_per_mesh_cycle
-    _block(ops, plan, plan.substeps)  # compile
+    block = 4 * plan.steps_per_mesh_cycle(0)
+    _block(ops, plan, plan.substeps[0])  # compile
     fast = [_block(ops, plan, block) for _ in range(5)]
-    dense = [_block(ops, plan, plan.steps_per_mesh_cycle // 4, engine="python") for _ in range(3)]
+    dense = [_block(ops, plan, plan.steps_per_mesh_cycle(0) // 4, engine="python") for _ in range(3)]
     f_med, d_med = statistics.median(fast), statistics.median(dense)
     print(f"numba stepper: {f_med:,.0f} steps/s (median of 5 x {block} steps)")
     print(f"dense numpy reference (full Newmark matrix solved every step): {d_med:,.0f} steps/s (median of 3)")
     print(f"ratio numba / dense: {f_med / d_med:.0f}x")
     if args.no_sweep:
         return
-    total_steps = int(manoeuvre.total_angle() / plan.angle_step)
+    total_steps = plan.total
     print(
         f"full sweep: {manoeuvre.speed_start * 30 / math.pi:.0f} to {manoeuvre.speed_end * 30 / math.pi:.0f} rpm "
         f"in {manoeuvre.duration:g} s at {torque:g} N m: {total_steps:,} steps"

@@ -36,7 +36,7 @@ from nlrom.dynamics.operators import (
 from nlrom.dynamics.stepper import StepperState, integrate, run_steps
 from nlrom.reduction.rom import CoupledROM
 
-RESULT_FORMAT_VERSION = 3
+RESULT_FORMAT_VERSION = 4
 #: default resolved band of a torque-driven run, in ROM cutoffs: the free pinion's flexible modes
 #: (from 26.7 kHz on the demo and hcr_spur pinions) take part in the mesh mode through its hub
 #: rotation; with them quasi-static the resonant DTE of the tip-relieved demo at 5 N m is 4x too
@@ -182,45 +182,89 @@ def run_operators(case: Case, rom: CoupledROM, torque: float) -> StepperOperator
 
 @dataclass(frozen=True)
 class StepPlan:
-    """Angular stepping of a run: ``substeps`` steps per mesh position, one record per ``stride``."""
+    """Angular stepping of a run, one pinion revolution (a chunk of :func:`simulate`) at a time:
+    revolution r takes ``substeps[r]`` equal steps per mesh position, ``steps[r]`` steps in all
+    (the last revolution may be partial, in whole records), and ``samples`` records per mesh
+    cycle in every revolution."""
 
     positions: int
-    substeps: int
-    stride: int
     pinion_teeth: int
+    samples: int
+    substeps: tuple[int, ...]
+    steps: tuple[int, ...]
+
+    def angle_step(self, r: int) -> float:
+        return 2 * math.pi / (self.pinion_teeth * self.positions * self.substeps[r])
+
+    def steps_per_mesh_cycle(self, r: int) -> int:
+        return self.positions * self.substeps[r]
+
+    def stride(self, r: int) -> int:
+        """Steps per record in revolution r."""
+        return self.steps_per_mesh_cycle(r) // self.samples
 
     @property
-    def angle_step(self) -> float:
-        return 2 * math.pi / (self.pinion_teeth * self.positions * self.substeps)
+    def total(self) -> int:
+        return sum(self.steps)
 
     @property
-    def steps_per_mesh_cycle(self) -> int:
-        return self.positions * self.substeps
+    def records(self) -> int:
+        return sum(n // self.stride(r) for r, n in enumerate(self.steps))
 
     @property
     def samples_per_mesh_cycle(self) -> int:
-        return self.steps_per_mesh_cycle // self.stride
+        return self.samples
+
+    def revolutions_before(self, steps_done: int) -> int:
+        """Revolutions that ``steps_done`` steps complete (a checkpoint lies at a revolution's end)."""
+        ends = np.cumsum(self.steps)
+        done = int(np.searchsorted(ends, steps_done, side="right"))
+        if steps_done and ends[done - 1] != steps_done:
+            raise ValueError(f"steps_done = {steps_done}: not at the end of a revolution of this plan")
+        return done
 
 
 def step_plan(case: Case, positions: int, manoeuvre: Manoeuvre, resolved_frequency: float) -> StepPlan:
-    """Substeps per position so that the slowest step of the run resolves ``resolved_frequency``
-    with [dynamics] steps_per_period steps (dt = dtheta / Omega is largest at the lowest speed),
-    and at least [dynamics] samples_per_mesh_cycle steps per mesh cycle; the record stride is the
-    largest divisor of the steps per mesh cycle that keeps that many samples."""
+    """Substeps per position of each pinion revolution, so that its slowest step resolves
+    ``resolved_frequency`` with [dynamics] steps_per_period steps (dt = dtheta / Omega: a
+    revolution at speed Omega needs steps_per_period f_res 2 pi / Omega steps), and at least
+    [dynamics] samples_per_mesh_cycle steps per mesh cycle. The step count follows the speed,
+    so a speed-up from 1000 to 5000 rpm takes the steps of a constant time step, not five
+    times as many at its end. Substeps are multiples of samples / gcd(samples, positions), so
+    that every revolution records the same samples per mesh cycle. [dynamics]
+    steps_per_position fixes the substeps of every revolution (the record stride then the
+    largest divisor of the steps per mesh cycle that keeps the samples)."""
     d = case.dynamics
-    slowest_position_rate = manoeuvre.slowest_speed / (2 * math.pi) * case.pinion.teeth * positions
-    substeps = d.steps_per_position or max(
-        math.ceil(d.steps_per_period * resolved_frequency / slowest_position_rate),
-        math.ceil(d.samples_per_mesh_cycle / positions),
-        1,
-    )
-    per_cycle = positions * substeps
-    stride = max(
-        q
-        for q in range(1, per_cycle + 1)
-        if per_cycle % q == 0 and per_cycle // q >= min(d.samples_per_mesh_cycle, per_cycle)
-    )
-    return StepPlan(positions, substeps, stride, case.pinion.teeth)
+    teeth, total_angle = case.pinion.teeth, manoeuvre.total_angle()
+    revolutions = max(math.ceil(total_angle / (2 * math.pi) - 1e-9), 1)
+    if d.steps_per_position:
+        per_cycle = positions * d.steps_per_position
+        stride = max(
+            q
+            for q in range(1, per_cycle + 1)
+            if per_cycle % q == 0 and per_cycle // q >= min(d.samples_per_mesh_cycle, per_cycle)
+        )
+        samples, substeps = per_cycle // stride, [d.steps_per_position] * revolutions
+    else:
+        samples = d.samples_per_mesh_cycle
+        multiple = samples // math.gcd(samples, positions)
+        substeps = []
+        for r in range(revolutions):
+            angles = np.linspace(2 * math.pi * r, min(2 * math.pi * (r + 1), total_angle), 5)
+            slowest = float(np.min(manoeuvre.speed_at(manoeuvre.time_at_angle(angles))))
+            position_rate = slowest / (2 * math.pi) * teeth * positions
+            need = max(
+                math.ceil(d.steps_per_period * resolved_frequency / position_rate), math.ceil(samples / positions)
+            )
+            substeps.append(multiple * math.ceil(need / multiple))
+    plan = StepPlan(positions, teeth, samples, tuple(substeps), ())
+    steps = []
+    for r in range(revolutions):
+        per_revolution = teeth * plan.steps_per_mesh_cycle(r)
+        left = total_angle - 2 * math.pi * r
+        count = per_revolution if left >= 2 * math.pi * (1 - 1e-12) else int(left / plan.angle_step(r))
+        steps.append(count // plan.stride(r) * plan.stride(r))
+    return dataclasses.replace(plan, steps=tuple(steps))
 
 
 def _create(
@@ -245,8 +289,9 @@ def _create(
         speed_end_rpm=manoeuvre.speed_end * 30 / math.pi,
         duration_s=manoeuvre.duration,
         positions=ops.positions,
-        substeps=plan.substeps,
-        record_stride=plan.stride,
+        substeps=max(plan.substeps),
+        record_stride=plan.stride(0),
+        revolution_substeps=np.asarray(plan.substeps),
         samples_per_mesh_cycle=plan.samples_per_mesh_cycle,
         resolved_frequency_Hz=resolved_frequency,
         dynamic_modes=int(ops.dynamic_modes[0].sum()),
@@ -273,7 +318,7 @@ def _create(
     if manoeuvre.table_torques:
         f.attrs.update(torque_table_Nm=manoeuvre.table_torques, torque_Nm=max(manoeuvre.table_torques))
     s2 = ops.slots
-    chunk = (min(max(total // plan.stride, 1), 65536),)
+    chunk = (min(max(plan.records, 1), 65536),)
     for name, dtype in (
         ("time_s", "f8"),
         ("pinion_angle_rad", "f8"),
@@ -297,7 +342,7 @@ def _create(
     f.create_dataset("checkpoint/engaged", shape=(s2,), dtype="i1", fletcher32=True)
     for name, dtype in IMPACT_DATASETS:
         f.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(4096,), fletcher32=True)
-    for name in ("chunk_end_step", "chunk_loss_steps"):  # contact loss per pinion revolution
+    for name in ("chunk_end_step", "chunk_end_record", "chunk_loss_steps"):  # contact loss per pinion revolution
         f.create_dataset(name, shape=(0,), maxshape=(None,), dtype="i8", chunks=(4096,), fletcher32=True)
     f.attrs["contact_loss_steps"] = 0
     f.attrs["spring_law_unconverged_steps"] = 0
@@ -419,22 +464,22 @@ def simulate(
     ops = run_operators(case, rom, torque)
     e = case.contact.restitution_coefficient if restitution is None else restitution
     plan = step_plan(case, ops.positions, manoeuvre, settings["resolved_frequency"])
-    chunk = case.pinion.teeth * plan.steps_per_mesh_cycle  # one pinion revolution
-    total = int(manoeuvre.total_angle() / plan.angle_step) // plan.stride * plan.stride
+    total = plan.total
     inputs = run_inputs(case, rom, torque, manoeuvre, settings, e, plan)
     check_output_path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     f = _open_partial(partial, inputs, force) if resume and partial.exists() else None
     if f is not None:
         done = int(f.attrs["steps_done"])
-        chunks_kept = int(np.count_nonzero(f["chunk_end_step"][()] <= done))
+        revolution = plan.revolutions_before(done)
+        records_kept = sum(plan.steps[r] // plan.stride(r) for r in range(revolution))
         for name, ds in f.items():  # drop rows written after the last checkpoint
             keep = (
                 int(f.attrs["impacts_logged"])
                 if name.startswith("impact_")
-                else chunks_kept
+                else revolution
                 if name.startswith("chunk_")
-                else done // plan.stride
+                else records_kept
             )
             if isinstance(ds, h5py.Dataset) and ds.maxshape[0] is None and ds.shape[0] > keep:
                 ds.resize(keep, axis=0)
@@ -456,7 +501,7 @@ def simulate(
             )
         f = _create(partial, case, rom, ops, manoeuvre, plan, total, settings["resolved_frequency"])
         f.attrs.update(inputs)
-        done = 0
+        done = revolution = 0
         u, active = static_state(ops, 0)
         state = StepperState.at_rest(u, active)
         _checkpoint(f, state, 0)
@@ -466,15 +511,16 @@ def simulate(
     if progress:
         from tqdm import tqdm
 
-        cycles = plan.steps_per_mesh_cycle
-        bar = tqdm(total=total // cycles, initial=done // cycles, unit="mesh cycle", dynamic_ncols=True)
+        cycles = [n // plan.steps_per_mesh_cycle(r) for r, n in enumerate(plan.steps)]
+        bar = tqdm(total=sum(cycles), initial=sum(cycles[:revolution]), unit="mesh cycle", dynamic_ncols=True)
         if not run_steps.signatures:  # the first chunk also loads or compiles the kernel: no ETA from it
             bar.set_description("compiling kernels (first run only)")
     try:
-        while done < total:
-            count = min(chunk, total - done)
-            steps = np.arange(done, done + count + 1)
-            times = manoeuvre.time_at_angle(steps * plan.angle_step)
+        while revolution < len(plan.steps):
+            count, stride, angle_step = plan.steps[revolution], plan.stride(revolution), plan.angle_step(revolution)
+            start_angle = 2 * math.pi * revolution
+            steps = np.arange(count + 1)  # of this revolution, which starts at mesh position 0
+            times = manoeuvre.time_at_angle(start_angle + steps * angle_step)
             middles = 0.5 * (times[1:] + times[:-1])
             brake = None
             if manoeuvre.table_torques:  # springs at this revolution's torque, the brake at each step's
@@ -487,20 +533,19 @@ def simulate(
                 state,
                 np.diff(times),
                 manoeuvre.acceleration_at(middles),
-                first=done,
-                substeps=plan.substeps,
-                stride=plan.stride,
+                substeps=plan.substeps[revolution],
+                stride=stride,
                 restitution=e,
                 brake_torque=brake,
             )
-            ends = steps[plan.stride :: plan.stride]  # the step count at each record
-            speed = manoeuvre.speed_at(times[ends - done])
-            mesh_position = ends / plan.substeps
+            ends = steps[stride::stride]  # the step count at each record
+            speed = manoeuvre.speed_at(times[ends])
+            mesh_position = ends / plan.substeps[revolution]
             _append(
                 f,
                 {
-                    "time_s": times[ends - done],
-                    "pinion_angle_rad": ends * plan.angle_step,
+                    "time_s": times[ends],
+                    "pinion_angle_rad": start_angle + ends * angle_step,
                     "speed_rpm": speed * 30 / math.pi,
                     "dte_m": out["dte"],
                     "ste_m": np.interp(
@@ -516,7 +561,7 @@ def simulate(
             _append(
                 f,
                 {
-                    "impact_time_s": manoeuvre.time_at_angle(events[:, 0] * plan.angle_step),
+                    "impact_time_s": manoeuvre.time_at_angle(start_angle + events[:, 0] * angle_step),
                     "impact_slot": events[:, 1].astype(np.int16),
                     "impact_approach_m_s": events[:, 2],
                     "impact_rebound_m_s": -e * events[:, 2],
@@ -524,7 +569,15 @@ def simulate(
             )
             f.attrs["impacts_logged"] = f["impact_time_s"].shape[0]
             done += count
-            _append(f, {"chunk_end_step": np.array([done]), "chunk_loss_steps": np.array([int(loss)])})
+            revolution += 1
+            _append(
+                f,
+                {
+                    "chunk_end_step": np.array([done]),
+                    "chunk_end_record": np.array([f["dte_m"].shape[0]]),
+                    "chunk_loss_steps": np.array([int(loss)]),
+                },
+            )
             bad = not np.all(np.isfinite(out["dte"])) or np.abs(out["dte"]).max() > 100 * max(
                 rom.backlash_line_of_action, 1e-6
             )
@@ -547,11 +600,11 @@ def simulate(
             if bar is not None:
                 if bar.desc:
                     bar.set_description("")
-                    bar.reset(total=total // plan.steps_per_mesh_cycle)  # the rate and ETA start after compiling
-                    bar.initial = bar.n = done // plan.steps_per_mesh_cycle
+                    bar.reset(total=sum(cycles))  # the rate and ETA start after compiling
+                    bar.initial = bar.n = sum(cycles[:revolution])
                     bar.refresh()
                 else:
-                    bar.update(count // plan.steps_per_mesh_cycle)
+                    bar.update(cycles[revolution - 1])
                 bar.set_postfix(rpm=f"{speed[-1] * 30 / math.pi:.0f}")
         f.attrs["status"] = "complete"
         f.close()

@@ -124,7 +124,12 @@ def _read_result(path: Path):
             if missing:
                 raise NlromInputError(f"{path}: not an nlrom result file: attribute {missing[0]} missing")
             data = {k: f[k][()] for k in ("dte_m", "ste_m", "speed_rpm", "impacts")}
-            data["chunk_end"] = f["chunk_end_step"][()] if "chunk_end_step" in f else np.zeros(0, dtype=np.int64)
+            if "chunk_end_record" in f:  # format 4: records at each revolution's end
+                data["chunk_end"] = f["chunk_end_record"][()]
+            elif "chunk_end_step" in f:  # before: steps, at a constant record stride
+                data["chunk_end"] = f["chunk_end_step"][()] // int(attrs.get("record_stride", 1))
+            else:
+                data["chunk_end"] = np.zeros(0, dtype=np.int64)
             data["chunk_loss"] = f["chunk_loss_steps"][()] if "chunk_loss_steps" in f else np.zeros(0, dtype=np.int64)
     except KeyError as err:
         raise NlromInputError(f"{path}: not an nlrom result file: dataset {err} missing") from None
@@ -157,11 +162,10 @@ def report(path: Path | str, harmonic_count: int = 20) -> RunReport:
     spectrum = np.abs(np.fft.rfft(d - d.mean(axis=1, keepdims=True), axis=1)) * 2 / per_rev
     orders = np.arange(1, harmonic_count + 1) * z_g
     harmonics = np.where(orders < spectrum.shape[1], spectrum[:, np.minimum(orders, spectrum.shape[1] - 1)], np.nan)
-    stride = int(attrs.get("record_stride", 1))
-    starts = np.concatenate([[0], chunk_end[:-1]])  # pinion revolutions (chunks) that lost contact
+    starts = np.concatenate([[0], chunk_end[:-1]])  # pinion revolutions (chunks, in records) that lost contact
     lossy = [(a, b) for a, b, n in zip(starts, chunk_end, chunk_loss) if n > 0]
     revolution_loss = np.array(
-        [any(a < (r + 1) * per_rev * stride and b > r * per_rev * stride for a, b in lossy) for r in range(revs)],
+        [any(a < (r + 1) * per_rev and b > r * per_rev for a, b in lossy) for r in range(revs)],
         dtype=bool,
     )
     return RunReport(
