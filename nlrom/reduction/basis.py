@@ -30,7 +30,9 @@ and the position's attachment modes C = A, E a small combination matrix. Every r
 and transfer is then a small product of the Gram blocks V_a^T X V_b (X = K, M): the blocks
 S^T X S come once per body, and a position costs sparse products with its m attachment modes
 only, not with all 1 + m + k columns of T (on a 458,000-DoF 3D gear, 2 s instead of 25 s per
-position).
+position). The auxiliary columns are the same at every position: their attachment modes and
+products are solved once per body (:class:`SharedColumns`), so a position solves only its
+contact columns.
 """
 
 from __future__ import annotations
@@ -175,17 +177,49 @@ def gram(a: PositionBasis, b: PositionBasis, x: str) -> np.ndarray:
     return out
 
 
-def position_basis(ops: BodyOperators, interface) -> PositionBasis:
-    """Craig-Bampton basis for the interface columns W (n_i x m) (module docstring)."""
-    w = interface.toarray() if sp.issparse(interface) else np.asarray(interface)
-    attachment = ops.factor.solve(w)
+@dataclass(frozen=True)
+class SharedColumns:
+    """Interface columns every position of a body has (the auxiliary nodes'), with their
+    attachment modes and products solved once (:func:`shared_columns`)."""
+
+    columns: np.ndarray  #: W_s (n_i, a)
+    attachment: np.ndarray  #: K_ii^-1 W_s with a theta row of zeros (n_i + 1, a)
+    products: dict  #: X -> X C_s
+
+
+def _attachment(ops: BodyOperators, columns: np.ndarray) -> np.ndarray:
+    out = np.zeros((ops.interior_dofs + 1, columns.shape[1]))
+    if columns.shape[1]:
+        out[:-1] = ops.factor.solve(columns)
+    return out
+
+
+def shared_columns(ops: BodyOperators, columns) -> SharedColumns:
+    """The attachment modes of the columns W_s that every position appends to its own (a
+    position then solves only its contact columns: on the 3D gear 24 auxiliary columns of about
+    36)."""
+    w = np.asarray(columns.toarray() if sp.issparse(columns) else columns, dtype=float)
+    c = _attachment(ops, w)
+    return SharedColumns(columns=w, attachment=c, products={"stiffness": ops.stiffness @ c, "mass": ops.mass @ c})
+
+
+def position_basis(ops: BodyOperators, interface, shared: SharedColumns | None = None) -> PositionBasis:
+    """Craig-Bampton basis for the interface columns W (n_i x m) (module docstring); with
+    ``shared``, W = [interface, W_s] and only the position's own columns are solved."""
+    own = interface.toarray() if sp.issparse(interface) else np.asarray(interface)
+    c = _attachment(ops, own)
+    products = {"stiffness": ops.stiffness @ c, "mass": ops.mass @ c}
+    w = own
+    if shared is not None:
+        w, c = np.hstack([own, shared.columns]), np.hstack([c, shared.attachment])
+        products = {x: np.hstack([v, shared.products[x]]) for x, v in products.items()}
+        interface = sp.hstack([interface, sp.csc_matrix(shared.columns)]).tocsc() if sp.issparse(interface) else w
+    attachment = c[:-1]
     flexibility = w.T @ attachment
     flexibility = 0.5 * (flexibility + flexibility.T)
     rigid_interface = w.T @ ops.rigid_rotation
-    n_i, m, k = ops.interior_dofs, w.shape[1], ops.modes.shape[1]
+    m, k = w.shape[1], ops.modes.shape[1]
     p = 1 + k
-    c = np.zeros((n_i + 1, m))
-    c[:n_i] = attachment
     # E: Psi_c = A F^-1, Psi_theta = r - Psi_c W^T r, Phi' = Phi - Psi_c W^T Phi
     inverse = np.linalg.solve(flexibility, np.eye(m))
     e = np.zeros((p + m, 1 + m + k))
@@ -199,7 +233,7 @@ def position_basis(ops: BodyOperators, interface) -> PositionBasis:
         span_products=ops.span_products,
         span_gram=ops.span_gram,
         attachment=c,
-        attachment_products={"stiffness": ops.stiffness @ c, "mass": ops.mass @ c},
+        attachment_products=products,
         combination=e,
         interface=interface,
         stiffness=np.zeros(0),

@@ -49,7 +49,7 @@ from nlrom.fe.modal import modal_analysis
 from nlrom.fe.solver import body_solver
 from nlrom.geometry.pair import FLANKS, pair_geometry
 from nlrom.mesh import body_meshes, mesh_inputs_hash
-from nlrom.reduction.basis import BodyOperators, PositionBasis, body_operators, gram, position_basis
+from nlrom.reduction.basis import BodyOperators, PositionBasis, body_operators, gram, position_basis, shared_columns
 from nlrom.reduction.mogesec import select_auxiliary_nodes
 
 ROM_FORMAT_VERSION = 7  #: 6: 3D ROMs (face groups: slot_axial, group_widths, dim); 7: the tilt rule
@@ -363,10 +363,12 @@ def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, prog
     errors, macs = np.zeros((n_pos, ACCURACY_MODES)), np.zeros((n_pos, ACCURACY_MODES))
     rigid_interface, rigid_coordinates = [], np.zeros((n_pos, size))
 
-    def interface_of(z):
-        return interface_columns(interfaces[z], aux_columns)
+    shared = shared_columns(ops, aux_columns)  # the auxiliary columns' attachment modes, solved once
 
-    first = current = position_basis(ops, interface_of(0))
+    def basis_at(z):
+        return position_basis(ops, interfaces[z], shared)
+
+    first = current = basis_at(0)
     for z in range(n_pos):
         r = current.stiffness.shape[0]
         dofs[z] = r
@@ -375,7 +377,7 @@ def _body_rom(name, ops, full, interfaces, aux_columns, slot_counts, shift, prog
         rigid_interface.append(current.rigid_interface[: slot_counts[z]])
         rigid_coordinates[z, 0] = 1.0  # [theta, W^T r (slots and auxiliary DoFs), 0 (modes)]
         rigid_coordinates[z, 1 : 1 + len(current.rigid_interface)] = current.rigid_interface
-        nxt = position_basis(ops, interface_of(z + 1)) if z + 1 < n_pos else _shifted_basis(first, ops, shift)
+        nxt = basis_at(z + 1) if z + 1 < n_pos else _shifted_basis(first, ops, shift)
         cross = {x: gram(nxt, current, x) for x in ("stiffness", "mass")}
         velocity = _mass_projection(current, nxt, cross["mass"])
         displacement = _interface_preserving_transfer(current, nxt, cross, shift_squared)
