@@ -93,7 +93,7 @@ def masters_per_contact_line(
     from nlrom.contact.ltca import ltca
 
     count = len(setup.strip_edges) - 1
-    divisors = [n for n in range(1, count + 1) if count % n == 0]
+    divisors = _divisors(count)
     if given and given not in divisors:
         raise NlromInputError(_given_error(given, count, divisors))
     reference = {f: ltca(setup, torques, positions, f) for f in FLANKS}
@@ -102,13 +102,18 @@ def masters_per_contact_line(
         grouped = [ltca(group_strips(setup, groups), torques, positions, f) if groups < count else reference[f]
                    for f in FLANKS]  # fmt: skip
         errors[groups] = 100 * max(float(np.abs(g.ste / reference[f].ste - 1).max()) for g, f in zip(grouped, FLANKS))
-        tilt_errors[groups] = 100 * max(
+        tilt_errors[groups] = 100 * max(  # per torque, relative to the largest k_psi over the cycle
             float((np.abs(g.tilt_stiffness - r.tilt_stiffness).max(axis=1) / r.tilt_stiffness.max(axis=1)).max())
             for g, r in zip(grouped, (reference[f] for f in FLANKS))
         )
         if given or (errors[groups] <= 100 * tolerance and tilt_errors[groups] <= 100 * tilt_tolerance):
             return {"per_line": groups, "ste_error_pct": errors, "tilt_error_pct": tilt_errors}
     raise AssertionError("all strips reproduce the LTCA by construction")
+
+
+def _divisors(count: int) -> list[int]:
+    """The group counts that cut ``count`` strips into equal runs."""
+    return [n for n in range(1, count + 1) if count % n == 0]
 
 
 def _given_error(given: int, count: int, divisors) -> str:
@@ -135,6 +140,6 @@ def check_masters_given(case) -> None:
     from nlrom.contact.compliance3d import face_strips
 
     count = len(face_strips(case)) - 1
-    divisors = [n for n in range(1, count + 1) if count % n == 0]
+    divisors = _divisors(count)
     if given not in divisors:
         raise NlromInputError(f"{case.path}: " + _given_error(given, count, divisors))

@@ -207,9 +207,13 @@ class StepPlan:
     def total(self) -> int:
         return sum(self.steps)
 
+    def records_before(self, revolution: int) -> int:
+        """Records written by the revolutions before ``revolution``."""
+        return sum(self.steps[r] // self.stride(r) for r in range(revolution))
+
     @property
     def records(self) -> int:
-        return sum(n // self.stride(r) for r, n in enumerate(self.steps))
+        return self.records_before(len(self.steps))
 
     @property
     def samples_per_mesh_cycle(self) -> int:
@@ -472,7 +476,7 @@ def simulate(
     if f is not None:
         done = int(f.attrs["steps_done"])
         revolution = plan.revolutions_before(done)
-        records_kept = sum(plan.steps[r] // plan.stride(r) for r in range(revolution))
+        records_kept = plan.records_before(revolution)
         for name, ds in f.items():  # drop rows written after the last checkpoint
             keep = (
                 int(f.attrs["impacts_logged"])

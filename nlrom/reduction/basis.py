@@ -206,12 +206,11 @@ def shared_columns(ops: BodyOperators, columns) -> SharedColumns:
 def position_basis(ops: BodyOperators, interface, shared: SharedColumns | None = None) -> PositionBasis:
     """Craig-Bampton basis for the interface columns W (n_i x m) (module docstring); with
     ``shared``, W = [interface, W_s] and only the position's own columns are solved."""
-    own = interface.toarray() if sp.issparse(interface) else np.asarray(interface)
-    c = _attachment(ops, own)
+    w = interface.toarray() if sp.issparse(interface) else np.asarray(interface)
+    c = _attachment(ops, w)
     products = {"stiffness": ops.stiffness @ c, "mass": ops.mass @ c}
-    w = own
-    if shared is not None:
-        w, c = np.hstack([own, shared.columns]), np.hstack([c, shared.attachment])
+    if shared is not None:  # W (dense in 2D, sparse in 3D) = [the position's own columns, W_s]
+        w, c = np.hstack([w, shared.columns]), np.hstack([c, shared.attachment])
         products = {x: np.hstack([v, shared.products[x]]) for x, v in products.items()}
         interface = sp.hstack([interface, sp.csc_matrix(shared.columns)]).tocsc() if sp.issparse(interface) else w
     attachment = c[:-1]

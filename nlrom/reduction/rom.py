@@ -335,13 +335,6 @@ def slot_weight_columns(mesh, pair, point, flank: str, strip_half_width: float, 
     return face if strip_weights is None else face @ sp.csc_matrix(strip_weights)
 
 
-def interface_columns(contact, auxiliary: np.ndarray):
-    """W of one position: the contact columns (dense in 2D, sparse in 3D) and the auxiliary ones."""
-    if sp.issparse(contact):
-        return sp.hstack([contact, sp.csc_matrix(auxiliary)]).tocsc()
-    return np.hstack([contact, auxiliary])
-
-
 def face_grouping(case: Case, rom: CoupledROM):
     """(strip edges, (S, G) strip weights) of a 3D ROM's contact masters; (None, None) in 2D."""
     if rom.dim == 2:

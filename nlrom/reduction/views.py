@@ -31,13 +31,12 @@ import scipy.sparse as sp
 from nlrom.case import Case, NlromInputError
 from nlrom.geometry.pair import FLANKS
 from nlrom.mesh import body_meshes
-from nlrom.reduction.basis import position_basis
+from nlrom.reduction.basis import position_basis, shared_columns
 from nlrom.reduction.rom import (
     CoupledROM,
     contact_slots,
     coupled_matrices,
     face_grouping,
-    interface_columns,
     prepare_body,
     rom_pair,
     slot_weight_columns,
@@ -183,7 +182,7 @@ def _position_bodies(case, rom, position, mesh_dir) -> PositionBodies:
         ops, _, interfaces, aux_columns, _ = prepare_body(
             case, pair, meshes[name], slots, rom.strip_half_width, strips, weights, getattr(rom, name).auxiliary_nodes
         )
-        basis = position_basis(ops, interface_columns(interfaces[0], aux_columns))
+        basis = position_basis(ops, interfaces[0], shared_columns(ops, aux_columns))
         if not _same_body(basis, getattr(rom, name), position):
             raise NlromInputError(
                 f"{case.path}: the ROM of {rom.case_name} does not match the {name} body built "
