@@ -82,6 +82,48 @@ def test_numba_kernel_equals_the_numpy_twin_through_contact_loss_and_impacts(dem
     assert fast["unconverged"].sum() == 0  # the spring laws converge through contact loss and impacts
 
 
+def test_woodbury_solve_and_its_lu_equal_lapack_and_their_twins():
+    """The step's solve, [diag(d) + L R^T] w = rhs with d spanning 13 decades (the modal
+    stiffnesses) and a small matrix that needs row swaps, against LAPACK on the assembled
+    matrix (:func:`_dense_solve`); the LU kernels (numba and twin) against LAPACK."""
+    from nlrom.dynamics.stepper import _dense_solve, _lu_factor, _lu_solve, _woodbury_solve
+    from nlrom.engine import python_twin
+
+    rng = np.random.default_rng(7)
+    n, cols = 60, 9
+    diag = 10.0 ** rng.uniform(0, 13, n)
+    left, right = rng.normal(size=(n, cols)), rng.normal(size=(n, cols)) * diag.reshape(n, 1) * 1e-2
+    rhs = rng.normal(size=n)
+    reference = _dense_solve(diag, left, right, rhs)
+    for solve in (_woodbury_solve, python_twin(_woodbury_solve)):
+        assert np.abs(solve(diag, left, right, rhs) - reference).max() < 1e-12 * np.abs(reference).max()
+    small = rng.normal(size=(cols, cols))
+    small[0, 0] = 1e-14  # a zero pivot without row swaps
+    b = rng.normal(size=cols)
+    for factor, solve in ((_lu_factor, _lu_solve), (python_twin(_lu_factor), python_twin(_lu_solve))):
+        lu, pivots = small.copy(), np.zeros(cols, dtype=np.int64)
+        factor(lu, pivots)
+        assert np.allclose(solve(lu, pivots, b), np.linalg.solve(small, b), rtol=1e-12, atol=0)
+
+
+def test_the_kernel_compiles_once_whatever_arrays_the_caller_passes(demo):
+    """A read-only step or brake array (e.g. a view from ``np.broadcast_to``) is another numba
+    type than a writable one: without the copies in ``integrate`` each would
+    compile ``run_steps`` again (about a minute on 2 cores)."""
+    from nlrom.dynamics.stepper import run_steps
+
+    case, rom = demo
+    ops = _operators(case, rom)
+    u, active = static_state(ops, 0)
+    read_only = np.full(2, 1e-6)
+    read_only.flags.writeable = False  # C-contiguous: np.ascontiguousarray would pass it on as it is
+    integrate(ops, StepperState.at_rest(u, active), np.full(2, 1e-6))
+    compiled = len(run_steps.signatures)
+    integrate(ops, StepperState.at_rest(u, active), read_only, alpha=read_only, brake_torque=read_only)
+    integrate(ops, StepperState.at_rest(u, active), [1e-6, 1e-6], brake_torque=20)
+    assert len(run_steps.signatures) == compiled
+
+
 @pytest.mark.parametrize("resolved", [None, RESOLVED_HZ])
 def test_undamped_linear_fixed_position_conserves_energy(demo, resolved):
     """Every mode with inertia, or the modes above 20 kHz quasi-static (their strain energy

@@ -188,10 +188,52 @@ def _flank_dashpots(c, active, exists, out):
 
 
 @kernel
+def _lu_factor(a, pivots):
+    """LU factorisation with partial pivoting, in place (Golub & Van Loan, Algorithm 3.4.1): the
+    unit lower factor below the diagonal of ``a``, the upper on and above it; ``pivots[k]`` the
+    row swapped with row k. For the Woodbury matrix of a step (a few to a few tens of columns):
+    numba's ``np.linalg.solve`` costs about 10 s of compilation and factorises at every call."""
+    n = a.shape[0]
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > abs(a[p, k]):
+                p = i
+        pivots[k] = p
+        if p != k:
+            for j in range(n):
+                a[k, j], a[p, j] = a[p, j], a[k, j]
+        for i in range(k + 1, n):
+            a[i, k] /= a[k, k]
+            for j in range(k + 1, n):
+                a[i, j] -= a[i, k] * a[k, j]
+
+
+@kernel
+def _lu_solve(lu, pivots, b):
+    """x with A x = b from :func:`_lu_factor`'s (lu, pivots): the row swaps, then forward and back
+    substitution."""
+    n = lu.shape[0]
+    x = b.copy()
+    for k in range(n):
+        p = pivots[k]
+        if p != k:
+            x[k], x[p] = x[p], x[k]
+    for i in range(n):
+        for j in range(i):
+            x[i] -= lu[i, j] * x[j]
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            x[i] -= lu[i, j] * x[j]
+        x[i] /= lu[i, i]
+    return x
+
+
+@kernel
 def _woodbury_solve(diag, left_vectors, right_vectors, rhs):
     """w with [diag(d) + L R^T] w = rhs by the Woodbury identity,
     (D + L R^T)^-1 = D^-1 - D^-1 L (I + R^T D^-1 L)^-1 R^T D^-1, and one step of iterative
-    refinement on its residual, solved the same way."""
+    refinement on its residual, solved the same way (the small matrix factorised once)."""
     n, cols = left_vectors.shape
     y = rhs / diag
     if cols == 0:
@@ -200,10 +242,12 @@ def _woodbury_solve(diag, left_vectors, right_vectors, rhs):
     small = right_vectors.T @ scaled
     for j in range(cols):
         small[j, j] += 1.0
-    w = y - scaled @ np.linalg.solve(small, right_vectors.T @ y)
+    pivots = np.empty(cols, dtype=np.int64)
+    _lu_factor(small, pivots)
+    w = y - scaled @ _lu_solve(small, pivots, right_vectors.T @ y)
     residual = rhs - diag * w - left_vectors @ (right_vectors.T @ w)
     y = residual / diag
-    w += y - scaled @ np.linalg.solve(small, right_vectors.T @ y)
+    w += y - scaled @ _lu_solve(small, pivots, right_vectors.T @ y)
     return w
 
 
@@ -715,14 +759,14 @@ def integrate(
     its separation."""
     kernel_run = select(run_steps, engine, {_woodbury_solve: _dense_solve})
     tolerance = LAW_TOLERANCE * max(float(np.max(ops.slot_linear_load)), 1e-300)
-    dt = np.ascontiguousarray(dt, dtype=float)
-    alpha = np.zeros_like(dt) if alpha is None else np.ascontiguousarray(alpha, dtype=float)
+    dt = np.array(dt, dtype=float)  # fresh writable C arrays: a read-only one is another numba type,
+    alpha = np.zeros_like(dt) if alpha is None else np.array(alpha, dtype=float)  # another compilation
     if first % stride or len(dt) % stride:
         raise ValueError(f"first step {first} and step count {len(dt)} must be multiples of the stride {stride}")
     rows, s2 = len(dt) // stride, ops.slots
     if brake_torque is None:
         brake_torque = ops.torque * ops.gear_ratio
-    brake_torque = np.ascontiguousarray(np.broadcast_to(np.asarray(brake_torque, dtype=float), dt.shape))
+    brake_torque = np.broadcast_to(np.asarray(brake_torque, dtype=float), dt.shape).copy()
     records = Records(
         np.zeros(rows),
         np.zeros((rows, s2)),
