@@ -6,6 +6,47 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
 os.environ.setdefault("MPLBACKEND", "Agg")
+# One BLAS / OpenMP / MKL thread per test process, set before numpy loads: the pytest-xdist
+# workers fill the cores, and the golden numbers (tests/test_golden.py) hold on any core count
+# (a ROM's basis within degenerate eigenpairs follows the round-off of the BLAS thread count).
+for _threads in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_threads, "1")
+
+#: the modules that take longest (fixtures and runs; `pytest --durations=0`), handed to the
+#: pytest-xdist workers first (``--dist loadfile``: a module's tests and fixtures stay on one
+#: worker) so that no long one starts last; test_install after test_dynamics, which compiles
+#: the stepper that the installed copy then loads from numba's cache. The others follow in
+#: their usual order.
+LONGEST_FIRST = (
+    "test_dynamics.py",
+    "test_rom_3d.py",
+    "test_contact_3d.py",
+    "test_dynamics_drive.py",
+    "test_sweep.py",
+    "test_reduction.py",
+    "test_install.py",
+    "test_contact.py",
+    "test_reduction_views.py",
+    "test_golden.py",
+    "test_examples.py",
+    "test_lumped_fe_ltca.py",
+    "test_fe_bodies.py",
+    "test_faults.py",
+)
+
+
+def pytest_collection_modifyitems(items):
+    """Modules in :data:`LONGEST_FIRST` order, then the rest; each module's tests keep their order."""
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
+@pytest.hookimpl(optionalhook=True)  # known only where pytest-xdist is loaded
+def pytest_xdist_auto_num_workers(config):
+    """``-n auto``: a worker per core, at most 4 and one per 4 GiB of memory (a worker holds up
+    to about 3.7 GiB: the 3D fixtures)."""
+    memory_gib = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
+    return max(1, min(len(os.sched_getaffinity(0)), 4, int(memory_gib // 4)))
 
 
 @pytest.fixture(scope="session", autouse=True)

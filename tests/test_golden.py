@@ -6,7 +6,9 @@ change of the physics rewrites the file on purpose (``python tests/test_golden.p
 in its commit.
 
 The numbers are bound to the library versions that produced them (gmsh meshes, LAPACK, numba):
-on other versions the test still runs, at a relative 1e-7, and says which versions differ.
+on other versions the test still runs, at a relative 1e-7, and says which versions differ. They
+are also bound to one BLAS thread (tests/conftest.py sets it, also when this file writes them):
+the ROM's basis within degenerate eigenpairs follows the round-off of the thread count.
 """
 
 import contextlib
@@ -188,6 +190,8 @@ def test_demo_end_to_end_and_golden_numbers_unchanged(tmp_path):
 
 if __name__ == "__main__":  # write the golden file (on purpose only: see the module docstring)
     import tempfile
+
+    import conftest  # noqa: F401  (one BLAS thread, as in the test run: set before numpy loads)
 
     with tempfile.TemporaryDirectory() as work:
         figures, _ = collect(Path(work))

@@ -307,6 +307,8 @@ def test_an_invalid_point_fails_alone_with_its_message_in_the_catalogue(demo_swe
 
 
 def test_a_diverged_run_is_a_failed_point_kept_and_not_retried(tmp_path, monkeypatch):
+    import numba
+
     import nlrom.dynamics.run as run_module
     from nlrom.sweep.execute import plan, point_task
     from nlrom.sweep.runners import run_point
@@ -314,6 +316,7 @@ def test_a_diverged_run_is_a_failed_point_kept_and_not_retried(tmp_path, monkeyp
     spec = load_sweep(write(tmp_path, sweep_text(SHORT + "[parameters]\ntorque_Nm = [10.0]\n")))
     output = tmp_path / "out"
     point = plan(spec, output)[0]
+    numba_threads = os.environ.get("NUMBA_NUM_THREADS")
 
     def diverging(*args, **kwargs):
         raise run_module.RunDiverged("the run diverged at t = 0.0400 s, 1500 rpm (DTE not finite)")
@@ -327,6 +330,10 @@ def test_a_diverged_run_is_a_failed_point_kept_and_not_retried(tmp_path, monkeyp
     outcome = run_sweep(spec, output, progress=False)  # failed before: reported, not run again, no cluster
     assert outcome.ran == 0 and outcome.dashboard is None
     assert outcome.rows[0]["status"] == "failed" and "diverged" in outcome.rows[0]["error"]
+    # a task run in this process leaves its environment and numba as they were: a changed
+    # NUMBA_NUM_THREADS after numba's threads started makes numba's next compilation fail
+    assert os.environ.get("NUMBA_NUM_THREADS") == numba_threads
+    assert numba.njit(lambda x: x + 1)(1) == 2
 
 
 # ----------------------------------------------------------------------------- lumped sweeps

@@ -78,17 +78,6 @@ def error_text(err: BaseException) -> str:
     return " ".join(text.split()) or type(err).__name__
 
 
-def _single_thread() -> None:
-    """One thread per worker process (two workers on two cores must not oversubscribe)."""
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-    try:
-        import numba
-
-        numba.set_num_threads(1)
-    except (ImportError, ValueError, RuntimeError):
-        pass
-
-
 def _event(topic: str | None, **message) -> None:
     """Tell the sweep's client (Dask event) that a task started or ended; silent outside Dask."""
     if topic is None:
@@ -127,7 +116,6 @@ def prepare_geometry(
     Returns ``{"error": None | message, "source": "reused" | "copied" | "built", "wall_s"}``."""
     from nlrom.reduction.rom import reduced_model, rom_path
 
-    _single_thread()
     _event(topic, kind="rom", state="start")
     start = time.perf_counter()
     out = {"error": None, "source": None, "case_file": case_file}
@@ -219,7 +207,6 @@ def _run_lumped(case, task: PointTask, start: float) -> None:
 def run_point(task: PointTask, geometry: dict | None = None) -> dict:
     """Run one point (see the module docstring); ``geometry`` is :func:`prepare_geometry`'s
     answer for NL-ROM points. Returns ``{"point", "status": "done" | "failed", "error", "wall_s"}``."""
-    _single_thread()
     _event(task.topic, kind="point", state="start", point=task.point)
     start = time.perf_counter()
     record = {"point": task.point, "index": task.index, "status": "done", "error": None}
