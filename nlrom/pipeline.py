@@ -59,9 +59,10 @@ def chain(
         mesh = mesh_report.body
         modes = body_modes(case, body, hub, mode_count, mesh=mesh, progress=mode_progress)
         yield "modes", ModesStage(body, hub, modes, mesh.dim, render_body_modes(modes, mesh, output / "modes"))
-    study = mesh_stiffness_study(case, setup=contact_setup(case, {k: r.body for k, r in reports.items()}))
+    setup = contact_setup(case, {k: r.body for k, r in reports.items()})
+    study = mesh_stiffness_study(case, setup=setup)
     yield "stiffness", (study, plot_mesh_stiffness(study, output / "stiffness", case.name))
-    rom, cached = reduced_model(case, None, mesh_dir)
+    rom, cached = reduced_model(case, None, mesh_dir, setup=setup)  # the flank compliance computed once
     yield "rom", (rom, cached)
     for torque in case.manoeuvre.torques:
         result = simulate(case, rom, torque, output / f"run_{torque:g}Nm.h5", force=True)

@@ -170,3 +170,10 @@ def test_pardiso_cholesky_gives_superlus_modes_and_auto_picks_by_size():
     rhs = np.random.default_rng(3).standard_normal((shifted.shape[0], 3))
     assert factor.method == "pardiso"
     assert np.linalg.norm(shifted @ factor.solve(rhs) - rhs) < 1e-9 * np.linalg.norm(rhs)
+    # the MKL library the first solver found is where the next ones look first (no new search)
+    import os
+
+    import pypardiso
+
+    assert os.environ["PYPARDISO_MKL_RT"] == factor._pardiso.libmkl._name
+    assert pypardiso.PyPardisoSolver().libmkl._name == factor._pardiso.libmkl._name

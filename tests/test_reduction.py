@@ -193,3 +193,16 @@ def test_bearing_hubs_keep_accuracy_and_the_lateral_modes_the_mesh_does_not_driv
         assert np.abs(coupled / f - 1).min() < 1e-4
     assert coupled[0] < min(lateral)
     assert rom_inputs_hash(case, 4) != rom_inputs_hash(demo_case, 4)
+
+
+def test_a_contact_setup_of_other_meshes_is_refused(demo_case, tmp_path):
+    """``build_rom(..., setup=)`` takes the flank compliance computed already (nlrom.pipeline's
+    stiffness study), and refuses one whose FE DoFs are not those of the case's meshes."""
+    import dataclasses
+
+    from nlrom.contact.ltca import contact_setup
+
+    setup = contact_setup(demo_case, mesh_dir=tmp_path)
+    other = dataclasses.replace(setup, full_fe_dofs=setup.full_fe_dofs + 2)
+    with pytest.raises(ValueError, match="not of these meshes"):
+        build_rom(demo_case, 2, tmp_path, setup=other)

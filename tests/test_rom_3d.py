@@ -43,20 +43,24 @@ def _case_text() -> str:
 
 @pytest.fixture(scope="module")
 def rom_3d(tmp_path_factory):
-    """(case, ROM, mesh dir): the ROM saved where ``nlrom reduce`` finds it."""
+    """(case, ROM, mesh dir, contact setup of the bodies): the ROM saved where ``nlrom reduce``
+    finds it, built on the setup (its flank compliance over all face strips) that the LTCA
+    references below use too."""
     folder = tmp_path_factory.mktemp("rom3d")
     path = folder / "small3d.toml"
     path.write_text(_case_text())
     case = load_case(path)
     mesh_dir = folder / "meshes"
-    rom = build_rom(case, POSITIONS, mesh_dir)
+    meshes = {k: r.body for k, r in body_meshes(case, 3, mesh_dir).items()}
+    setup = contact_setup(case, meshes)
+    rom = build_rom(case, POSITIONS, mesh_dir, setup=setup)
     save_rom(rom, rom_path(case, POSITIONS, mesh_dir))
-    return case, rom, mesh_dir
+    return case, rom, mesh_dir, setup
 
 
 def test_3d_rom_keeps_the_first_ten_flexible_modes_of_each_body(rom_3d):
     """Seed 004: -0.05 % and MAC 88.9 %; required 0.1 % and MAC 0.95, every position."""
-    _, rom, _ = rom_3d
+    _, rom, _, _ = rom_3d
     assert rom.dim == 3 and rom.coupled_dofs <= 500
     for body in (rom.pinion, rom.gear):
         assert np.abs(body.frequency_error_pct).max() < 0.1, body.name
@@ -66,7 +70,7 @@ def test_3d_rom_keeps_the_first_ten_flexible_modes_of_each_body(rom_3d):
 def test_misaligned_contact_lines_get_several_masters_each_following_its_own_face_group(rom_3d):
     """The rule gives G > 1 under a misalignment; slot s of a flank is pair s // G and face
     group s % G (centres across the face); every group follows the same group of its pair."""
-    _, rom, _ = rom_3d
+    _, rom, _, _ = rom_3d
     g = rom.masters_per_line
     assert g > 1 and rom.group_widths.sum() == pytest.approx(rom_pair(rom_3d[0], POSITIONS).face_width)
     centres = np.cumsum(rom.group_widths) - rom.group_widths / 2 - rom.group_widths.sum() / 2
@@ -88,9 +92,8 @@ def test_misaligned_contact_lines_get_several_masters_each_following_its_own_fac
 def all_strips_ltca(rom_3d):
     """The 3D LTCA over all face strips on the ROM's positions (drive flank) at LOW_TORQUE and
     TORQUE (index 0 and 1)."""
-    case, rom, mesh_dir = rom_3d
-    meshes = {k: r.body for k, r in body_meshes(case, 3, mesh_dir).items()}
-    setup = dataclasses.replace(contact_setup(case, meshes), pair=rom_pair(case, POSITIONS))
+    case, rom, _, setup = rom_3d
+    setup = dataclasses.replace(setup, pair=rom_pair(case, POSITIONS))
     assert list(rom.torques) == [TORQUE]
     return setup, ltca(setup, [LOW_TORQUE, TORQUE], rom.positions)
 
@@ -107,7 +110,7 @@ def test_3d_rom_static_dte_equals_the_3d_ltca_ste(rom_3d, all_strips_ltca):
     the 3D LTCA over all face strips: within 1 % at every position; the load moves to the +z
     face end as the misalignment's lead slope says, and its split over the face groups is the
     LTCA's within 2 % of the load."""
-    case, rom, _ = rom_3d
+    case, rom, _, _ = rom_3d
     setup, reference = all_strips_ltca
     gaps, _ = slot_profile_gaps(case, rom)
     g = rom.masters_per_line
@@ -138,7 +141,7 @@ def test_quasi_static_run_carries_the_ltca_load_across_the_face(rom_3d, all_stri
     interpolated, which at 8 positions is not quite the LTCA's path; the 2D stepper needs 32
     positions for 1 %, tests/test_dynamics.py). At 10 N m springs fixed at their 30 N m secants
     would miss the LTCA's STE by more than 2 %."""
-    case, rom, _ = rom_3d
+    case, rom, _, _ = rom_3d
     setup, reference = all_strips_ltca
     t = [LOW_TORQUE, TORQUE].index(torque)
     ops = run_operators(case, rom, TORQUE)
@@ -180,7 +183,7 @@ def _secant_static_dte(ops, z, torque):
 
 
 def test_reduce_json_reports_dim_and_full_fe_dofs(rom_3d, capsys):
-    case, rom, mesh_dir = rom_3d
+    case, rom, mesh_dir, _ = rom_3d
     assert main(["reduce", str(case.path), "--positions", str(POSITIONS), "--mesh-dir", str(mesh_dir), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["cached"] is True and out["dim"] == 3
@@ -204,7 +207,7 @@ def test_3d_coupled_modes_expand_to_both_bodies_and_render(rom_3d, tmp_path):
     from nlrom.reduction.rom import coupled_modes, face_grouping
     from nlrom.reduction.views import contact_view, coupled_mode_shapes, render_contact_view, render_coupled_modes
 
-    case, rom, mesh_dir = rom_3d
+    case, rom, mesh_dir, _ = rom_3d
     shapes = coupled_mode_shapes(case, rom, 0, 2, mesh_dir)
     # the rebuilt bases' degenerate interior pairs may come out rotated (multithreaded Pardiso):
     # the same spectrum, not the same bits

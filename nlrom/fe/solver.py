@@ -28,6 +28,20 @@ def pardiso_available() -> bool:
     return True
 
 
+def _pardiso_solver():
+    """A new ``pypardiso.PyPardisoSolver``. Where ``find_library`` does not know MKL (a pip
+    install), each new solver searches ``sys.prefix`` recursively for ``mkl_rt`` (0.6 s in a
+    virtual environment here, ten solvers in a small 3D build); the path the first one loaded
+    goes to ``PYPARDISO_MKL_RT``, pypardiso's own setting, so that the next ones load it at once."""
+    import os
+
+    import pypardiso
+
+    solver = pypardiso.PyPardisoSolver()
+    os.environ.setdefault("PYPARDISO_MKL_RT", solver.libmkl._name)
+    return solver
+
+
 #: systems from this many DoFs on go to Pardiso under ``method="auto"`` (the 3D bodies)
 LARGE_SYSTEM_DOFS = 100_000
 
@@ -56,9 +70,7 @@ class DirectSolver:
             method = "pardiso" if pardiso_available() and matrix.shape[0] >= large_from else "superlu"
         self.method = method
         if method == "pardiso":
-            import pypardiso
-
-            self._pardiso = pypardiso.PyPardisoSolver()
+            self._pardiso = _pardiso_solver()
             if positive_definite:
                 self._pardiso.set_matrix_type(2)
                 matrix = sp.triu(matrix)

@@ -437,8 +437,13 @@ def prepare_body(
     return ops, full, interfaces, aux_columns, aux_local
 
 
-def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "meshes", progress=None) -> CoupledROM:
+def build_rom(
+    case: Case, positions: int | None = None, mesh_dir: Path | str = "meshes", progress=None, setup=None
+) -> CoupledROM:
     """Reduce both bodies at ``positions`` mesh positions (default ``[rom] positions_per_mesh``).
+    ``setup``: the case's :func:`nlrom.contact.ltca.contact_setup` on these meshes where the
+    caller has it already (e.g. from the stiffness study), else it is computed (its 3D flank
+    compliance takes minutes at the seed's size).
 
     3D bodies: each contact line gets G masters, the face strips grouped by the contact-master
     rule (:func:`nlrom.contact.face_groups.masters_per_contact_line`); slot s of a flank is then
@@ -454,9 +459,11 @@ def build_rom(case: Case, positions: int | None = None, mesh_dir: Path | str = "
     meshes = {k: r.body for k, r in body_meshes(case, dim, mesh_dir).items()}
     tau = np.arange(positions) / positions
     slots, pairs_per_flank = contact_slots(pair, tau)
-    setup = dataclasses.replace(
-        contact_setup(case, meshes, progress=progress), pair=pair
-    )  # the LTCA on the ROM's slots
+    if setup is None:
+        setup = contact_setup(case, meshes, progress=progress)
+    elif setup.dim != dim or setup.full_fe_dofs != sum(dim * len(m.nodes) for m in meshes.values()):
+        raise ValueError(f"the contact setup given ({setup.dim}D, {setup.full_fe_dofs} FE DoFs) is not of these meshes")
+    setup = dataclasses.replace(setup, pair=pair)  # the LTCA on the ROM's slots
     strip = setup.law.strip_half_width
     torques = np.array(study_torques(case, purpose="table"))
     shifts = dict(zip(("pinion", "gear"), _tooth_shift(pair)))
@@ -744,15 +751,16 @@ def rom_path(case: Case, positions: int, mesh_dir: Path | str = "meshes") -> Pat
 
 
 def reduced_model(
-    case: Case, positions: int | None = None, mesh_dir: Path | str = "meshes", progress=None
+    case: Case, positions: int | None = None, mesh_dir: Path | str = "meshes", progress=None, setup=None
 ) -> tuple[CoupledROM, bool]:
-    """The cached ROM when it matches the inputs, else built and saved; returns (rom, cached)."""
+    """The cached ROM when it matches the inputs, else built (:func:`build_rom`, with ``setup``)
+    and saved; returns (rom, cached)."""
     check_reducible(case)
     positions = positions or case.rom.positions_per_mesh
     path = rom_path(case, positions, mesh_dir)
     rom = load_rom(path, rom_inputs_hash(case, positions))
     if rom is not None:
         return rom, True
-    rom = build_rom(case, positions, mesh_dir, progress)
+    rom = build_rom(case, positions, mesh_dir, progress, setup)
     save_rom(rom, path)
     return rom, False
