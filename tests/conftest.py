@@ -14,20 +14,19 @@ for _threads in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 #: the modules that take longest (fixtures and runs; `pytest --durations=0`), handed to the
 #: pytest-xdist workers first (``--dist loadfile``: a module's tests and fixtures stay on one
-#: worker) so that no long one starts last; test_install after test_dynamics, which compiles
-#: the stepper that the installed copy then loads from numba's cache. The others follow in
-#: their usual order.
+#: worker) so that no long one starts last; test_golden after test_dynamics, which compiles the
+#: stepper that the golden test's installed copy then loads from numba's cache. The others
+#: follow in their usual order.
 LONGEST_FIRST = (
     "test_dynamics.py",
     "test_rom_3d.py",
     "test_contact_3d.py",
     "test_dynamics_drive.py",
     "test_sweep.py",
+    "test_golden.py",
     "test_reduction.py",
-    "test_install.py",
     "test_contact.py",
     "test_reduction_views.py",
-    "test_golden.py",
     "test_examples.py",
     "test_lumped_fe_ltca.py",
     "test_fe_bodies.py",

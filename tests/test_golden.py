@@ -3,7 +3,9 @@
 golden file was written (tests/data/golden.json, before the architecture step of issue 15), to a
 relative 1e-12. A refactoring that is meant to preserve behaviour must pass it unchanged; a
 change of the physics rewrites the file on purpose (``python tests/test_golden.py``) and says so
-in its commit.
+in its commit. The demo of the test runs from a non-editable install (``pip install .`` into a
+folder of its own, started from an empty folder: the demo case is package data), so the one
+demo run checks the packaging and the numbers; the file is written from the checkout.
 
 The numbers are bound to the library versions that produced them (gmsh meshes, LAPACK, numba):
 on other versions the test still runs, at a relative 1e-7, and says which versions differ. They
@@ -15,7 +17,10 @@ import contextlib
 import io
 import json
 import math
+import os
 import platform
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -93,8 +98,67 @@ def _hdf5_figures(path: Path) -> dict:
     return figures
 
 
-def collect(work: Path) -> tuple[dict, str]:
-    """Run the demo and the verbs into ``work``; their numbers and the demo's printout."""
+def reuse_compiled_kernels(target: Path) -> int:
+    """numba finds a kernel in its on-disk cache (``__pycache__/*.nbi``, ``*.nbc`` beside the
+    module) when the module's source has the cached mtime and size: give each installed module
+    that is byte for byte the checkout's the checkout's mtime, and copy the checkout's cache
+    beside it. The installed copy then loads the kernels this test run compiled instead of
+    compiling them again (over a minute on 2 cores); what is not cached yet it compiles. The
+    test is of the packaging, not of numba. Returns the cache files copied."""
+    package, copied = ROOT / "nlrom", 0
+    for source in package.rglob("*.py"):
+        installed = target / "nlrom" / source.relative_to(package)
+        if installed.is_file() and installed.read_bytes() == source.read_bytes():
+            stat = source.stat()
+            os.utime(installed, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+            for cache in (source.parent / "__pycache__").glob(f"{source.stem}.*.nb[ic]"):
+                (installed.parent / "__pycache__").mkdir(exist_ok=True)
+                shutil.copy2(cache, installed.parent / "__pycache__" / cache.name)
+                copied += 1
+    return copied
+
+
+def installed_demo(site: Path):
+    """``pip install .`` (non-editable, into ``site``; the dependencies are this environment's)
+    and a runner of ``nlrom demo --output out`` from that copy in a folder ``work`` (the meshes
+    in its default ``meshes/``), which returns the demo's printout."""
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(site), str(ROOT)],
+        check=True,
+        capture_output=True,
+    )
+    assert (site / "nlrom" / "data" / "demo.toml").is_file()
+    reuse_compiled_kernels(site)
+    env = os.environ | {"PYTHONPATH": str(site), "MPLBACKEND": "Agg"}
+
+    def run(work: Path) -> str:
+        work.mkdir(parents=True, exist_ok=True)
+        where = subprocess.run(
+            [sys.executable, "-c", "import nlrom; print(nlrom.__file__)"],
+            cwd=work,
+            env=env,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        assert where.stdout.strip().startswith(str(site))  # the installed copy, not the checkout
+        demo = subprocess.run(
+            [sys.executable, "-m", "nlrom.cli", "demo", "--output", "out"],
+            cwd=work,
+            env=env,
+            capture_output=True,
+            text=True,
+        )
+        assert demo.returncode == 0, demo.stderr[-2000:]
+        return demo.stdout
+
+    return run
+
+
+def collect(work: Path, run_demo=None) -> tuple[dict, str]:
+    """Run the demo (``run_demo(work)``, e.g. :func:`installed_demo`'s, which returns the
+    printout; default: in this process) into ``work/meshes`` and ``work/out``, then the verbs;
+    their numbers and the demo's printout."""
     import h5py
     from nlrom.case import load_case
     from nlrom.cli import main
@@ -102,9 +166,13 @@ def collect(work: Path) -> tuple[dict, str]:
     from nlrom.mesh import body_meshes
 
     meshes, out = work / "meshes", work / "out"
-    printout = io.StringIO()
-    with contextlib.redirect_stdout(printout):
-        assert main(["demo", "--mesh-dir", str(meshes), "--output", str(out)]) == 0
+    if run_demo is None:
+        buffer = io.StringIO()
+        with contextlib.redirect_stdout(buffer):
+            assert main(["demo", "--mesh-dir", str(meshes), "--output", str(out)]) == 0
+        printout = buffer.getvalue()
+    else:
+        printout = run_demo(work)
     demo = load_case(CASES / "demo.toml")
     run = out / "run_20Nm.h5"
     with h5py.File(run, "r") as f:
@@ -122,7 +190,7 @@ def collect(work: Path) -> tuple[dict, str]:
         "lumped_runup": _cli_json("lumped", lumped, "--study", "runup", "--json"),
         "lumped_stiffness": _cli_json("lumped", lumped, "--study", "stiffness", "--json"),
         "lumped_backlash": _cli_json("lumped", lumped, "--study", "backlash", "--half-backlash-um", 8, "--json"),
-    }, printout.getvalue()
+    }, printout
 
 
 def flatten(tree, prefix: str = "") -> dict:
@@ -167,15 +235,17 @@ def mismatches(golden: dict, now: dict, rtol: float) -> list[str]:
 
 
 @pytest.mark.skipif(not GOLDEN.exists(), reason="no golden file: write it with python tests/test_golden.py")
-def test_demo_end_to_end_and_golden_numbers_unchanged(tmp_path):
+def test_demo_from_a_non_editable_install_end_to_end_and_golden_numbers_unchanged(tmp_path):
     golden = json.loads(GOLDEN.read_text())
-    now, printout = collect(tmp_path)
+    work = tmp_path / "elsewhere"
+    now, printout = collect(work, installed_demo(tmp_path / "site"))
     assert "eps_alpha" in printout and "coupled DoFs" in printout and "ISO 6336" in printout
     assert "demo done" in printout
-    out = tmp_path / "out"
+    out = work / "out"
     assert len(list((out / "modes").glob("*.png"))) == 12
     assert len(list((out / "stiffness").glob("*.png"))) == 3
-    assert (tmp_path / "meshes" / "demo" / "gear_2d.msh").stat().st_size > 0
+    assert any((out / "dynamics").glob("*.png"))
+    assert (work / "meshes" / "demo" / "gear_2d.msh").stat().st_size > 0
     differ = {k: (v, now["versions"].get(k)) for k, v in golden["versions"].items() if now["versions"].get(k) != v}
     rtol = RTOL_OTHER_VERSIONS if differ else RTOL
     bad = mismatches(golden, now, rtol)
