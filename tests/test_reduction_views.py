@@ -176,7 +176,7 @@ def test_contact_view_springs_nodes_and_pictures(demo_case, rom, mesh_dir, tmp_p
         assert distinct_colours(path) > 200
 
 
-def test_bad_input(rom, mesh_dir, tmp_path, capsys):
+def test_bad_input(rom, mesh_dir, tmp_path, capsys, monkeypatch):
     assert main(["modes", DEMO]) == 2
     assert "--body" in capsys.readouterr().err
     argv = [
@@ -194,5 +194,13 @@ def test_bad_input(rom, mesh_dir, tmp_path, capsys):
     assert main(argv) == 2
     assert "--position" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+    import nlrom.reduction.views as views
+
+    def rebuild(*args, **kwargs):  # the bases are the work a bad count or position must not start
+        pytest.fail("the bases were rebuilt before the input was checked")
+
+    monkeypatch.setattr(views, "position_bodies", rebuild)
     with pytest.raises(NlromInputError, match="--count"):
         coupled_mode_shapes(load_case(CASES / "demo.toml"), rom, 0, 0, mesh_dir)
+    with pytest.raises(NlromInputError, match="--position"):
+        coupled_mode_shapes(load_case(CASES / "demo.toml"), rom, POSITIONS, 3, mesh_dir)

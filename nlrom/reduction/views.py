@@ -122,13 +122,19 @@ class CoupledModeVectors:
         return self.vectors[k, : self.pinion_dofs], self.vectors[k, self.pinion_dofs :]
 
 
+def check_count(count: int) -> int:
+    """``count`` itself when at least 1, else NlromInputError naming ``--count``."""
+    if count < 1:
+        raise NlromInputError(f"--count = {count}: allowed: at least 1")
+    return count
+
+
 def coupled_mode_vectors(
     rom: CoupledROM, position: int = 0, torque_index: int = 0, count: int = 10
 ) -> CoupledModeVectors:
     """The same eigenproblem as :func:`nlrom.reduction.rom.coupled_modes`, with the vectors."""
     position = check_position(rom, position)
-    if count < 1:
-        raise NlromInputError(f"--count = {count}: allowed: at least 1")
+    check_count(count)
     k, m = coupled_matrices(rom, position, torque_index)
     n_p = int(rom.pinion.dofs[position])
     keep = np.concatenate([np.arange(n_p), rom.pinion.size + np.arange(rom.gear.dofs[position])])
@@ -268,7 +274,10 @@ def coupled_mode_shapes(
     torque_index: int = 0,
 ) -> CoupledModeShapes:
     """The ``count`` lowest flexible coupled modes at ``position``, expanded to both meshes (solved
-    on the rebuilt bases' matrices, :func:`with_rebuilt_bases`)."""
+    on the rebuilt bases' matrices, :func:`with_rebuilt_bases`). The position and the count are
+    checked before the bases are rebuilt."""
+    check_position(rom, position)
+    check_count(count)
     bodies = position_bodies(case, rom, position, mesh_dir)
     modes = coupled_mode_vectors(with_rebuilt_bases(rom, bodies), position, torque_index, count)
     placement = bodies.placement
