@@ -44,8 +44,12 @@ def pytest_collection_modifyitems(items):
 def pytest_xdist_auto_num_workers(config):
     """``-n auto``: a worker per core, at most 4 and one per 4 GiB of memory (a worker holds up
     to about 3.7 GiB: the 3D fixtures)."""
-    memory_gib = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
-    return max(1, min(len(os.sched_getaffinity(0)), 4, int(memory_gib // 4)))
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    try:
+        memory_gib = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
+    except (AttributeError, ValueError, OSError):  # no sysconf (Windows): by the cores alone
+        memory_gib = 16.0
+    return max(1, min(cores, 4, int(memory_gib // 4)))
 
 
 @pytest.fixture(scope="session", autouse=True)
