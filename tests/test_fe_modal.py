@@ -1,5 +1,7 @@
 """Modal analysis: normalisation, MAC, rigid-body mass properties from M, progress."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -171,8 +173,6 @@ def test_pardiso_cholesky_gives_superlus_modes_and_auto_picks_by_size():
     assert factor.method == "pardiso"
     assert np.linalg.norm(shifted @ factor.solve(rhs) - rhs) < 1e-9 * np.linalg.norm(rhs)
     # the MKL library the first solver found is where the next ones look first (no new search)
-    import os
-
     import pypardiso
 
     assert os.environ["PYPARDISO_MKL_RT"] == factor._pardiso.libmkl._name

@@ -98,14 +98,14 @@ def _hdf5_figures(path: Path) -> dict:
     return figures
 
 
-def reuse_compiled_kernels(target: Path) -> int:
+def reuse_compiled_kernels(target: Path) -> None:
     """numba finds a kernel in its on-disk cache (``__pycache__/*.nbi``, ``*.nbc`` beside the
-    module) when the module's source has the cached mtime and size: give each installed module
-    that is byte for byte the checkout's the checkout's mtime, and copy the checkout's cache
-    beside it. The installed copy then loads the kernels this test run compiled instead of
-    compiling them again (over a minute on 2 cores); what is not cached yet it compiles. The
-    test is of the packaging, not of numba. Returns the cache files copied."""
-    package, copied = ROOT / "nlrom", 0
+    module) when the module's source has the cached mtime and size: each installed module that
+    is byte for byte the checkout's gets the checkout's mtime and a copy of its cache. The
+    installed copy then loads the kernels this test run compiled instead of compiling them again
+    (over a minute on 2 cores); what is not cached yet it compiles. The test is of the
+    packaging, not of numba."""
+    package = ROOT / "nlrom"
     for source in package.rglob("*.py"):
         installed = target / "nlrom" / source.relative_to(package)
         if installed.is_file() and installed.read_bytes() == source.read_bytes():
@@ -114,8 +114,6 @@ def reuse_compiled_kernels(target: Path) -> int:
             for cache in (source.parent / "__pycache__").glob(f"{source.stem}.*.nb[ic]"):
                 (installed.parent / "__pycache__").mkdir(exist_ok=True)
                 shutil.copy2(cache, installed.parent / "__pycache__" / cache.name)
-                copied += 1
-    return copied
 
 
 def installed_demo(site: Path):

@@ -759,8 +759,9 @@ def integrate(
     its separation."""
     kernel_run = select(run_steps, engine, {_woodbury_solve: _dense_solve})
     tolerance = LAW_TOLERANCE * max(float(np.max(ops.slot_linear_load)), 1e-300)
-    dt = np.array(dt, dtype=float)  # fresh writable C arrays: a read-only one is another numba type,
-    alpha = np.zeros_like(dt) if alpha is None else np.array(alpha, dtype=float)  # another compilation
+    # fresh writable C arrays: a read-only one is another numba type, another compilation
+    dt = np.array(dt, dtype=float)
+    alpha = np.zeros_like(dt) if alpha is None else np.array(alpha, dtype=float)
     if first % stride or len(dt) % stride:
         raise ValueError(f"first step {first} and step count {len(dt)} must be multiples of the stride {stride}")
     rows, s2 = len(dt) // stride, ops.slots
