@@ -18,7 +18,7 @@ import types
 
 from numba import njit
 
-from nlrom.case import NlromInputError
+from nlrom.errors import NlromInputError
 
 ENGINES = ("numba", "python")
 

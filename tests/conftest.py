@@ -111,11 +111,11 @@ def make_unstable(monkeypatch, run_module, damping: float = -20000.0):
 
 
 def killed_run(monkeypatch, run_module, run, kill_at: int):
-    """Call ``run()`` with ``run_module._append`` raising KeyboardInterrupt after its
+    """Call ``run()`` with ``run_module.append_rows`` raising KeyboardInterrupt after its
     ``kill_at``-th call (the run dies there, before its next checkpoint); the patch is undone."""
     import pytest
 
-    real = run_module._append
+    real = run_module.append_rows
     calls = {"n": 0}
 
     def dying_append(f, data):
@@ -124,10 +124,10 @@ def killed_run(monkeypatch, run_module, run, kill_at: int):
         if calls["n"] == kill_at:
             raise KeyboardInterrupt
 
-    monkeypatch.setattr(run_module, "_append", dying_append)
+    monkeypatch.setattr(run_module, "append_rows", dying_append)
     with pytest.raises(KeyboardInterrupt):
         run()
-    monkeypatch.setattr(run_module, "_append", real)
+    monkeypatch.setattr(run_module, "append_rows", real)
 
 
 def one_line(err: str) -> bool:

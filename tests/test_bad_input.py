@@ -6,7 +6,8 @@ import sys
 
 import pytest
 
-from nlrom.case import CaseError, parse_case
+from nlrom.case import parse_case
+from nlrom.errors import CaseError
 from nlrom.cli import main
 from nlrom.geometry import GeometryError, pair_geometry
 
@@ -205,7 +206,8 @@ def test_one_torque_rule_for_tables_and_runs():
     """study_torques: the torques given win; a stiffness table spans [contact], else [manoeuvre],
     else the ends of the torque table; a run takes the first of [manoeuvre], else [contact];
     no torque anywhere is one error naming the keys."""
-    from nlrom.case import NlromInputError, study_torques
+    from nlrom.case import study_torques
+    from nlrom.errors import NlromInputError
 
     demo = parse_case(DEMO, "demo.toml")  # [contact] 20, 60; [manoeuvre] 20
     assert study_torques(demo, purpose="table") == (20.0, 60.0)

@@ -8,14 +8,15 @@ import json
 import numpy as np
 import pytest
 
-from nlrom.case import CaseError, load_case, parse_case
+from nlrom.case import load_case, parse_case
+from nlrom.errors import CaseError
 from nlrom.cli import main
 from nlrom.contact.ltca import contact_setup, ltca
 from nlrom.contact.study import mesh_stiffness_study
 from nlrom.fe.solver import pardiso_available
 from nlrom.mesh import body_meshes
 from nlrom.mesh.body import region_intervals
-from nlrom.mesh.sector import REGIONS
+from nlrom.io.mesh import REGIONS
 
 from conftest import CASES
 

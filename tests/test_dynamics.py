@@ -9,7 +9,8 @@ import h5py
 import numpy as np
 import pytest
 
-from nlrom.case import NlromInputError, load_case
+from nlrom.case import load_case
+from nlrom.errors import NlromInputError
 from nlrom.dynamics.operators import (
     at_torque,
     linearised_stiffness,
@@ -425,7 +426,7 @@ def test_run_file_checkpoint_resume_and_report(demo, tmp_path, monkeypatch):
     import nlrom.dynamics.run as run_module
 
     calls = {"n": 0}
-    real_append = run_module._append
+    real_append = run_module.append_rows
 
     def dying_append(f, data):
         real_append(f, data)
@@ -433,13 +434,13 @@ def test_run_file_checkpoint_resume_and_report(demo, tmp_path, monkeypatch):
         if calls["n"] == 3:  # two appends per chunk (records, impact log): the second chunk's records,
             raise KeyboardInterrupt  # then the run dies before its checkpoint
 
-    monkeypatch.setattr(run_module, "_append", dying_append)
+    monkeypatch.setattr(run_module, "append_rows", dying_append)
     target = tmp_path / "resumed.h5"
     with pytest.raises(KeyboardInterrupt):
         simulate(case, rom, 20.0, target, manoeuvre, progress=False)
     partial = target.with_name(target.name + ".partial")
     assert partial.exists() and not target.exists()
-    monkeypatch.setattr(run_module, "_append", real_append)
+    monkeypatch.setattr(run_module, "append_rows", real_append)
     simulate(case, rom, 20.0, target, manoeuvre, resume=True, progress=False)
     with h5py.File(whole) as a, h5py.File(target) as b:
         assert a.attrs["status"] == b.attrs["status"] == "complete"

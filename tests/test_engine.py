@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from numba.core.registry import CPUDispatcher
 
-from nlrom.case import NlromInputError
+from nlrom.errors import NlromInputError
 from nlrom.dynamics.stepper import _dense_solve, _woodbury_solve, integrate, run_steps
 from nlrom.engine import python_twin
 from nlrom.fe.elements import element_mass_matrices

@@ -12,12 +12,13 @@ import h5py
 import numpy as np
 import pytest
 
-from nlrom.case import NlromInputError, load_case
+from nlrom.case import load_case
+from nlrom.errors import NlromInputError
 from nlrom.cli import main
 from nlrom.dynamics.run import Manoeuvre, simulate
 from nlrom.geometry import pair_geometry
 from nlrom.mesh import body_meshes
-from nlrom.mesh.io import load_cache
+from nlrom.io.mesh import load_cache
 from nlrom.post.dte import report
 from nlrom.reduction.rom import load_rom, save_rom
 

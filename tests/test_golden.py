@@ -27,6 +27,10 @@ The numbers hold on any machine, which is what they are compared for:
 * of the run's checkpoint state, which is in the stepper's modal basis (per position, fixed by
   LAPACK only up to rotations within degenerate clusters), the sums of squares (its norm) only.
 
+A refactoring is checked on the machine and libraries that wrote the golden file with
+``NLROM_GOLDEN_RTOL=1e-12 pytest tests/test_golden.py``: every number then to that relative
+tolerance (:data:`STRICT_RTOL`), the float32 datasets and the round-off figures included.
+
 The figures are the same under other OpenBLAS kernels, BLAS thread counts and numba targets:
 tests/test_golden_variants.py builds the ROM and runs a short speed-up in subprocesses with each
 (:data:`VARIANTS`). On other library versions the test still runs, at a relative 1e-7, and says
@@ -52,6 +56,7 @@ CASES = ROOT / "cases"
 RTOL = 1e-10
 CANONICAL_RTOL = 1e-8
 RTOL_OTHER_VERSIONS = 1e-7
+STRICT_RTOL = float(os.environ.get("NLROM_GOLDEN_RTOL", 0.0)) or None  #: set: one tolerance for every number
 # Keys that are wall-clock times or file locations, not results.
 NOT_RESULTS = {"build_s", "setup_s", "solve_s", "wall_s", "cached", "file", "files", "png"}
 # Relative frequency errors and 1 - MAC of an exact reduction are round-off of the frequencies
@@ -253,6 +258,8 @@ def _tolerance(key: str, flat: dict, rtol: float) -> tuple[float, float] | None:
     a figure that is not compared (a modal state's sum and largest entry)."""
     parts = key.rsplit("/", 2)
     dataset, figure = (parts[-2], parts[-1]) if len(parts) == 3 else ("", parts[-1])
+    if STRICT_RTOL is not None:
+        return 0.0, STRICT_RTOL
     if figure in ROUND_OFF_KEYS or dataset in ROUND_OFF_KEYS:
         return ROUND_OFF_ATOL, rtol
     if key.rsplit("/", 1)[0].endswith(MODAL_STATE) and figure not in ("sum_sq", "size"):

@@ -18,11 +18,12 @@ import h5py
 import numpy as np
 import pytest
 
-from nlrom.case import NlromInputError, load_case
+from nlrom.case import load_case
+from nlrom.errors import NlromInputError
 from nlrom.cli import main
 from nlrom.dynamics.lock import lock_path, output_lock
 from nlrom.dynamics.run import WRITE_STEPS, Manoeuvre, run_inputs, run_settings, simulate, step_plan
-from nlrom.post.integrity import RUN_INPUTS
+from nlrom.io.integrity import RUN_INPUTS
 from nlrom.reduction.rom import build_rom, load_rom, save_rom
 
 from conftest import CASES, DATA, killed_run, one_line
@@ -55,7 +56,7 @@ from nlrom.case import load_case
 from nlrom.reduction.rom import load_rom
 
 target, ready, go = (Path(a) for a in sys.argv[1:4])
-real = run._append
+real = run.append_rows
 
 def paused(f, data):  # after its first rows, the run waits (file open, lock held) for the test
     real(f, data)
@@ -65,7 +66,7 @@ def paused(f, data):  # after its first rows, the run waits (file open, lock hel
         while not go.exists():
             time.sleep(0.02)
 
-run._append = paused
+run.append_rows = paused
 case, rom = load_case(sys.argv[4]), load_rom(sys.argv[5])
 run.simulate(case, rom, 20.0, target, run.Manoeuvre(900 * math.pi / 30, 1000 * math.pi / 30, 0.15),
              force=True, progress=False)

@@ -12,18 +12,20 @@ ROOT = Path(__file__).resolve().parents[1] / "nlrom"
 #: docs/layout.md. The lumped models and the NL-ROM chain (reduction, dynamics) are siblings above
 #: contact and post: neither imports the other; only sweep, pipeline and cli join them.
 ALLOWED = {
+    "io": set(),  #: the file formats (nlrom/io/): every package may read and write them
     "geometry": set(),
     "stiffness": {"geometry"},
-    "mesh": {"geometry"},
-    "fe": {"geometry", "mesh"},
+    "mesh": {"geometry", "io"},
+    "fe": {"geometry", "mesh", "io"},
     "contact": {"geometry", "stiffness", "mesh", "fe"},
-    "post": {"contact"},
+    "post": {"contact", "io"},
     "lumped": {"geometry", "stiffness", "contact", "post"},
-    "reduction": {"geometry", "mesh", "fe", "contact"},
-    "dynamics": {"geometry", "contact", "post", "reduction"},
-    "sweep": {"geometry", "post", "lumped", "reduction", "dynamics"},
+    "reduction": {"geometry", "mesh", "fe", "contact", "io"},
+    "dynamics": {"geometry", "contact", "post", "reduction", "io"},
+    "sweep": {"geometry", "post", "lumped", "reduction", "dynamics", "io"},
     "pipeline": {"geometry", "mesh", "fe", "contact", "post", "reduction", "dynamics"},
     "cli": {
+        "io",
         "geometry",
         "stiffness",
         "mesh",
@@ -39,6 +41,7 @@ ALLOWED = {
 }
 BASE = {
     "nlrom",
+    "nlrom.errors",
     "nlrom.case",
     "nlrom.units",
     "nlrom.engine",
@@ -49,8 +52,8 @@ BASE = {
 
 
 def _layer(module: str) -> str | None:
-    """The package (or top-level module) of ``module``; None for BASE."""
-    return None if module in BASE else module.split(".")[1]
+    """The package (or top-level module) of ``module``; None for BASE and the modules of a BASE package."""
+    return None if module in BASE or module.rsplit(".", 1)[0] in BASE - {"nlrom"} else module.split(".")[1]
 
 
 def _imports():
@@ -95,7 +98,9 @@ def test_the_allowed_edges_form_no_cycle():
 
 
 def test_every_package_and_top_module_has_its_edges():
-    packages = {p.name for p in ROOT.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    packages = {
+        p.name for p in ROOT.iterdir() if p.is_dir() and (p / "__init__.py").exists() and f"nlrom.{p.name}" not in BASE
+    }
     modules = {p.stem for p in ROOT.glob("*.py") if f"nlrom.{p.stem}" not in BASE and p.stem != "__init__"}
     assert packages | modules == set(ALLOWED)
 

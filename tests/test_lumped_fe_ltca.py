@@ -39,7 +39,7 @@ def test_fe_ltca_source_carries_the_ltca_drive_and_coast_curves():
 def test_fe_ltca_needs_a_torque(tmp_path):
     text = (CASES / "brake_helical.toml").read_text().replace("torques_Nm = [70.0, 90.0, 110.0]", "torques_Nm = []")
     case = parse_case(text, "no_torque.toml")
-    from nlrom.case import NlromInputError
+    from nlrom.errors import NlromInputError
 
     with pytest.raises(NlromInputError, match="torques_Nm"):
         fe_ltca_stiffness(case)
@@ -63,7 +63,7 @@ def test_seed_001_load_fit_reproduces_the_ltca_between_its_loads():
 
 
 def test_ltca_fit_source_needs_three_loads():
-    from nlrom.case import NlromInputError
+    from nlrom.errors import NlromInputError
     from nlrom.lumped.stiffness import ltca_load_fit
 
     text = (CASES / "demo.toml").read_text()

@@ -171,7 +171,7 @@ def test_excitation_switch(tmp_path):
         assert model.impact_force_per_speed == pytest.approx(impact.force_per_speed)
         assert (model.drive_stiffness.harmonics == 0) == (name == "impact")
     (tmp_path / "bad.toml").write_text(text.replace('excitation = "stiffness"', 'excitation = "both"'))
-    from nlrom.case import NlromInputError
+    from nlrom.errors import NlromInputError
 
     with pytest.raises(NlromInputError, match="excitation"):
         load_case(tmp_path / "bad.toml")

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from conftest import CASES
-from nlrom.case import NlromInputError, load_case
+from nlrom.case import load_case
+from nlrom.errors import NlromInputError
 from nlrom.lumped import kernels
 from nlrom.stiffness.series import MeshStiffness, from_samples, from_sine_series
 from nlrom.stiffness.iso6336 import gvsb_normalised_harmonics, iso6336_mesh_stiffness

@@ -12,7 +12,7 @@ from nlrom.fe.elements import TET10, TETRAHEDRON_DEGREE_5, TRI6, TRIANGLE_DEGREE
 from nlrom.geometry import pair_geometry, tooth_profile
 from nlrom.geometry.gear import profile_area
 from nlrom.mesh import body_meshes, build_body_mesh
-from nlrom.mesh.sector import REGIONS
+from nlrom.io.mesh import REGIONS
 
 from conftest import CASES
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from nlrom.case import NlromInputError, load_case
+from nlrom.case import load_case
+from nlrom.errors import NlromInputError
 from nlrom.cli import main
 from nlrom.contact.compliance import contact_weight_vectors
 from nlrom.reduction.rom import coupled_matrices, coupled_modes, reduced_model

@@ -123,7 +123,8 @@ def test_settled_run_repeats_from_one_gear_revolution_to_the_next(rig, tmp_path)
 
 
 def test_drive_line_side_without_its_shaft_is_refused():
-    from nlrom.case import CaseError, parse_case
+    from nlrom.case import parse_case
+    from nlrom.errors import CaseError
 
     text = (CASES / "demo.toml").read_text() + "\n[driveline]\nmotor_inertia_kg_m2 = 0.2\n"
     with pytest.raises(CaseError, match="input_shaft_stiffness_Nm_per_rad"):

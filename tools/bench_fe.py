@@ -9,7 +9,6 @@ run), and peak resident memory. Run:  python tools/bench_fe.py [--repeats 3] [--
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import platform
@@ -22,7 +21,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 #: 3D gear mesh for the benchmark: coarser than the 2D default so it fits 2 cores / 24 GiB
-MESH_3D = {"flank_element_size": 2.0e-3, "body_element_size": 6e-3, "axial_element_size": 5e-3}
+MESH_3D = {"mesh.flank_element_size_mm": 2.0, "mesh.body_element_size_mm": 6.0, "mesh.axial_element_size_mm": 5.0}
 
 
 def one(name: str, dim: int, repeats: int) -> dict:
@@ -34,7 +33,7 @@ def one(name: str, dim: int, repeats: int) -> dict:
 
     case = load_case(ROOT / "cases" / "hcr_spur.toml")
     if dim == 3:
-        case = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, **MESH_3D))
+        case = case.with_values(MESH_3D)
     mesh = build_body_mesh(case, pair_geometry(case), name, dim)
     body_model(case, name, mesh=mesh)  # warm-up: numba compile / cache load
     times = []

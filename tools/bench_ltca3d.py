@@ -11,7 +11,6 @@ Run:  python tools/bench_ltca3d.py [--positions 32] [--no-2d] [--gear-web-offset
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import platform
 import resource
@@ -60,7 +59,7 @@ def main() -> None:
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     case = load_case(ROOT / "cases" / "hcr_spur_3d.toml")
     if args.gear_web_offset_mm:
-        case = dataclasses.replace(case, gear=dataclasses.replace(case.gear, web_offset=args.gear_web_offset_mm * 1e-3))
+        case = case.with_values({"gear.web_offset_mm": args.gear_web_offset_mm})
         args.no_2d = True  # a 2D body has no axial offset
         print(f"gear web offset {args.gear_web_offset_mm:g} mm")
     start = time.perf_counter()
@@ -82,7 +81,7 @@ def main() -> None:
     report("3D tet10", three)
     if args.no_2d:
         return
-    same = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, dim=2))
+    same = case.with_values({"mesh.dim": 2})
     default = load_case(ROOT / "cases" / "hcr_spur.toml")
     for label, variant in (("2D, same element sizes", same), ("2D, hcr_spur.toml default", default)):
         report(label, mesh_stiffness_study(variant, positions=args.positions, mesh_dir=args.mesh_dir))

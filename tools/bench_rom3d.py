@@ -16,7 +16,6 @@ Run:  python tools/bench_rom3d.py [--positions 32] [--gear-web-offset-mm 4] [--s
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 import os
 import platform
@@ -49,11 +48,11 @@ def main() -> None:
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     case = load_case(ROOT / "cases" / "hcr_spur_3d.toml")
     if args.gear_web_offset_mm:
-        offset = args.gear_web_offset_mm * 1e-3
-        case = dataclasses.replace(
-            case,
-            name=f"{case.name}_web{args.gear_web_offset_mm:g}mm",
-            gear=dataclasses.replace(case.gear, web_offset=offset),
+        case = case.with_values(
+            {
+                "case.name": f"{case.name}_web{args.gear_web_offset_mm:g}mm",
+                "gear.web_offset_mm": args.gear_web_offset_mm,
+            }
         )
         print(f"gear web offset {args.gear_web_offset_mm:g} mm")
     if args.stepper_s:

@@ -22,7 +22,6 @@ they are not dependencies). Run:  python tools/bench_solver.py [--sizes coarse,m
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import resource
 import subprocess
@@ -36,8 +35,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 #: mesh sizes (m) of the 3D gear; "coarse" gives 295,218 DoFs (the seed's two bodies: 536,004)
 SIZES = {
-    "coarse": {"flank_element_size": 3.0e-3, "body_element_size": 9e-3, "axial_element_size": 7e-3},
-    "medium": {"flank_element_size": 2.0e-3, "body_element_size": 6e-3, "axial_element_size": 5e-3},
+    "coarse": {"flank_element_size_mm": 3.0, "body_element_size_mm": 9.0, "axial_element_size_mm": 7.0},
+    "medium": {"flank_element_size_mm": 2.0, "body_element_size_mm": 6.0, "axial_element_size_mm": 5.0},
 }
 CANDIDATES = ("superlu", "pardiso", "pardiso-spd", "pardiso-lean", "cholmod", "qdldl")
 RIGHT_HAND_SIDES = 100
@@ -54,7 +53,7 @@ def assemble(size: str, folder: Path) -> Path:
     from nlrom.mesh import build_body_mesh
 
     case = load_case(ROOT / "cases" / "hcr_spur.toml")
-    case = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, **SIZES[size]))
+    case = case.with_values({f"mesh.{key}": value for key, value in SIZES[size].items()})
     model = body_model(case, "gear", mesh=build_body_mesh(case, pair_geometry(case), "gear", 3))
     path = folder / f"gear_3d_{size}.npz"
     stiffness, mass = sp.csr_matrix(model.stiffness), sp.csr_matrix(model.mass)

@@ -9,16 +9,22 @@ Prints, in one process on this machine:
 - the wall time of one full hcr_spur speed-up as the case defines it (1000 to 5000 rpm in 20 s)
   at the first torque, unless --no-sweep (or --sweep-torque T).
 
-Run: python tools/bench_stepper.py [--positions 32] [--no-sweep] [--sweep-torque 15]
+- with --baseline REV: the same blocks on the stepper module of git revision REV
+  (nlrom/dynamics/stepper.py there, on today's operators), interleaved with today's, and the
+  ratio of the medians (after / before): a refactoring of the kernel is held to it.
+
+Run: python tools/bench_stepper.py [--positions 32] [--no-sweep] [--sweep-torque 15] [--baseline REV]
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import math
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -38,18 +44,47 @@ from nlrom.dynamics.run import (
     static_state,  # noqa: E402
     step_plan,
 )
-from nlrom.dynamics.stepper import StepperState, integrate  # noqa: E402
+from nlrom.dynamics import stepper  # noqa: E402
 from nlrom.post.dte import report  # noqa: E402
 from nlrom.reduction.rom import reduced_model  # noqa: E402
 
 
-def _block(ops, plan, steps, engine="numba") -> float:
+def _block(ops, plan, steps, engine="numba", module=stepper) -> float:
     u, active = static_state(ops, 0)
-    state = StepperState.at_rest(u, active)
+    state = module.StepperState.at_rest(u, active)
     dt = np.full(steps, plan.angle_step(0) / (3000 * math.pi / 30))
     start = time.perf_counter()
-    integrate(ops, state, dt, substeps=plan.substeps[0], engine=engine)
+    module.integrate(ops, state, dt, substeps=plan.substeps[0], engine=engine)
     return steps / (time.perf_counter() - start)
+
+
+def _stepper_at(revision: str, folder: Path):
+    """The module nlrom/dynamics/stepper.py of git ``revision``, imported from ``folder``."""
+    source = subprocess.run(
+        ["git", "show", f"{revision}:nlrom/dynamics/stepper.py"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout
+    path = folder / "stepper_baseline.py"
+    path.write_text(source)
+    spec = importlib.util.spec_from_file_location("stepper_baseline", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _compare(ops, plan, block, revision: str) -> None:
+    """Steps per second of today's stepper and of ``revision``'s, interleaved, 5 blocks each."""
+    with tempfile.TemporaryDirectory() as tmp:
+        before = _stepper_at(revision, Path(tmp))
+        _block(ops, plan, plan.substeps[0], module=before)  # compile
+        rates = {"after": [], "before": []}
+        for _ in range(5):
+            rates["before"].append(_block(ops, plan, block, module=before))
+            rates["after"].append(_block(ops, plan, block))
+    after, old = statistics.median(rates["after"]), statistics.median(rates["before"])
+    print(
+        f"stepper of {revision}: {old:,.0f} steps/s; today's: {after:,.0f} steps/s (medians of 5 x {block} steps, interleaved)"
+    )
+    print(f"ratio after / before: {after / old:.3f}")
 
 
 def main() -> None:
@@ -57,6 +92,7 @@ def main() -> None:
     parser.add_argument("--positions", type=int, default=None)
     parser.add_argument("--no-sweep", action="store_true")
     parser.add_argument("--sweep-torque", type=float, default=None)
+    parser.add_argument("--baseline", default=None, help="git revision whose stepper to compare with")
     args = parser.parse_args()
     case = load_case(ROOT / "cases" / "hcr_spur.toml")
     print(
@@ -87,6 +123,8 @@ def main() -> None:
     print(f"numba stepper: {f_med:,.0f} steps/s (median of 5 x {block} steps)")
     print(f"dense numpy reference (full Newmark matrix solved every step): {d_med:,.0f} steps/s (median of 3)")
     print(f"ratio numba / dense: {f_med / d_med:.0f}x")
+    if args.baseline:
+        _compare(ops, plan, block, args.baseline)
     if args.no_sweep:
         return
     total_steps = plan.total

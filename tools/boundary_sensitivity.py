@@ -12,7 +12,6 @@ the coupled modes against the bearing stiffness.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import platform
 import sys
 import time
@@ -34,19 +33,16 @@ def variants(case):
     """(label, case) of every variant; the paper's model (hubs held) first."""
     out = [("seed model: hubs held (bores tied to fixed centres)", case)]
     for k in BEARINGS_N_PER_M:
-        lumped = dataclasses.replace(case.lumped, pinion_radial_bearing_stiffness=k, gear_radial_bearing_stiffness=k)
-        out.append(
-            (
-                f"bearings {k:.0e} N/m",
-                dataclasses.replace(case, lumped=lumped, rom=dataclasses.replace(case.rom, hub="bearing")),
-            )
-        )
+        bearings = {
+            "lumped.pinion_radial_bearing_stiffness_N_per_m": k,
+            "lumped.gear_radial_bearing_stiffness_N_per_m": k,
+        }
+        out.append((f"bearings {k:.0e} N/m", case.with_values(bearings | {"rom.hub": "bearing"})))
     for bore, hub in ((30.0, 50.0), (60.0, 90.0)):
-        gear = dataclasses.replace(case.gear, bore_diameter=bore * 1e-3, hub_diameter=hub * 1e-3)
-        out.append((f"gear bore {bore:g} / hub {hub:g} mm (case: 40 / 70)", dataclasses.replace(case, gear=gear)))
+        gear = case.with_values({"gear.bore_diameter_mm": bore, "gear.hub_diameter_mm": hub})
+        out.append((f"gear bore {bore:g} / hub {hub:g} mm (case: 40 / 70)", gear))
     for rim in (6.0, 12.0):
-        gear = dataclasses.replace(case.gear, rim_thickness=rim * 1e-3)
-        out.append((f"gear rim {rim:g} mm (case: 9)", dataclasses.replace(case, gear=gear)))
+        out.append((f"gear rim {rim:g} mm (case: 9)", case.with_values({"gear.rim_thickness_mm": rim})))
     return out
 
 
@@ -57,7 +53,7 @@ def main() -> None:
     parser.add_argument("--mesh-dir", type=Path, default=ROOT / "meshes")
     args = parser.parse_args()
     base = load_case(ROOT / "cases" / "hcr_spur.toml")
-    base = dataclasses.replace(base, rom=dataclasses.replace(base.rom, positions_per_mesh=args.positions))
+    base = base.with_values({"rom.positions_per_mesh": args.positions})
     print(
         f"machine: {platform.machine()}, Python {platform.python_version()}; {args.positions} positions, 15 N m, "
         "torque-driven pinion"

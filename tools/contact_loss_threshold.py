@@ -18,7 +18,6 @@ check at the given damping over ``--torques``.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 import platform
 import sys
@@ -40,7 +39,7 @@ from nlrom.reduction.rom import reduced_model  # noqa: E402
 def steady_state(case, rom, torque: float, damping: float, rpm: float, cycles: int, substeps: int) -> dict:
     """Constant speed ``rpm`` from the static state, mesh damping ratio ``damping``: the second
     half's DTE, loss steps and impacts."""
-    case = dataclasses.replace(case, dynamics=dataclasses.replace(case.dynamics, mesh_damping_ratio=damping))
+    case = case.with_values({"dynamics.mesh_damping_ratio": damping})
     ops = run_operators(case, rom, torque)
     u, active = static_state(ops, 0)
     state = StepperState.at_rest(u, active)
@@ -102,13 +101,11 @@ def main() -> None:
     args = parser.parse_args()
     case = load_case(args.case)
     if args.body_damping is not None:
-        case = dataclasses.replace(
-            case, dynamics=dataclasses.replace(case.dynamics, body_damping_ratio=args.body_damping)
-        )
+        case = case.with_values({"dynamics.body_damping_ratio": args.body_damping})
     rom_table = study_torques(case, purpose="table")
     table = tuple(sorted(set(rom_table) | set(args.torques) | {args.torque}))
     if table != tuple(sorted(rom_table)):  # a ROM with these torques in its stiffness table
-        case = dataclasses.replace(case, contact=dataclasses.replace(case.contact, torques=table))
+        case = case.with_values({"contact.torques_Nm": list(table)})
     start = time.perf_counter()
     rom, _ = reduced_model(case)
     print(

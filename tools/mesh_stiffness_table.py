@@ -11,7 +11,6 @@ tens of GiB). Prints one block per case; figures are SI unless the name says oth
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import platform
 import sys
 import time
@@ -28,7 +27,7 @@ from nlrom.mesh import body_meshes  # noqa: E402
 
 
 def two_d(case, mesh_dir, plane_model):
-    variant = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, plane_model=plane_model))
+    variant = case.with_values({"mesh.plane_model": plane_model})
     meshes = {k: r.body for k, r in body_meshes(variant, 2, mesh_dir).items()}
     return mesh_stiffness_study(variant, positions=32, setup=contact_setup(variant, meshes))
 
@@ -84,7 +83,7 @@ def main() -> None:
             f"{entry['single_pair_loads_N'][0]:.0f} and {entry['single_pair_loads_N'][1]:.0f} N"
         )
         if args.three_d:
-            case3 = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, dim=3))
+            case3 = case.with_values({"mesh.dim": 3})
             three = mesh_stiffness_study(case3, [entry["torque_Nm"]], positions=8, mesh_dir=args.mesh_dir)
             k3 = three.single_pair["drive", 0][0]
             print(

@@ -18,7 +18,6 @@ crossings of the first mesh harmonics. Prints the table and the wall time of eve
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import time
@@ -36,15 +35,15 @@ CONDITIONS = (("a", 2000.0, 33.73), ("b", 4000.0, 11.48), ("c", 6000.0, 33.73), 
 RECORDED_GEAR_REVOLUTIONS = 2
 #: the assumed values and the ends of their plausible ranges (docs/validation.md gives the reasons):
 #: (name, section, key, value); "pinion+gear" keys change both bodies, "rom" ones rebuild the ROM
-BAND = (
+BAND = (  #: (label, kind, case-file key, value in the key's unit; for "driveline" a factor on the case's)
     ("mesh damping ratio 0.01", "dynamics", "mesh_damping_ratio", 0.01),
     ("mesh damping ratio 0.05", "dynamics", "mesh_damping_ratio", 0.05),
-    ("output shaft x 0.5", "driveline", "output_shaft_stiffness", 0.5),
-    ("output shaft x 2", "driveline", "output_shaft_stiffness", 2.0),
-    ("bores 19.05 mm", "pinion+gear", "bore_diameter", 19.05e-3),
-    ("bores 31.75 mm", "pinion+gear", "bore_diameter", 31.75e-3),
-    ("shafts on bearings 5e7 N/m", "bearing", "radial_bearing_stiffness", 5e7),
-    ("shafts on bearings 2e8 N/m", "bearing", "radial_bearing_stiffness", 2e8),
+    ("output shaft x 0.5", "driveline", "output_shaft_stiffness_Nm_per_rad", 0.5),
+    ("output shaft x 2", "driveline", "output_shaft_stiffness_Nm_per_rad", 2.0),
+    ("bores 19.05 mm", "pinion+gear", "bore_diameter_mm", 19.05),
+    ("bores 31.75 mm", "pinion+gear", "bore_diameter_mm", 31.75),
+    ("shafts on bearings 5e7 N/m", "bearing", "radial_bearing_stiffness_N_per_m", 5e7),
+    ("shafts on bearings 2e8 N/m", "bearing", "radial_bearing_stiffness_N_per_m", 2e8),
 )
 SWEEP_RPM = np.arange(1000.0, 6501.0, 250.0)  #: settled constant-speed runs of the K_v curve
 SWEEP_SETTLE_MAX = 40  #: gear revolutions each sweep point settles for at most
@@ -78,20 +77,21 @@ def measured_figures(label: str, torque: float, base_radius: float) -> dict:
     }
 
 
-def variant(case, section: str, field: str, value: float):
+def variant(case, section: str, key: str, value: float):
     """The case with one assumed value changed: a [dynamics] value, a factor on a [driveline]
     stiffness, both bodies' bore, or both hubs on radial bearings of the given stiffness (these
     two under their own case name, so that their meshes and ROMs are kept beside the nominal's)."""
-    replace = dataclasses.replace
     if section == "dynamics":
-        return replace(case, dynamics=replace(case.dynamics, **{field: value}))
+        return case.with_values({f"dynamics.{key}": value})
     if section == "driveline":
-        return replace(case, driveline=replace(case.driveline, **{field: getattr(case.driveline, field) * value}))
-    named = replace(case, name=f"{case.name}_{field}_{value:g}".replace("+", ""))  # its own meshes and ROM, built once
+        return case.with_values({f"driveline.{key}": case.data["driveline"][key] * value})
+    field, si = (
+        (key.removesuffix("_mm"), value * 1e-3) if key.endswith("_mm") else (key.removesuffix("_N_per_m"), value)
+    )
+    name = {"case.name": f"{case.name}_{field}_{si:g}".replace("+", "")}  # its own meshes and ROM, built once
     if section == "pinion+gear":
-        return replace(named, pinion=replace(case.pinion, **{field: value}), gear=replace(case.gear, **{field: value}))
-    lumped = replace(case.lumped, pinion_radial_bearing_stiffness=value, gear_radial_bearing_stiffness=value)
-    return replace(named, rom=replace(case.rom, hub="bearing"), lumped=lumped)
+        return case.with_values(name | {f"pinion.{key}": value, f"gear.{key}": value})
+    return case.with_values(name | {f"lumped.pinion_{key}": value, f"lumped.gear_{key}": value, "rom.hub": "bearing"})
 
 
 def constant_run(case, rom, rpm: float, torque: float, path: Path) -> tuple[dict, float]:
@@ -114,9 +114,7 @@ def sweep(case, rom, torque: float, folder: Path) -> dict:
     gear revolutions of settling), the largest of each run's recorded revolutions. (A speed-up
     would not do: accelerating the rig's 0.24 and 0.85 kg m^2 motor and load through the mesh
     takes hundreds of N m at any ramp short enough to run.)"""
-    case = dataclasses.replace(
-        case, manoeuvre=dataclasses.replace(case.manoeuvre, settle_gear_revolutions_max=SWEEP_SETTLE_MAX)
-    )
+    case = case.with_values({"manoeuvre.settle_gear_revolutions_max": SWEEP_SETTLE_MAX})
     k_v, peaks = [], []
     for rpm in SWEEP_RPM:
         keys, _ = constant_run(case, rom, float(rpm), torque, folder / f"sweep_{torque:g}Nm_{rpm:.0f}rpm.h5")
@@ -250,8 +248,8 @@ def main(argv=None) -> int:
         if not args.no_band:
             peaks, curves = [load["peak_over_static"]], [np.asarray(load["force_N"]["max"])]
             row["band_runs"] = {}
-            for name, section, field, value in BAND:
-                other_case = variant(case, section, field, value)
+            for name, section, key, value in BAND:
+                other_case = variant(case, section, key, value)
                 changed = section in ("pinion+gear", "bearing")  # another FE model or hub: another ROM
                 other_rom = reduced_model(other_case, mesh_dir=ROOT / "meshes")[0] if changed else rom
                 other, w = constant_run(other_case, other_rom, rpm, torque, out / f"condition_{label}_band.h5")

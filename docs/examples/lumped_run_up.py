@@ -8,7 +8,6 @@ from pathlib import Path
 
 import nlrom
 from nlrom.lumped.model import helical_pair_model
-from nlrom.lumped.runup import run_up
 
 CASES = Path(__file__).resolve().parents[2] / "cases"
 
@@ -17,7 +16,7 @@ def main() -> dict:
     case = nlrom.load_case(CASES / "helical_backside.toml")
     model = helical_pair_model(case)
     print("natural frequencies (Hz):", ", ".join(f"{f:.0f}" for f in model.natural_frequencies()))
-    runup = run_up(case, model=model)
+    runup = nlrom.run_up(case, model=model)
     summary = runup.summary()
     print(
         f"peak {summary['peak_amplitude']:.3f} um ({summary['amplitude_quantity']}) at "

@@ -7,7 +7,7 @@ torques, as the `lumped-runup` study of `nlrom sweep` (docs/sweeps.md), and its 
 import sys
 from pathlib import Path
 
-from nlrom.sweep import parse_sweep, run_sweep
+import nlrom
 
 CASES = Path(__file__).resolve().parents[2] / "cases"
 
@@ -23,8 +23,8 @@ torque_Nm = [200.0, 800.0]
 
 
 def main(folder: Path):
-    spec = parse_sweep(SWEEP, str(folder / "example_torque.toml"))
-    outcome = run_sweep(
+    spec = nlrom.parse_sweep(SWEEP, str(folder / "example_torque.toml"))
+    outcome = nlrom.run_sweep(
         spec,
         output=folder / "example_torque",
         workers=2,

@@ -13,7 +13,7 @@ import argparse
 import sys
 
 from nlrom import __version__
-from nlrom.case import NlromInputError
+from nlrom.errors import NlromInputError
 from nlrom.cli import bodies, contact, demo, encoder, lumped, rom, sweep, verify
 from nlrom.cli.common import EXIT_BAD_INPUT, Parser, bounded, check_output_folders
 

@@ -3,9 +3,9 @@
 
 from __future__ import annotations
 
-import dataclasses
 
-from nlrom.case import NlromInputError, load_case
+from nlrom.case import load_case
+from nlrom.errors import NlromInputError
 from nlrom.cli.common import CASE, JSON, MESH_DIR, PNG, bounded, print_json, progress_printer
 
 
@@ -189,7 +189,7 @@ def with_rom_hub(case, hub):
         return case
     if hub not in ("free-rotation", "bearing"):
         raise NlromInputError(f"--hub {hub}: the ROM's hubs turn; allowed: free-rotation, bearing")
-    return dataclasses.replace(case, rom=dataclasses.replace(case.rom, hub=hub))
+    return case.with_values({"rom.hub": hub})
 
 
 def _case_and_rom(args):

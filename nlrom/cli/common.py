@@ -13,7 +13,8 @@ import argparse
 import json
 import sys
 
-from nlrom.case import SCHEMA, check_writable
+from nlrom.case import SCHEMA
+from nlrom.errors import check_writable
 
 EXIT_BAD_INPUT = 2
 

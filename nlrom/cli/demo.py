@@ -6,7 +6,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from nlrom.case import check_writable, load_case
+from nlrom.case import load_case
+from nlrom.errors import check_writable
 from nlrom.cli.bodies import geometry_lines, mesh_lines, mesh_summary, modes_lines
 from nlrom.cli.common import MESH_DIR, progress_printer
 from nlrom.cli.rom import report_lines

@@ -51,7 +51,8 @@ def register(verbs) -> None:
 
 
 def _radii(args):
-    from nlrom.case import NlromInputError, load_case
+    from nlrom.case import load_case
+    from nlrom.errors import NlromInputError
 
     rp = None if args.pinion_base_radius_mm is None else args.pinion_base_radius_mm * 1e-3
     rg = None if args.gear_base_radius_mm is None else args.gear_base_radius_mm * 1e-3
@@ -70,7 +71,7 @@ def _radii(args):
 
 
 def run_encoder(args) -> int:
-    from nlrom.case import NlromInputError
+    from nlrom.errors import NlromInputError
     from nlrom.post.encoder import analyse_encoders, encoder_figures, read_encoder_csv
 
     rp, rg, teeth = _radii(args)

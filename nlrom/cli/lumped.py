@@ -13,7 +13,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from nlrom.case import NlromInputError, load_case
+from nlrom.case import load_case
+from nlrom.errors import NlromInputError
 from nlrom.cli.common import CASE, JSON, PNG, TORQUE, bounded, grid, number_list, plain, print_json
 from nlrom.units import SUFFIX_TO_SI
 
@@ -131,9 +132,7 @@ def register(verbs) -> None:
 def run_lumped(args) -> int:
     case = load_case(args.case)
     if args.excitation is not None:
-        import dataclasses
-
-        case = dataclasses.replace(case, lumped=dataclasses.replace(case.lumped, excitation=args.excitation))
+        case = case.with_values({"lumped.excitation": args.excitation})
     start = time.perf_counter()
     if args.study == "stiffness":
         from nlrom.lumped.studies import stiffness_summary

@@ -7,7 +7,8 @@ import dataclasses
 
 from pathlib import Path
 
-from nlrom.case import NlromInputError, load_case, study_torques
+from nlrom.case import load_case, study_torques
+from nlrom.errors import NlromInputError
 from nlrom.cli.bodies import with_rom_hub
 from nlrom.cli.common import CASE, JSON, MESH_DIR, PNG, TORQUE, bounded, print_json, progress_printer
 

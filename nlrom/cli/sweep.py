@@ -6,7 +6,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from nlrom.case import NlromInputError
+from nlrom.errors import NlromInputError
 from nlrom.cli.common import JSON, MESH_DIR, bounded, print_json
 
 

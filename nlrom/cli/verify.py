@@ -1,12 +1,12 @@
 """``nlrom verify FILE``: every dataset's checksum and the inputs hashes of a run result, a ROM
-or a sweep catalogue (:func:`nlrom.post.integrity.verify`); one line, exit 0 when intact and 2
+or a sweep catalogue (:func:`nlrom.io.integrity.verify`); one line, exit 0 when intact and 2
 naming the damaged dataset or attribute."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from nlrom.case import NlromInputError
+from nlrom.errors import NlromInputError
 from nlrom.cli.common import JSON, print_json
 
 
@@ -30,7 +30,7 @@ def verify_line(summary: dict) -> str:
 
 
 def cmd_verify(args) -> int:
-    from nlrom.post.integrity import verify
+    from nlrom.io.integrity import verify
 
     if not Path(args.file).is_file():
         what = "a folder" if Path(args.file).is_dir() else "no such file"

@@ -34,7 +34,7 @@ import dataclasses
 
 import numpy as np
 
-from nlrom.case import NlromInputError
+from nlrom.errors import NlromInputError
 from nlrom.determinism import at_most
 from nlrom.contact.compliance3d import FaceFlankCompliance
 from nlrom.geometry.pair import FLANKS

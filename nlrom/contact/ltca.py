@@ -36,7 +36,8 @@ import numpy as np
 
 import scipy.sparse.linalg as spla
 
-from nlrom.case import Case, NlromInputError
+from nlrom.case import Case
+from nlrom.errors import NlromInputError
 from nlrom.contact.breakdown import body_pitch_compliance
 from nlrom.contact.compliance import flank_compliance
 from nlrom.contact.compliance3d import face_flank_compliance, face_strips, strip_index

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from nlrom.case import Case, NlromInputError, study_torques
+from nlrom.case import Case, study_torques
+from nlrom.errors import NlromInputError
 from nlrom.contact.breakdown import pitch_breakdown
 from nlrom.contact.face_groups import check_masters_given, masters_per_contact_line
 from nlrom.contact.ltca import ContactSetup, FlankLTCA, contact_setup, harmonics, ltca

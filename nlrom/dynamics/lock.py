@@ -14,7 +14,7 @@ import contextlib
 import os
 from pathlib import Path
 
-from nlrom.case import NlromInputError
+from nlrom.errors import NlromInputError
 
 
 def lock_path(output: Path) -> Path:

@@ -31,12 +31,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
 
-from nlrom.case import DrivelineSpec, NlromInputError
-from nlrom.reduction.driveline import extend, input_shaft_on_speed_drive
+from nlrom.case import DrivelineSpec
+from nlrom.errors import NlromInputError
+from nlrom.reduction.driveline import DrivelineLayout, extend, input_shaft_on_speed_drive
 from nlrom.contact.local import law_compression, law_constants, law_force, law_linearisation
 from nlrom.reduction.rom import CoupledROM
 
@@ -205,6 +207,145 @@ def tooth_pair_successors(slot_roll: np.ndarray, masters_per_line: int = 1) -> n
     return successor
 
 
+class _PositionModes(NamedTuple):
+    """The modal operators of one mesh position (:func:`_position_modes`)."""
+
+    layout: DrivelineLayout
+    mass: np.ndarray  #: (size, size) physical mass matrix
+    shapes: np.ndarray  #: (size, n) mass-normalised modes Phi
+    eigenvalues: np.ndarray  #: (n,) omega^2
+    slot_vectors: np.ndarray  #: (n, S2) Phi^T b
+    brake: np.ndarray
+    mesh_load: np.ndarray
+    inertia_pinion: np.ndarray
+    inertia_gear: np.ndarray
+    dte_row: np.ndarray
+    pinion_row: np.ndarray  #: Phi's theta_p row (zeros where the speed drive holds it)
+    physical_transfer: np.ndarray  #: (size, size) velocity transfer to the next position
+    physical_displacement: np.ndarray  #: (size, size) displacement transfer
+
+
+def _position_modes(rom: CoupledROM, z: int, first: int, torque_drive: bool, driveline) -> _PositionModes:
+    """Modes and load vectors of position z: the pair's (K, M) (the pinion from its physical
+    coordinate ``first``) with the drive-line, diagonalised under the run's boundary conditions
+    (:func:`stepper_operators`)."""
+    p, g = rom.pinion, rom.gear
+    gear_theta = p.size - first  # index of the gear's central rotation
+    bodies = p.size - first + g.size
+    per_flank = rom.slot_roll.shape[2]
+    ratio = rom.base_radius_gear / rom.base_radius_pinion
+    k, m, layout = extend(
+        scipy.linalg.block_diag(p.stiffness[z, first:, first:], g.stiffness[z]),
+        scipy.linalg.block_diag(p.mass[z, first:, first:], g.mass[z]),
+        driveline,
+        pinion_theta=0 if first == 0 else None,
+        gear_theta=gear_theta,
+        torque_drive=torque_drive,
+        pinion_inertia=p.polar_inertia(),
+        gear_inertia=g.polar_inertia(),
+    )
+    size = layout.size
+    drive_at = 0 if layout.motor is None else layout.motor  # where the drive torque acts
+    brake_at = gear_theta if layout.load is None else layout.load  # where the brake acts
+    rigid_p, rigid_g = np.zeros(size), np.zeros(size)
+    rigid_p[: p.size - first] = p.rigid_coordinates[z, first:]
+    rigid_g[gear_theta:bodies] = g.rigid_coordinates[z]
+    if layout.motor is not None:
+        rigid_p[layout.motor] = 1.0
+    if layout.load is not None:
+        rigid_g[layout.load] = 1.0
+    if torque_drive:  # the complement of the pair's rigid mode r, M-orthogonal
+        rigid = rigid_p - rigid_g / ratio
+        basis = scipy.linalg.null_space((m @ rigid)[None, :])
+        values, reduced = scipy.linalg.eigh(basis.T @ k @ basis, basis.T @ m @ basis)
+        phi = basis @ reduced
+    else:
+        values, phi = scipy.linalg.eigh(k, m)
+    b = np.zeros((size, 2 * per_flank))
+    for f in range(2):
+        for s in range(per_flank):
+            i, j = p.interface[z, f, s], g.interface[z, f, s]
+            if i >= 0:
+                b[i - first, f * per_flank + s] = 1.0
+                b[gear_theta + j, f * per_flank + s] = 1.0
+    if layout.shafts and first == 0:  # a rigid turn of the pair strains no contact (stepper_operators)
+        pair_turn = np.where(np.arange(size) < bodies, rigid_p - rigid_g / ratio, 0.0)
+        b[0] -= pair_turn @ b
+    force = np.zeros(size)
+    force[brake_at] = 1.0  # brake torque on the gear's FE theta (counter-clockwise: against the drive)
+    if torque_drive:
+        force[drive_at] = 1.0 / ratio  # the drive torque T_p = T_g / ratio on the pinion's theta
+    brake = phi.T @ force
+    if layout.shafts:  # the mesh's own load: the torques at the bodies' central nodes
+        force = np.zeros(size)
+        force[gear_theta] = 1.0
+        if first == 0:
+            force[0] = 1.0 / ratio
+    inertia_pinion = phi.T @ (-(m @ rigid_p))
+    dte_row = rom.base_radius_gear * phi[gear_theta]  # DTE = r_bp theta_p + r_bg theta_g (FE sense)
+    if torque_drive:  # the motor's share: Delta T = (r^T M r) alpha_p where the drive acts
+        inertia_pinion += (rigid @ m @ rigid) * phi[drive_at]
+    extra = np.eye(size - bodies)  # the drive-line's rotations keep their values from position to position
+    if first == 0:
+        pinion_row = phi[0]
+        dte_row += rom.base_radius_pinion * phi[0]
+        transfer = scipy.linalg.block_diag(p.transfer[z], g.transfer[z], extra)
+        displacement = scipy.linalg.block_diag(p.transfer_displacement[z], g.transfer_displacement[z], extra)
+    else:
+        # velocities: the pinion's M-projection restricted to theta_p = 0 (held hub) is the
+        # projection on the constrained basis, (M'_cc)^-1 (M' P)_cc, not the block P_cc
+        pinion_row = np.zeros(phi.shape[1])
+        mass_next = p.mass[(z + 1) % len(rom.positions)]
+        pinion_velocity = np.linalg.solve(mass_next[1:, 1:], (mass_next @ p.transfer[z])[1:, 1:])
+        transfer = scipy.linalg.block_diag(pinion_velocity, g.transfer[z], extra)
+        displacement = scipy.linalg.block_diag(p.transfer_displacement[z, 1:, 1:], g.transfer_displacement[z], extra)
+    return _PositionModes(
+        layout=layout,
+        mass=m,
+        shapes=phi,
+        eigenvalues=np.clip(values, 0.0, None),
+        slot_vectors=phi.T @ b,
+        brake=brake,
+        mesh_load=phi.T @ force,
+        inertia_pinion=inertia_pinion,
+        inertia_gear=phi.T @ (m @ rigid_g),  # gear accelerates clockwise = -FE theta
+        dte_row=dte_row,
+        pinion_row=pinion_row,
+        physical_transfer=transfer,
+        physical_displacement=displacement,
+    )
+
+
+def _modal_transfers(modes: list[_PositionModes]) -> tuple[np.ndarray, np.ndarray]:
+    """(N, n, n) velocity and displacement transfers in modal coordinates, position z to z + 1:
+    Phi_{z+1}^T M_{z+1} P_z Phi_z."""
+    positions = len(modes)
+    n = modes[0].shapes.shape[1]
+    transfer = np.zeros((positions, n, n))
+    transfer_displacement = np.zeros((positions, n, n))
+    for z, here in enumerate(modes):
+        nxt = modes[(z + 1) % positions]
+        transfer[z] = nxt.shapes.T @ nxt.mass @ here.physical_transfer @ here.shapes
+        transfer_displacement[z] = nxt.shapes.T @ nxt.mass @ here.physical_displacement @ here.shapes
+    return transfer, transfer_displacement
+
+
+def _entering_and_onward(exists, vectors, transfer_displacement, successor):
+    """The slots whose tooth pair enters the mesh at each position, and each slot's vector of
+    its pair at the next position in this position's coordinates, U_next = T_z^T U_{z+1}
+    (its own where the pair leaves)."""
+    positions = len(exists)
+    entering = exists.copy()
+    vectors_next = vectors.copy()
+    for z in range(positions):
+        nxt = (z + 1) % positions
+        for s in np.flatnonzero(successor[z] >= 0):
+            t = successor[z, s]
+            entering[nxt, t] = False
+            vectors_next[z][:, s] = transfer_displacement[z].T @ vectors[nxt][:, t]
+    return entering, vectors_next
+
+
 def stepper_operators(
     rom: CoupledROM,
     torque: float,
@@ -244,138 +385,30 @@ def stepper_operators(
     if pinion_drive not in PINION_DRIVES:
         raise ValueError(f"pinion_drive = {pinion_drive!r}: allowed: {', '.join(PINION_DRIVES)}")
     torque_drive = pinion_drive == "torque"
-    p, g = rom.pinion, rom.gear
     # the pinion's first physical coordinate: theta_p, or the next where the speed drive holds it
     first = 0 if torque_drive or input_shaft_on_speed_drive(driveline, torque_drive) else 1
-    gear_theta = p.size - first  # index of the gear's central rotation
-    bodies = p.size - first + g.size
     positions, _, per_flank = rom.slot_roll.shape
     s2 = 2 * per_flank
     exists = np.isfinite(rom.slot_roll).reshape(positions, s2)
     ratio = rom.base_radius_gear / rom.base_radius_pinion
-    layout = None
-    out = {}
-    for z in range(positions):
-        k, m, layout = extend(
-            scipy.linalg.block_diag(p.stiffness[z, first:, first:], g.stiffness[z]),
-            scipy.linalg.block_diag(p.mass[z, first:, first:], g.mass[z]),
-            driveline,
-            pinion_theta=0 if first == 0 else None,
-            gear_theta=gear_theta,
-            torque_drive=torque_drive,
-            pinion_inertia=p.polar_inertia(),
-            gear_inertia=g.polar_inertia(),
-        )
-        size = layout.size
-        n = size - 1 if torque_drive else size  # modal coordinates: the rigid mode removed
-        if z == 0:
-            for key in (
-                "eigenvalues",
-                "modal_damping",
-                "brake",
-                "mesh_load",
-                "inertia_pinion",
-                "inertia_gear",
-                "dte_row",
-            ):
-                out[key] = np.zeros((positions, n))
-            out["pinion_row"] = np.zeros((positions, n))
-            out["shaft_rows"] = np.zeros((positions, len(layout.shafts), n))
-            vectors = np.zeros((positions, n, s2))
-            shapes = np.zeros((positions, size, n))
-            physical_transfer = np.zeros((positions, size, size))
-            physical_displacement = np.zeros_like(physical_transfer)
-            masses = []
-        drive_at = 0 if layout.motor is None else layout.motor  # where the drive torque acts
-        brake_at = gear_theta if layout.load is None else layout.load  # where the brake acts
-        rigid_p, rigid_g = np.zeros(size), np.zeros(size)
-        rigid_p[: p.size - first] = p.rigid_coordinates[z, first:]
-        rigid_g[gear_theta:bodies] = g.rigid_coordinates[z]
-        if layout.motor is not None:
-            rigid_p[layout.motor] = 1.0
-        if layout.load is not None:
-            rigid_g[layout.load] = 1.0
-        if torque_drive:  # the complement of the pair's rigid mode r, M-orthogonal
-            rigid = rigid_p - rigid_g / ratio
-            basis = scipy.linalg.null_space((m @ rigid)[None, :])
-            values, reduced = scipy.linalg.eigh(basis.T @ k @ basis, basis.T @ m @ basis)
-            phi = basis @ reduced
-        else:
-            values, phi = scipy.linalg.eigh(k, m)
-        shapes[z] = phi
-        masses.append(m)
-        out["eigenvalues"][z] = np.clip(values, 0.0, None)
-        out["modal_damping"][z] = rayleigh[0] + rayleigh[1] * out["eigenvalues"][z]
-        out["shaft_rows"][z] = layout.twist_rows(phi)
-        b = np.zeros((size, s2))
-        for f in range(2):
-            for s in range(per_flank):
-                i, j = p.interface[z, f, s], g.interface[z, f, s]
-                if i >= 0:
-                    b[i - first, f * per_flank + s] = 1.0
-                    b[gear_theta + j, f * per_flank + s] = 1.0
-        if layout.shafts and first == 0:  # a rigid turn of the pair strains no contact (below)
-            pair_turn = np.where(np.arange(size) < bodies, rigid_p - rigid_g / ratio, 0.0)
-            b[0] -= pair_turn @ b
-        vectors[z] = phi.T @ b
-        force = np.zeros(size)
-        force[brake_at] = 1.0  # brake torque on the gear's FE theta (counter-clockwise: against the drive)
-        if torque_drive:
-            force[drive_at] = 1.0 / ratio  # the drive torque T_p = T_g / ratio on the pinion's theta
-        out["brake"][z] = phi.T @ force
-        if layout.shafts:  # the mesh's own load: the torques at the bodies' central nodes
-            force = np.zeros(size)
-            force[gear_theta] = 1.0
-            if first == 0:
-                force[0] = 1.0 / ratio
-        out["mesh_load"][z] = phi.T @ force
-        out["inertia_pinion"][z] = phi.T @ (-(m @ rigid_p))
-        out["inertia_gear"][z] = phi.T @ (m @ rigid_g)  # gear accelerates clockwise = -FE theta
-        out["dte_row"][z] = rom.base_radius_gear * phi[gear_theta]  # DTE = r_bp theta_p + r_bg theta_g (FE sense)
-        if torque_drive:  # the motor's share: Delta T = (r^T M r) alpha_p where the drive acts
-            out["inertia_pinion"][z] += (rigid @ m @ rigid) * phi[drive_at]
-        extra = np.eye(size - bodies)  # the drive-line's rotations keep their values from position to position
-        if first == 0:
-            out["pinion_row"][z] = phi[0]
-            out["dte_row"][z] += rom.base_radius_pinion * phi[0]
-            physical_transfer[z] = scipy.linalg.block_diag(p.transfer[z], g.transfer[z], extra)
-            physical_displacement[z] = scipy.linalg.block_diag(
-                p.transfer_displacement[z], g.transfer_displacement[z], extra
-            )
-            continue
-        # velocities: the pinion's M-projection restricted to theta_p = 0 (held hub) is the
-        # projection on the constrained basis, (M'_cc)^-1 (M' P)_cc, not the block P_cc
-        mass_next = p.mass[(z + 1) % positions]
-        pinion_velocity = np.linalg.solve(mass_next[1:, 1:], (mass_next @ p.transfer[z])[1:, 1:])
-        physical_transfer[z] = scipy.linalg.block_diag(pinion_velocity, g.transfer[z], extra)
-        physical_displacement[z] = scipy.linalg.block_diag(
-            p.transfer_displacement[z, 1:, 1:], g.transfer_displacement[z], extra
-        )
+    modes = [_position_modes(rom, z, first, torque_drive, driveline) for z in range(positions)]
+    layout = modes[0].layout
+    stack = lambda name: np.array([getattr(here, name) for here in modes])  # noqa: E731
+    eigenvalues = stack("eigenvalues")
+    vectors = stack("slot_vectors")
     limit = np.inf if resolved_frequency is None else (2 * np.pi * resolved_frequency) ** 2
-    dynamic = (out["eigenvalues"] <= limit).astype(float)
-    transfer = np.zeros((positions, n, n))
-    transfer_displacement = np.zeros((positions, n, n))
-    for z in range(positions):
-        nxt = (z + 1) % positions
-        transfer[z] = shapes[nxt].T @ masses[nxt] @ physical_transfer[z] @ shapes[z]
-        transfer_displacement[z] = shapes[nxt].T @ masses[nxt] @ physical_displacement[z] @ shapes[z]
+    dynamic = (eigenvalues <= limit).astype(float)
+    transfer, transfer_displacement = _modal_transfers(modes)
     successor = tooth_pair_successors(rom.slot_roll, rom.masters_per_line)
-    entering = exists.copy()
-    vectors_next = vectors.copy()
-    for z in range(positions):
-        nxt = (z + 1) % positions
-        for s in np.flatnonzero(successor[z] >= 0):
-            t = successor[z, s]
-            entering[nxt, t] = False
-            vectors_next[z][:, s] = transfer_displacement[z].T @ vectors[nxt][:, t]
+    entering, vectors_next = _entering_and_onward(exists, vectors, transfer_displacement, successor)
     backlash = np.concatenate([np.zeros(per_flank), np.full(per_flank, rom.backlash_line_of_action)])[None, :]
     gap, onward = (backlash + np.where(exists, np.nan_to_num(g.reshape(positions, s2)), 0.0) for g in slot_gaps)
     gap_next = np.where(successor >= 0, _successor_values(gap, successor), onward)
     law_b, law_log = (x.reshape(positions, s2) for x in slot_law(rom))
     zeros = np.zeros((positions, s2))
     ops = StepperOperators(
-        eigenvalues=out["eigenvalues"],
-        modal_damping=out["modal_damping"],
+        eigenvalues=eigenvalues,
+        modal_damping=rayleigh[0] + rayleigh[1] * eigenvalues,
         dynamic_modes=dynamic,
         slot_vectors=vectors,
         slot_stiffness=zeros,
@@ -395,21 +428,21 @@ def stepper_operators(
         slot_loaded=zeros.astype(bool),
         slot_vectors_next=vectors_next,
         slot_damping_next=zeros,
-        brake=out["brake"],
-        mesh_load=out["mesh_load"],
-        inertia_pinion=out["inertia_pinion"],
-        inertia_gear=out["inertia_gear"],
+        brake=stack("brake"),
+        mesh_load=stack("mesh_load"),
+        inertia_pinion=stack("inertia_pinion"),
+        inertia_gear=stack("inertia_gear"),
         transfer=transfer,
         transfer_displacement=transfer_displacement,
-        dte_row=out["dte_row"],
-        mode_shapes=shapes,
+        dte_row=stack("dte_row"),
+        mode_shapes=stack("shapes"),
         gear_ratio=ratio,
         torque=0.0,
         ste=np.zeros(positions),
         mesh_damping_ratio=mesh_damping_ratio,
         pinion_drive=pinion_drive,
-        pinion_row=out["pinion_row"] if first == 0 else None,
-        shaft_rows=out["shaft_rows"],
+        pinion_row=stack("pinion_row") if first == 0 else None,
+        shaft_rows=np.array([here.layout.twist_rows(here.shapes) for here in modes]),
         shaft_damping=layout.dashpots,
     )
     return at_torque(ops, rom, torque)

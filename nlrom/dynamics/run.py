@@ -19,12 +19,13 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
-import h5py
 import numpy as np
 
 from nlrom import __version__
-from nlrom.case import Case, NlromInputError, check_writable
+from nlrom.case import Case
+from nlrom.errors import NlromInputError, check_writable
 from nlrom.dynamics.operators import (
     StepperOperators,
     at_torque,
@@ -35,14 +36,17 @@ from nlrom.dynamics.operators import (
 )
 from nlrom.dynamics.lock import check_no_writer, output_lock
 from nlrom.dynamics.stepper import StepperState, integrate, run_steps
-from nlrom.post.integrity import check_datasets, inputs_checksum
+from nlrom.io.integrity import inputs_checksum
+from nlrom.io.result import (
+    RESULT_FORMAT_VERSION,
+    append_rows,
+    create_result,
+    open_partial,
+    rewind_to_checkpoint,
+    write_checkpoint,
+)
 from nlrom.reduction.rom import CoupledROM
 
-#: 5: the per-revolution substeps, the manoeuvre's tables and the case text are datasets (they
-#: were attributes, which HDF5 stops at 64 KB: about 8,190 revolutions), inputs_checksum;
-#: 6: the slots' roll distances and static loads (tooth loads against roll), the settling of a
-#: constant-speed run
-RESULT_FORMAT_VERSION = 6
 #: default resolved band of a torque-driven run, in ROM cutoffs: the free pinion's flexible modes
 #: (from 26.7 kHz on the demo and hcr_spur pinions) take part in the mesh mode through its hub
 #: rotation; with them quasi-static the resonant DTE of the tip-relieved demo at 5 N m is 4x too
@@ -55,14 +59,6 @@ WRITE_STEPS = 4096
 #: a constant-speed run settles until the drive pairs' forces of one gear revolution repeat the
 #: previous revolution's within this share of the static mesh force T / r_bp at every sample
 SETTLE_TOLERANCE = 3e-4
-
-
-IMPACT_DATASETS = (
-    ("impact_time_s", "f8"),
-    ("impact_slot", "i2"),
-    ("impact_approach_m_s", "f8"),
-    ("impact_rebound_m_s", "f8"),
-)
 
 
 class RunDiverged(RuntimeError):
@@ -337,17 +333,17 @@ def _create(
     total: int,
     resolved_frequency: float,
 ):
-    """A new partial result ``path`` (a previous partial there is removed first, never truncated:
-    a process that still had it open keeps its own copy) with its attributes and empty datasets."""
-    path.unlink(missing_ok=True)
-    f = h5py.File(path, "x")
-    f.attrs.update(
-        format_version=RESULT_FORMAT_VERSION,
+    """A new partial result ``path`` (:func:`nlrom.io.result.create_result`) with the run's
+    attributes and fixed datasets."""
+    from nlrom.dynamics.campbell import campbell_diagram
+
+    diagram = campbell_diagram(ops, speed_range_rpm(manoeuvre), case.pinion.teeth)
+    attrs = dict(
         nlrom_version=__version__,
         case_name=case.name,
         case_hash=case.inputs_hash,
         rom_hash=rom.inputs_hash,
-        torque_Nm=ops.torque,
+        torque_Nm=max(manoeuvre.table_torques) if manoeuvre.table_torques else ops.torque,
         speed_start_rpm=manoeuvre.speed_start * 30 / math.pi,
         speed_end_rpm=manoeuvre.speed_end * 30 / math.pi,
         duration_s=manoeuvre.duration,
@@ -366,67 +362,26 @@ def _create(
         backlash_line_of_action_um=rom.backlash_line_of_action * 1e6,
         pinion_drive=ops.pinion_drive,
         base_radius_pinion_m=rom.base_radius_pinion,
-    )
-    from nlrom.dynamics.campbell import campbell_diagram
-
-    diagram = campbell_diagram(ops, speed_range_rpm(manoeuvre), case.pinion.teeth)
-    f.attrs["campbell_modes_Hz"] = diagram.frequencies_Hz.mean(axis=0)
-    f.attrs["campbell_participation"] = diagram.participation
-    text = Path(case.path).read_text() if Path(case.path).exists() else ""
-    _fixed("case_toml", np.array([text.encode()], dtype=f"S{max(len(text.encode()), 1)}"), f)
-    _fixed("revolution_substeps", np.asarray(plan.substeps, dtype=np.int64), f)
-    if manoeuvre.table_times:
-        _fixed("time_table_s", np.asarray(manoeuvre.table_times, dtype=float), f)
-        _fixed("speed_table_rpm", np.asarray(manoeuvre.table_speeds) * 30 / math.pi, f)
-    if manoeuvre.table_torques:
-        _fixed("torque_table_Nm", np.asarray(manoeuvre.table_torques, dtype=float), f)
-        f.attrs["torque_Nm"] = max(manoeuvre.table_torques)
-    _fixed("slot_roll_m", rom.slot_roll.reshape(ops.positions, -1), f)  # nan: no pair in the slot
-    _fixed("slot_static_load_N", ops.slot_static_load, f)
-    f.attrs.update(
+        campbell_modes_Hz=diagram.frequencies_Hz.mean(axis=0),
+        campbell_participation=diagram.participation,
         base_radius_gear_m=rom.base_radius_gear,
         line_of_action_length_m=line_of_action_length(case),
         masters_per_line=rom.masters_per_line,
         manoeuvre_kind=case.manoeuvre.kind,
     )
-    s2 = ops.slots
-    chunk = (min(max(plan.records, 1), 65536),)
-    for name, dtype in (
-        ("time_s", "f8"),
-        ("pinion_angle_rad", "f8"),
-        ("speed_rpm", "f8"),
-        ("dte_m", "f8"),
-        ("ste_m", "f8"),
-        ("position", "i4"),
-        ("impacts", "i2"),
-    ):
-        f.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=chunk, fletcher32=True)
-    f.create_dataset(
-        "contact_force_N", shape=(0, s2), maxshape=(None, s2), dtype="f4", chunks=chunk + (s2,), fletcher32=True
-    )
-    f.create_dataset(
-        "contact_closed", shape=(0, s2), maxshape=(None, s2), dtype="i1", chunks=chunk + (s2,), fletcher32=True
-    )
-    n = ops.eigenvalues.shape[1]
-    for name in ("u", "v", "a"):  # every dataset carries a Fletcher-32 checksum, checked on read
-        f.create_dataset(f"checkpoint/{name}", shape=(n,), dtype="f8", fletcher32=True)
-    f.create_dataset("checkpoint/active", shape=(s2,), dtype="i1", fletcher32=True)
-    f.create_dataset("checkpoint/engaged", shape=(s2,), dtype="i1", fletcher32=True)
-    for name, dtype in IMPACT_DATASETS:
-        f.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(4096,), fletcher32=True)
-    for name in ("chunk_end_step", "chunk_end_record", "chunk_loss_steps"):  # contact loss per pinion revolution
-        f.create_dataset(name, shape=(0,), maxshape=(None,), dtype="i8", chunks=(4096,), fletcher32=True)
-    f.attrs["contact_loss_steps"] = 0
-    f.attrs["spring_law_unconverged_steps"] = 0
-    f.attrs["impacts_logged"] = 0
-    return f
-
-
-def _fixed(name: str, values: np.ndarray, f) -> None:
-    """A dataset of ``values`` (any length: a list that grows with the run or the manoeuvre is
-    a dataset, never an attribute, which HDF5 stops at 64 KB) with its Fletcher-32 checksum."""
-    values = np.asarray(values)
-    f.create_dataset(name, data=values, chunks=(min(len(values), 65536),) + values.shape[1:], fletcher32=True)
+    text = Path(case.path).read_text() if Path(case.path).exists() else ""
+    fixed = {
+        "case_toml": np.array([text.encode()], dtype=f"S{max(len(text.encode()), 1)}"),
+        "revolution_substeps": np.asarray(plan.substeps, dtype=np.int64),
+    }
+    if manoeuvre.table_times:
+        fixed["time_table_s"] = np.asarray(manoeuvre.table_times, dtype=float)
+        fixed["speed_table_rpm"] = np.asarray(manoeuvre.table_speeds) * 30 / math.pi
+    if manoeuvre.table_torques:
+        fixed["torque_table_Nm"] = np.asarray(manoeuvre.table_torques, dtype=float)
+    fixed["slot_roll_m"] = rom.slot_roll.reshape(ops.positions, -1)  # nan: no pair in the slot
+    fixed["slot_static_load_N"] = ops.slot_static_load
+    return create_result(path, attrs, fixed, ops.slots, ops.eigenvalues.shape[1], plan.records)
 
 
 def line_of_action_length(case: Case) -> float:
@@ -434,23 +389,6 @@ def line_of_action_length(case: Case) -> float:
     from nlrom.geometry import pair_geometry
 
     return pair_geometry(case).line_of_action_length
-
-
-def _append(f, data: dict) -> None:
-    for name, values in data.items():
-        ds = f[name]
-        start = ds.shape[0]
-        ds.resize(start + len(values), axis=0)
-        ds[start:] = values
-
-
-def _checkpoint(f, state: StepperState, done: int) -> None:
-    """The state after ``done`` steps, from which ``resume`` continues, and the impact-log rows
-    that belong to those steps."""
-    for name in ("u", "v", "a", "active", "engaged"):
-        f[f"checkpoint/{name}"][...] = getattr(state, name)
-    f.attrs["steps_done"] = done
-    f.attrs["impacts_logged"] = f["impact_time_s"].shape[0]
 
 
 def _with_model_ste(case: Case, ops: StepperOperators) -> StepperOperators:
@@ -494,75 +432,13 @@ def check_output_path(output: Path) -> None:
     check_no_writer(output)
 
 
-def _refusal(f, partial: Path, inputs: dict) -> NlromInputError | None:
-    """Why the open partial ``f`` cannot be resumed by a run of ``inputs``: another result
-    format, other inputs, a run that ended, or a damaged dataset
-    (:func:`nlrom.post.integrity.check_datasets`); None when it can."""
-    different = [k for k, v in inputs.items() if f.attrs.get(k) != v]
-    if "format_version" in different:
-        return NlromInputError(
-            f"--resume {partial}: written in result format {f.attrs.get('format_version')}, this nlrom "
-            f"continues format {RESULT_FORMAT_VERSION} only; use --force to start again"
-        )
-    if different:
-        return NlromInputError(
-            f"--resume {partial}: made with another {', '.join(different)} than this run; "
-            "allowed: resume the same case, torque, manoeuvre, ROM and [dynamics] settings, "
-            "or --force to start again"
-        )
-    if f.attrs.get("status") != "running":
-        return NlromInputError(
-            f"--resume {partial}: its run {f.attrs.get('status')}; resuming would repeat it: change the case "
-            "([dynamics] steps_per_period, mesh_damping_ratio, resolved_frequency_Hz) and run with "
-            "--force"
-        )
-    try:
-        check_datasets(f)
-    except NlromInputError as err:
-        return NlromInputError(f"--resume: {err}; use --force to start again")
-    return None
-
-
-def _open_partial(partial: Path, inputs: dict, force: bool):
-    """The partial file to resume (:func:`_refusal`), or None to start over (``force``, when it
-    cannot resume)."""
-    try:
-        f = h5py.File(partial, "a")
-    except OSError as err:
-        if force:
-            return None
-        raise NlromInputError(f"--resume {partial}: unreadable ({err}); use --force to start again") from None
-    refusal = _refusal(f, partial, inputs)
-    if refusal is None:
-        return f
-    f.close()
-    if force:
-        return None
-    raise refusal
-
-
 def _resume_point(f, plan: StepPlan) -> tuple[int, int, int, StepperState]:
     """Steps and revolutions done, records kept and the state of the partial ``f`` at its last
     checkpoint; the rows written after it are dropped."""
     done = int(f.attrs["steps_done"])
     revolution = plan.revolutions_before(done)
     records = plan.records_before(revolution)
-    for name, ds in f.items():
-        keep = (
-            int(f.attrs["impacts_logged"])
-            if name.startswith("impact_")
-            else revolution
-            if name.startswith("chunk_")
-            else records
-        )
-        if isinstance(ds, h5py.Dataset) and ds.maxshape[0] is None and ds.shape[0] > keep:
-            ds.resize(keep, axis=0)
-    state = StepperState(
-        *(f[f"checkpoint/{k}"][()] for k in ("u", "v", "a")),
-        f["checkpoint/active"][()].astype(bool),
-        f["checkpoint/engaged"][()].astype(bool),
-    )
-    return done, revolution, records, state
+    return done, revolution, records, StepperState(*rewind_to_checkpoint(f, records, revolution))
 
 
 @dataclass
@@ -586,8 +462,8 @@ def _write(f, pending: _Pending, state: StepperState, done: int, wall_s: float) 
     """Append the pending rows (records, impact log, revolution rows: three appends), then the
     checkpoint after ``done`` steps and the run's totals, and flush."""
     for group in (pending.records, pending.impacts, pending.chunks):
-        _append(f, {name: np.concatenate(parts) for name, parts in group.items()})
-    _checkpoint(f, state, done)
+        append_rows(f, {name: np.concatenate(parts) for name, parts in group.items()})
+    write_checkpoint(f, state, done)
     f.attrs["contact_loss_steps"] = int(f.attrs["contact_loss_steps"]) + pending.loss
     f.attrs["spring_law_unconverged_steps"] = int(f.attrs.get("spring_law_unconverged_steps", 0)) + pending.unconverged
     f.attrs["wall_s"] = wall_s
@@ -621,7 +497,7 @@ def _advance(bar, revolution: int, rpm: float) -> None:
 def _start(partial: Path, output: Path, inputs: dict, resume: bool, force: bool, create, plan: StepPlan, ops):
     """The open partial and where its run stands (:func:`_resume_point`): the partial resumed,
     or a new one (``create()``) at the static state of position 0."""
-    f = _open_partial(partial, inputs, force) if resume and partial.exists() else None
+    f = open_partial(partial, inputs, force) if resume and partial.exists() else None
     if f is not None:
         return (f, *_resume_point(f, plan))
     if output.exists() and not force:
@@ -639,7 +515,7 @@ def _start(partial: Path, output: Path, inputs: dict, resume: bool, force: bool,
     f.attrs["inputs_checksum"] = inputs_checksum(f.attrs)
     u, active = static_state(ops, 0)
     state = StepperState.at_rest(u, active)
-    _checkpoint(f, state, 0)
+    write_checkpoint(f, state, 0)
     return f, 0, 0, 0, state
 
 
@@ -672,6 +548,78 @@ def settle(
         "settled": bool(change <= SETTLE_TOLERANCE),
         "settle_wall_s": time.perf_counter() - start,
     }
+
+
+class _Revolution(NamedTuple):
+    """What :func:`_run_revolution` gives for one pinion revolution."""
+
+    records: dict  #: the record datasets' new rows (time_s, dte_m, ...)
+    impacts: dict  #: the impact log's new rows
+    steps: int
+    loss_steps: int  #: steps with a loaded drive pair open
+    unconverged: int  #: trial steps whose spring laws missed the tolerance
+    diverged: bool  #: DTE not finite or beyond 100 x the backlash
+
+
+def _run_revolution(case, rom, ops, state, manoeuvre, plan, revolution, restitution):
+    """Integrate pinion revolution ``revolution`` of ``plan`` in place of ``state``. With a
+    torque table the springs are re-evaluated at the revolution's mean torque and the brake
+    follows each step's. Returns the operators used and the :class:`_Revolution`."""
+    count, stride, angle_step = plan.steps[revolution], plan.stride(revolution), plan.angle_step(revolution)
+    start_angle = 2 * math.pi * revolution
+    steps = np.arange(count + 1)  # of this revolution, which starts at mesh position 0
+    times = manoeuvre.time_at_angle(start_angle + steps * angle_step)
+    middles = 0.5 * (times[1:] + times[:-1])
+    brake = None
+    if manoeuvre.table_torques:  # springs at this revolution's torque, the brake at each step's
+        chunk_torque = float(manoeuvre.torque_at(middles.mean()))
+        if chunk_torque != ops.torque:  # a flat stretch of the table keeps its operators
+            ops = _with_model_ste(case, at_torque(ops, rom, chunk_torque))
+        brake = manoeuvre.torque_at(middles) * ops.gear_ratio
+    out, loss = integrate(
+        ops,
+        state,
+        np.diff(times),
+        manoeuvre.acceleration_at(middles),
+        substeps=plan.substeps[revolution],
+        stride=stride,
+        restitution=restitution,
+        brake_torque=brake,
+    )
+    ends = steps[stride::stride]  # the step count at each record
+    mesh_position = ends / plan.substeps[revolution]
+    records = {
+        "time_s": times[ends],
+        "pinion_angle_rad": start_angle + ends * angle_step,
+        "speed_rpm": manoeuvre.speed_at(times[ends]) * 30 / math.pi,
+        "dte_m": out["dte"],
+        "ste_m": np.interp(mesh_position % ops.positions, np.arange(ops.positions + 1), np.append(ops.ste, ops.ste[0])),
+        "position": (np.floor(mesh_position).astype(np.int64) % ops.positions),
+        "impacts": out["impacts"],
+        "contact_force_N": out["force"],
+        "contact_closed": out["closed"],
+    }
+    events = out["events"]
+    impacts = {
+        "impact_time_s": manoeuvre.time_at_angle(start_angle + events[:, 0] * angle_step),
+        "impact_slot": events[:, 1].astype(np.int16),
+        "impact_approach_m_s": events[:, 2],
+        "impact_rebound_m_s": -restitution * events[:, 2],
+    }
+    bad = not np.all(np.isfinite(out["dte"])) or np.abs(out["dte"]).max() > 100 * max(rom.backlash_line_of_action, 1e-6)
+    return ops, _Revolution(records, impacts, int(count), int(loss), int(out["unconverged"].sum()), bool(bad))
+
+
+def _settle_into(f, ops, state, case, rom, manoeuvre, plan, restitution, progress) -> None:
+    """:func:`settle` the state at the manoeuvre's constant speed and checkpoint it into the
+    result ``f`` with the settling's attributes."""
+    if progress:
+        print(
+            f"settling at {manoeuvre.speed_start * 30 / math.pi:.0f} rpm (gear revolutions until the tooth loads repeat)"
+        )
+    f.attrs.update(settle(ops, state, case, rom, manoeuvre.speed_start, plan, restitution))
+    write_checkpoint(f, state, 0)
+    f.flush()
 
 
 def simulate(
@@ -728,95 +676,40 @@ def simulate(
             ops,
         )
         if settled and done == 0 and "settle_gear_revolutions" not in f.attrs:
-            if progress:
-                print(
-                    f"settling at {manoeuvre.speed_start * 30 / math.pi:.0f} rpm (gear revolutions until the tooth loads repeat)"
-                )
-            f.attrs.update(settle(ops, state, case, rom, manoeuvre.speed_start, plan, e))
-            _checkpoint(f, state, 0)
-            f.flush()
+            _settle_into(f, ops, state, case, rom, manoeuvre, plan, e, progress)
         start_wall, wall_before = time.perf_counter(), float(f.attrs["wall_s"])
         bar = _progress_bar(plan, revolution) if progress else None
         pending = _Pending()
         try:
             while revolution < len(plan.steps):
-                count, stride, angle_step = plan.steps[revolution], plan.stride(revolution), plan.angle_step(revolution)
-                start_angle = 2 * math.pi * revolution
-                steps = np.arange(count + 1)  # of this revolution, which starts at mesh position 0
-                times = manoeuvre.time_at_angle(start_angle + steps * angle_step)
-                middles = 0.5 * (times[1:] + times[:-1])
-                brake = None
-                if manoeuvre.table_torques:  # springs at this revolution's torque, the brake at each step's
-                    chunk_torque = float(manoeuvre.torque_at(middles.mean()))
-                    if chunk_torque != ops.torque:  # a flat stretch of the table keeps its operators
-                        ops = _with_model_ste(case, at_torque(ops, rom, chunk_torque))
-                    brake = manoeuvre.torque_at(middles) * ops.gear_ratio
-                out, loss = integrate(
-                    ops,
-                    state,
-                    np.diff(times),
-                    manoeuvre.acceleration_at(middles),
-                    substeps=plan.substeps[revolution],
-                    stride=stride,
-                    restitution=e,
-                    brake_torque=brake,
-                )
-                ends = steps[stride::stride]  # the step count at each record
-                speed = manoeuvre.speed_at(times[ends])
-                mesh_position = ends / plan.substeps[revolution]
-                pending.add(
-                    pending.records,
-                    {
-                        "time_s": times[ends],
-                        "pinion_angle_rad": start_angle + ends * angle_step,
-                        "speed_rpm": speed * 30 / math.pi,
-                        "dte_m": out["dte"],
-                        "ste_m": np.interp(
-                            mesh_position % ops.positions, np.arange(ops.positions + 1), np.append(ops.ste, ops.ste[0])
-                        ),
-                        "position": (np.floor(mesh_position).astype(np.int64) % ops.positions),
-                        "impacts": out["impacts"],
-                        "contact_force_N": out["force"],
-                        "contact_closed": out["closed"],
-                    },
-                )
-                events = out["events"]
-                pending.add(
-                    pending.impacts,
-                    {
-                        "impact_time_s": manoeuvre.time_at_angle(start_angle + events[:, 0] * angle_step),
-                        "impact_slot": events[:, 1].astype(np.int16),
-                        "impact_approach_m_s": events[:, 2],
-                        "impact_rebound_m_s": -e * events[:, 2],
-                    },
-                )
-                done += count
-                records += len(ends)
+                ops, chunk = _run_revolution(case, rom, ops, state, manoeuvre, plan, revolution, e)
+                pending.add(pending.records, chunk.records)
+                pending.add(pending.impacts, chunk.impacts)
+                done += chunk.steps
+                records += len(chunk.records["time_s"])
                 revolution += 1
                 pending.add(
                     pending.chunks,
-                    {"chunk_end_step": [done], "chunk_end_record": [records], "chunk_loss_steps": [int(loss)]},
+                    {"chunk_end_step": [done], "chunk_end_record": [records], "chunk_loss_steps": [chunk.loss_steps]},
                 )
-                pending.steps += count
-                pending.loss += int(loss)
-                pending.unconverged += int(out["unconverged"].sum())
-                bad = not np.all(np.isfinite(out["dte"])) or np.abs(out["dte"]).max() > 100 * max(
-                    rom.backlash_line_of_action, 1e-6
-                )
-                if bad or pending.steps >= WRITE_STEPS or revolution == len(plan.steps):
+                pending.steps += chunk.steps
+                pending.loss += chunk.loss_steps
+                pending.unconverged += chunk.unconverged
+                if chunk.diverged or pending.steps >= WRITE_STEPS or revolution == len(plan.steps):
                     _write(f, pending, state, done, wall_before + time.perf_counter() - start_wall)
                     pending = _Pending()
-                if bad:
+                if chunk.diverged:
                     f.attrs["status"] = "diverged"
                     f.flush()
                     raise RunDiverged(
-                        f"the run diverged at t = {times[-1]:.4f} s, {speed[-1] * 30 / math.pi:.0f} rpm "
+                        f"the run diverged at t = {chunk.records['time_s'][-1]:.4f} s, "
+                        f"{chunk.records['speed_rpm'][-1]:.0f} rpm "
                         f"(DTE not finite or beyond 100 x the backlash); kept {partial}. Change "
                         "[dynamics] steps_per_period (more steps), mesh_damping_ratio or resolved_frequency_Hz "
                         "and run with --force"
                     )
                 if bar is not None:
-                    _advance(bar, revolution, speed[-1] * 30 / math.pi)
+                    _advance(bar, revolution, chunk.records["speed_rpm"][-1])
             f.attrs["status"] = "complete"
             f.close()
             os.replace(partial, output)

@@ -47,7 +47,11 @@ motion there (modal mass = identity).
 
 ``run_steps`` is a numba kernel (:mod:`nlrom.engine`) on four named tuples: the operators
 (:class:`KernelOperators`), the steps and settings (:class:`Steps`), the state
-(:class:`StepperState`, advanced in place) and the records (:class:`Records`).
+(:class:`StepperState`, advanced in place) and the records (:class:`Records`). Each step is
+:func:`_advance` (trial steps :func:`_trial` split at closing contacts, :func:`_closing_contact`,
+:func:`_locate_impact`, :func:`_impulse`), then :func:`_engagement` and, after a position's last
+substep, :func:`_next_position`; their inputs are the named tuples :class:`ModalSystem`,
+:class:`Contacts`, :class:`Motion` and :class:`Trial`.
 ``integrate(..., engine="python")`` runs its plain Python/numpy twin with the full Newmark
 matrix assembled and solved every step (:func:`_dense_solve`): the reference the tests compare with.
 """
@@ -151,22 +155,79 @@ class Records(NamedTuple):
     events: np.ndarray  #: (E, 3) step + fraction, slot, approach velocity of each impact while there is room
 
 
+class ModalSystem(NamedTuple):
+    """The modal equations of motion of one step at its mesh position (mass-normalised modal
+    coordinates): eigenvalues lambda, modal damping c, the dynamic-mode flags d (1: with
+    inertia), the load vector f, the DTE row on the dynamic modes r (the mesh dashpots' rate) and
+    the drive-line shafts' twist rows r_d with their dashpots c_d."""
+
+    lam: np.ndarray
+    cdamp: np.ndarray
+    dynamic: np.ndarray
+    force: np.ndarray
+    mesh_rate: np.ndarray
+    shaft_rates: np.ndarray
+    shaft_damping: np.ndarray
+
+
+class Contacts(NamedTuple):
+    """The slots at one instant of a mesh position (:func:`_geometry` writes the interpolated
+    ones): which exist, their slot vectors U_s (rows), initial separations e_s, spring-law
+    constants B and Lambda, linearisation loads and mesh-dashpot shares c_s."""
+
+    exists: np.ndarray
+    vec: np.ndarray
+    gap: np.ndarray
+    law_b: np.ndarray
+    law_log: np.ndarray
+    linear_load: np.ndarray
+    c: np.ndarray
+
+
+class Motion(NamedTuple):
+    """Modal displacements, velocities, accelerations and the closed flags of the slots at one
+    instant (the start or the end of a trial step)."""
+
+    u: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    active: np.ndarray
+
+
+class Trial(NamedTuple):
+    """What a trial step (:func:`_trial`) reads besides its length and the contact geometry, and
+    where it writes."""
+
+    system: ModalSystem
+    unilateral: bool
+    tolerance: float  #: N: the spring laws' force error accepted
+    guess: np.ndarray  #: Newton's start: the spring forces expected at the step end
+    start: Motion  #: the run's state, advanced in place when a trial step is accepted
+    end: Motion  #: the trial step's end state
+    k: np.ndarray  #: work: the laws' linearisations k_s (-(U_s.u) - e'_s)
+    offset: np.ndarray  #: work: their offsets e'_s
+    removed: np.ndarray  #: the springs the contact-loss iteration opened
+    forces_start: np.ndarray  #: the springs' forces of the run's state
+    forces_end: np.ndarray  #: the springs' forces at the trial step's end
+
+
 @kernel
-def _geometry(tables, z, xi, out_u, out_log, out_load, out_c, out_e):
-    """Slot vectors (rows of ``out_u``), spring-law constant Lambda, linearisation load, damping
-    and initial separation at the fraction xi of position z's angular interval, from ``tables``
-    = (slot_vectors, slot_vectors_next, slot_law_log, slot_law_log_next, slot_linear_load,
-    slot_linear_load_next, slot_damping, slot_damping_next, slot_gap, slot_gap_next) of
-    :class:`KernelOperators` (only these: numba passes every array of a tuple argument, and a
-    call with all the operators cost 3-5 % of the stepper's speed)."""
+def _geometry(tables, z, xi, out):
+    """Slot vectors, spring-law constant Lambda, linearisation load, damping and initial
+    separation at the fraction xi of position z's angular interval, written into ``out``
+    (:class:`Contacts`), from ``tables`` = (slot_vectors, slot_vectors_next, slot_law_log,
+    slot_law_log_next, slot_linear_load, slot_linear_load_next, slot_damping, slot_damping_next,
+    slot_gap, slot_gap_next) of :class:`KernelOperators` (only these: numba passes every array of
+    a tuple argument, and a call with all the operators cost 3-5 % of the stepper's speed)."""
     vectors, vectors_next, log, log_next, load, load_next, damping, damping_next, gaps, gaps_next = tables
+    out_u = out.vec
     for k in range(vectors.shape[1]):  # (S2, n): contiguous slot rows, no temporaries
         for s in range(vectors.shape[2]):
             out_u[s, k] = (1.0 - xi) * vectors[z, k, s] + xi * vectors_next[z, k, s]
-    out_e[:] = (1.0 - xi) * gaps[z] + xi * gaps_next[z]
-    out_log[:] = (1.0 - xi) * log[z] + xi * log_next[z]
-    out_load[:] = (1.0 - xi) * load[z] + xi * load_next[z]
-    out_c[:] = (1.0 - xi) * damping[z] + xi * damping_next[z]
+    out.gap[:] = (1.0 - xi) * gaps[z] + xi * gaps_next[z]
+    out.law_log[:] = (1.0 - xi) * log[z] + xi * log_next[z]
+    out.linear_load[:] = (1.0 - xi) * load[z] + xi * load_next[z]
+    out.c[:] = (1.0 - xi) * damping[z] + xi * damping_next[z]
 
 
 @kernel
@@ -263,37 +324,12 @@ def _dense_solve(diag, left_vectors, right_vectors, rhs):
 
 
 @kernel
-def _linear_trial(
-    h,
-    lam,
-    cdamp,
-    dynamic,
-    force,
-    mesh_rate,
-    shaft_rates,
-    shaft_damping,
-    gap,
-    exists,
-    unilateral,
-    vec,
-    k,
-    offset,
-    c,
-    u,
-    v,
-    a,
-    active,
-    u_new,
-    v_new,
-    a_new,
-    active_new,
-    removed,
-):
-    """One Newmark step of length h from (u, v, a) with the closed contacts as the linear springs
-    k_s (-(U_s.u) - e'_s) (:func:`nlrom.contact.local.law_linearisation`) and the contact-loss iteration ([Bruzzone-NLROM]
-    Fig. 2): closed springs whose compression -(U_s.u) - e_s (the true gap e_s) ends negative
-    are opened one at a time (the most open first) and the step is repeated. Writes the end
-    state; ``removed`` flags the springs opened.
+def _linear_trial(h, system, contacts, unilateral, k, offset, start, end, removed):
+    """One Newmark step of length h from ``start`` (:class:`Motion`) with the closed contacts as
+    the linear springs k_s (-(U_s.u) - e'_s) (:func:`nlrom.contact.local.law_linearisation`) and
+    the contact-loss iteration ([Bruzzone-NLROM] Fig. 2): closed springs whose compression
+    -(U_s.u) - e_s (the true gap e_s) ends negative are opened one at a time (the most open
+    first) and the step is repeated. Writes ``end``; ``removed`` flags the springs opened.
 
     Unknowns w: the end accelerations of the dynamic modes (``dynamic`` = 1; Newmark,
     u = u* + beta h^2 a, v = v* + gamma h a) and the end displacements of the quasi-static
@@ -307,6 +343,10 @@ def _linear_trial(
     in contact, c_f, acts on the DTE rate r.v (r = ``mesh_rate``, the DTE row on the dynamic
     modes), as the lumped models' mesh damping does; each drive-line shaft's dashpot c_d on its
     twist rate (rows of ``shaft_rates``, on the dynamic modes) enters the same way, always."""
+    lam, cdamp, dynamic, force, mesh_rate, shaft_rates, shaft_damping = system
+    exists, vec, gap, c = contacts.exists, contacts.vec, contacts.gap, contacts.c
+    u, v, a = start.u, start.v, start.a  # locals: a field read in a loop costs a reference count each time
+    u_new, v_new, a_new, active_new = end
     n = u.shape[0]
     s2 = gap.shape[0]
     quasi = 1.0 - dynamic
@@ -315,7 +355,7 @@ def _linear_trial(
     scale = dynamic * (BETA * h * h) + quasi
     diag = dynamic * (1.0 + GAMMA * h * cdamp + BETA * h * h * lam) + quasi * lam
     base = force - dynamic * (cdamp * v_star + lam * u_star)
-    active_new[:] = active
+    active_new[:] = start.active
     removed[:] = False
     idx_buffer = np.zeros(s2, dtype=np.int64)
     flank = np.zeros(2)
@@ -367,65 +407,33 @@ def _linear_trial(
 
 
 @kernel
-def _trial(
-    h,
-    lam,
-    cdamp,
-    dynamic,
-    force,
-    mesh_rate,
-    shaft_rates,
-    shaft_damping,
-    gap,
-    exists,
-    unilateral,
-    tolerance,
-    vec,
-    law_b,
-    law_log,
-    linear_load,
-    spring_force,
-    k,
-    offset,
-    c,
-    u,
-    v,
-    a,
-    active,
-    u_new,
-    v_new,
-    a_new,
-    active_new,
-    removed,
-    spring_force_new,
-):
+def _trial(h, contacts, trial):
     """One Newmark step of length h with every closed contact on its spring law
     delta_s = delta(F_s) (:func:`nlrom.contact.local.law_compression`, the local contact law at
     the instantaneous compression): Newton's method on the forces, each iteration a
     :func:`_linear_trial` with the laws linearised at the last iteration's forces (the first at
-    ``spring_force``, the forces expected at the step end), until every closed spring's force is within
-    ``tolerance`` (N) of its law at the end compression (the error (delta(F) - delta) / delta'(F));
-    the end forces go to ``spring_force_new``. The contact-loss iteration runs inside each, on
-    the true gaps. ``unilateral`` False: one linear step, each law linearised at ``linear_load``.
-    ``k`` and ``offset``: work arrays. Returns False where NEWTON_ITERATIONS did not converge
-    (the last iteration's state is kept)."""
+    ``trial.guess``), until every closed spring's force is within ``trial.tolerance`` (N) of its
+    law at the end compression (the error (delta(F) - delta) / delta'(F)); the end forces go to
+    ``trial.forces_end``. The contact-loss iteration runs inside each, on the true gaps.
+    ``unilateral`` False: one linear step, each law linearised at the linearisation load.
+    Returns False where NEWTON_ITERATIONS did not converge (the last iteration's state is kept)."""
+    exists, vec, gap, law_b, law_log, linear_load = contacts[:6]
+    system, unilateral, tolerance, guess, start, end, k, offset, removed, _, forces = trial
+    active, active_new, u_new = start.active, end.active, end.u
     s2 = gap.shape[0]
     for s in range(s2):
         if exists[s] and active[s]:  # the iteration only opens springs: the open ones need no linearisation
-            f0 = spring_force[s] if unilateral else linear_load[s]
+            f0 = guess[s] if unilateral else linear_load[s]
             k[s], offset[s] = law_linearisation(f0, law_b[s], law_log[s], gap[s], tolerance)
     for _ in range(NEWTON_ITERATIONS):
-        _linear_trial(
-            h, lam, cdamp, dynamic, force, mesh_rate, shaft_rates, shaft_damping, gap, exists, unilateral, vec, k,
-            offset, c, u, v, a, active, u_new, v_new, a_new, active_new, removed,
-        )  # fmt: skip
+        _linear_trial(h, system, contacts, unilateral, k, offset, start, end, removed)
         converged = True
         for s in range(s2):
-            spring_force_new[s] = 0.0
+            forces[s] = 0.0
             if active_new[s] and exists[s]:
                 reach = -(vec[s] @ u_new)
                 linear = k[s] * (reach - offset[s])
-                spring_force_new[s] = linear
+                forces[s] = linear
                 if not unilateral:
                     continue
                 if linear > tolerance:
@@ -433,7 +441,7 @@ def _trial(
                     error = (law - (reach - gap[s])) / slope
                 else:  # (nearly) unloaded by the linearisation though compressed: the law's own force
                     linear = law_force(reach - gap[s], law_b[s], law_log[s])
-                    error = linear - spring_force_new[s]
+                    error = linear - forces[s]
                 if abs(error) > tolerance:
                     converged = False
                     k[s], offset[s] = law_linearisation(linear, law_b[s], law_log[s], gap[s], tolerance)
@@ -443,12 +451,13 @@ def _trial(
 
 
 @kernel
-def _equilibrium_acceleration(
-    lam, cdamp, dynamic, force, mesh_rate, shaft_rates, shaft_damping, exists, vec, c, u, v, active, spring_force, a
-):
+def _equilibrium_acceleration(system, contacts, motion, spring_force):
     """a = f - c v - lambda u + sum_A F_s U_s - sum_f c_f r (r.v) - sum_d c_d r_d (r_d.v) on the
     dynamic modes (mass-normalised modal coordinates, F_s the springs' forces, r_d the shafts'
-    twist rows), 0 on the quasi-static ones."""
+    twist rows), 0 on the quasi-static ones; written to ``motion.a``."""
+    lam, cdamp, dynamic, force, mesh_rate, shaft_rates, shaft_damping = system
+    u, v, a, active = motion
+    exists, vec, c = contacts.exists, contacts.vec, contacts.c
     a[:] = force - cdamp * v - lam * u
     flank = np.zeros(2)
     _flank_dashpots(c, active, exists, flank)
@@ -462,12 +471,224 @@ def _equilibrium_acceleration(
 
 
 @kernel
-def _spring_forces(unilateral, tolerance, exists, active, vec, u, gap, law_b, law_log, linear_load, out):
+def _spring_forces(unilateral, tolerance, contacts, u, active, out):
     """Each closed spring's force at the displacements u (:func:`_slot_force`), 0 for the open."""
+    exists, vec, gap, law_b, law_log, linear_load = contacts[:6]
     for s in range(exists.shape[0]):
         out[s] = 0.0
         if active[s] and exists[s]:
             out[s] = _slot_force(-(vec[s] @ u) - gap[s], unilateral, law_b[s], law_log[s], linear_load[s], tolerance)
+
+
+@kernel
+def _system(ops, steps, i, z):
+    """The :class:`ModalSystem` of step i at position z; its load vector
+    f = T_b(t) b + alpha (j_p + j_g / i_g) holds the brake torque and the pinion's angular
+    acceleration alpha (the rows of ``ops.brake``, ``inertia_pinion``, ``inertia_gear``)."""
+    alpha = steps.alpha_pinion[i]
+    force = (
+        steps.brake_torque[i] * ops.brake[z]
+        + alpha * ops.inertia_pinion[z]
+        + (alpha / ops.gear_ratio) * ops.inertia_gear[z]
+    )
+    dynamic = ops.dynamic_modes[z]
+    return ModalSystem(
+        ops.eigenvalues[z], ops.modal_damping[z], dynamic, force, dynamic * ops.dte_row[z],
+        ops.shaft_rows[z] * dynamic, ops.shaft_damping,
+    )  # fmt: skip
+
+
+@kernel
+def _accept(trial):
+    """The trial step's end becomes the run's state: motion and spring forces."""
+    (u, v, a, active), (u_end, v_end, a_end, active_end) = trial.start, trial.end
+    u[:], v[:], a[:], active[:] = u_end, v_end, a_end, active_end
+    trial.forces_start[:] = trial.forces_end
+
+
+@kernel
+def _closing_contact(tables, z, xs, start_contacts, contacts, trial, d_start):
+    """The earliest open contact that closes within the trial step just taken: (slot, the
+    fraction tau of the step at which its compression, linear in time, crosses zero, its end
+    compression); (-1, 2, 0) if none. The compressions at the step start (the fraction xs of
+    position z, into ``d_start``, with ``start_contacts`` at xs) are computed only if one closes."""
+    target, tau, d_high = -1, 2.0, 0.0
+    exists, vec, gap = contacts.exists, contacts.vec, contacts.gap
+    start_vec, start_gap, u_start = start_contacts.vec, start_contacts.gap, trial.start.u
+    u_end, active_end, removed = trial.end.u, trial.end.active, trial.removed
+    starts_known = False
+    for s in range(gap.shape[0]):
+        if exists[s] and not active_end[s] and not removed[s]:
+            d_end = -(vec[s] @ u_end) - gap[s]
+            if d_end > 0.0:
+                if not starts_known:
+                    _geometry(tables, z, xs, start_contacts)
+                    for q in range(gap.shape[0]):
+                        d_start[q] = -(start_vec[q] @ u_start) - start_gap[q]
+                    starts_known = True
+                t = d_start[s] / (d_start[s] - d_end) if d_start[s] < 0.0 else 0.0
+                if t < tau:
+                    target, tau = s, t
+                    d_high = d_end
+    return target, tau, d_high
+
+
+@kernel
+def _locate_impact(tables, z, xs, width, dt, left, target, tau, d_start, d_high, contacts, trial):
+    """Regula falsi (Illinois, :func:`nlrom.bracketing.illinois_step`) on the compression of the
+    closing contact ``target`` within the remaining fraction ``left`` of a step of length dt that
+    spans ``width`` of position z's interval and starts at xs, from the compressions ``d_start``
+    (< 0) and ``d_high`` (> 0) at its ends: the trial step to the located instant, whose end is
+    left in ``trial.end``. Returns (tau, the trial steps whose spring laws missed the tolerance)."""
+    low, high, d_low = 0.0, 1.0, d_start
+    side = 0
+    missed = 0
+    vec, gap, u_end = contacts.vec, contacts.gap, trial.end.u
+    for _ in range(LOCATE_ITERATIONS):
+        _geometry(tables, z, xs + tau * left * width, contacts)
+        if not _trial(tau * left * dt, contacts, trial):
+            missed += 1
+        d = -(vec[target] @ u_end) - gap[target]
+        if abs(d) <= LOCATE_TOLERANCE * abs(d_start):
+            break
+        low, d_low, high, d_high, side = illinois_step(tau, d, low, d_low, high, d_high, side)
+        tau = low + (high - low) * (-d_low) / (d_high - d_low)
+    return tau, missed
+
+
+@kernel
+def _impulse(dynamic, slot_vector, restitution, v):
+    """The restitution impulse of a closing contact ([Bruzzone-NLROM] eq. 5, generalised): on
+    the modes with inertia, U_d = d o U_s, v += (1 + e) v^- / (U_d . U_d) U_d turns the approach
+    velocity v^- = -(U_d . v) into -e v^-. Returns v^- (m/s); none is applied where v^- <= 0."""
+    us = dynamic * slot_vector
+    approach = -(us @ v)
+    if approach > 0.0 and us @ us > 0.0:
+        v += ((1.0 + restitution) * approach / (us @ us)) * us
+        return approach
+    return 0.0
+
+
+@kernel
+def _advance(steps, tables, i, z, contacts, start_contacts, trial, engaged, loaded, events, counts):
+    """Step i of ``steps`` at position z, in place of ``trial.start``: trial steps, each split at
+    the earliest contact that closes within it (:func:`_closing_contact`, :func:`_locate_impact`)
+    and given its restitution impulse (:func:`_impulse`) there. The re-closing of an ``engaged``
+    pair that the static LTCA loads (``loaded``) is a counted impact, logged in ``events``
+    (step + fraction, slot, approach velocity) while there is room. ``counts`` = [impacts,
+    trial steps whose laws missed the tolerance, events logged], updated. Leaves ``contacts``
+    at the step's end."""
+    g = steps.first + i
+    j = g % steps.substeps
+    xi0 = j / steps.substeps if steps.advance else 0.0
+    xi1 = (j + 1) / steps.substeps if steps.advance else 0.0
+    dt, restitution, unilateral = steps.dt[i], steps.restitution, trial.unilateral
+    vec, start_vec, dynamic, v, active = (
+        contacts.vec,
+        start_contacts.vec,
+        trial.system.dynamic,
+        trial.start.v,
+        trial.start.active,
+    )
+    s2 = contacts.gap.shape[0]
+    d_start = np.empty(s2)
+    left = 1.0  # fraction of the step still to integrate
+    for event in range(2 * s2 + 2):
+        xs = xi1 - left * (xi1 - xi0)
+        _geometry(tables, z, xi1, contacts)
+        if not _trial(left * dt, contacts, trial):
+            counts[1] += 1
+        target, tau, d_high = -1, 2.0, 0.0
+        if unilateral and event < 2 * s2 + 1:
+            target, tau, d_high = _closing_contact(tables, z, xs, start_contacts, contacts, trial, d_start)
+        if target < 0:
+            _accept(trial)
+            return  # contacts hold the geometry at xi1
+        if tau > 0.0:
+            tau, missed = _locate_impact(
+                tables, z, xs, xi1 - xi0, dt, left, target, tau, d_start[target], d_high, contacts, trial
+            )
+            counts[1] += missed
+            _accept(trial)
+        else:
+            vec[:, :] = start_vec
+        approach = _impulse(dynamic, vec[target], restitution, v)
+        if approach > 0.0 and engaged[target] and loaded[target]:
+            counts[0] += 1
+            if counts[2] < events.shape[0]:
+                events[counts[2], 0] = g + 1.0 - left + tau * left
+                events[counts[2], 1] = target
+                events[counts[2], 2] = approach
+                counts[2] += 1
+        active[target] = True
+        left -= tau * left
+        if left <= 1e-12:
+            break
+    _geometry(tables, z, xi1, contacts)  # the step ended on a located impact
+
+
+@kernel
+def _engagement(records, row, contacts, motion, spring_force, engaged, loaded, mesh_rate):
+    """After a step: marks the closed pairs ``engaged`` and, if ``row`` >= 0, writes the record
+    row's closed flags and slot forces (the spring's force plus the dashpot's c_s times the
+    flank's compression rate). Returns whether a loaded drive pair stands open (contact loss)."""
+    exists, c, active, v = contacts.exists, contacts.c, motion.active, motion.v
+    closed_rows, force_rows = records.closed, records.force
+    s2 = exists.shape[0]
+    half = s2 // 2
+    lost = False
+    for s in range(s2):
+        closed = active[s] and exists[s]
+        engaged[s] = engaged[s] or closed
+        if loaded[s] and not closed and s < half:
+            lost = True
+        if row >= 0:
+            closed_rows[row, s] = closed
+            rate = mesh_rate @ v if s < half else -(mesh_rate @ v)  # compression rate of the flank
+            force_rows[row, s] = spring_force[s] + c[s] * rate if closed else 0.0
+    return lost
+
+
+@kernel
+def _next_position(ops, steps, tables, i, z, trial, engaged, forces_last, contacts):
+    """After the last substep of position z: the state to the next position's basis by the modal
+    transfers, each tooth pair's contact state, engagement and last force to its slot there
+    (``slot_next``), the pairs entering the mesh closed where compressed (every drive pair when
+    not unilateral), the springs' forces and the accelerations from the equation of motion.
+    ``contacts``' arrays are left at the next position's start. Returns its index."""
+    u, v, a, active = trial.start
+    nxt = (z + 1) % ops.eigenvalues.shape[0]
+    s2 = contacts.gap.shape[0]
+    here = Contacts(
+        ops.slot_exists[nxt], contacts.vec, contacts.gap, ops.slot_law_compliance[nxt], contacts.law_log,
+        contacts.linear_load, contacts.c,
+    )  # fmt: skip
+    u[:] = ops.transfer_displacement[z] @ u
+    v[:] = ops.dynamic_modes[nxt] * (ops.transfer[z] @ v)
+    _geometry(tables, nxt, 0.0, here)
+    active_new, forces_new = trial.end.active, trial.forces_end  # work arrays here
+    engaged_next = np.zeros(s2, dtype=np.bool_)
+    active_new[:] = False
+    forces_new[:] = 0.0
+    successor, entering, vec, gap = ops.slot_next[z], ops.slot_entering[nxt], here.vec, here.gap
+    for s in range(s2):  # each tooth pair keeps its state; entering pairs close where compressed
+        if successor[s] >= 0:
+            active_new[successor[s]] = active[s]
+            engaged_next[successor[s]] = engaged[s]
+            forces_new[successor[s]] = forces_last[s]
+    forces_last[:] = forces_new
+    for s in range(s2):
+        if entering[s]:
+            if trial.unilateral:
+                active_new[s] = (-(vec[s] @ u) - gap[s]) >= 0.0
+            else:  # linear: the drive contacts are springs, the coast flanks stay apart
+                active_new[s] = s < s2 // 2
+            engaged_next[s] = active_new[s]
+    active[:] = active_new
+    engaged[:] = engaged_next
+    _spring_forces(trial.unilateral, trial.tolerance, here, u, active, trial.forces_start)
+    _equilibrium_acceleration(_system(ops, steps, i, nxt), here, trial.start, trial.forces_start)
+    return nxt
 
 
 @kernel
@@ -476,273 +697,65 @@ def run_steps(ops, steps, state, records):
     in place of ``state`` (:class:`StepperState`), writing ``records`` (:class:`Records`).
 
     Step g = steps.first + i lies in position (g // substeps) mod N at substep g mod substeps
-    (``advance`` False: position 0, fixed geometry, no transfers). Every ``stride`` steps one
-    record is written: DTE, slot forces, closed flags, and the impacts since the previous record.
-    An impact is the re-closing of a pair that has been in contact since it entered the mesh,
-    where the static LTCA loads it (``slot_loaded``): a vibro-impact after contact loss. A pair's
-    first engagement (e.g. at the end of a tip relief) and the grazing of a pair that the static
-    solution has all but unloaded get the same restitution impulse but are not counted. Each
-    impact is logged in ``records.events`` (step + fraction, slot, approach velocity m/s) while
-    there is room. Returns the number of steps in which a loaded drive pair stands open."""
-    u, v, a, active, engaged = state
-    dt, first, substeps, stride = steps.dt, steps.first, steps.substeps, steps.stride
-    alpha_pinion, brake_torque, gear_ratio = steps.alpha_pinion, steps.brake_torque, ops.gear_ratio
-    brake, inertia_pinion, inertia_gear = ops.brake, ops.inertia_pinion, ops.inertia_gear
-    unilateral, advance = steps.unilateral, steps.advance
-    dynamic_modes, dte_row, slot_exists, slot_loaded = ops.dynamic_modes, ops.dte_row, ops.slot_exists, ops.slot_loaded
+    (``advance`` False: position 0, fixed geometry, no transfers). Each step is
+    :func:`_advance`; after a position's last substep :func:`_next_position` moves the state on.
+    Every ``stride`` steps one record is written: DTE, slot forces, closed flags, and the impacts
+    since the previous record. An impact is the re-closing of a pair that has been in contact
+    since it entered the mesh, where the static LTCA loads it (``slot_loaded``): a vibro-impact
+    after contact loss. A pair's first engagement (e.g. at the end of a tip relief) and the
+    grazing of a pair that the static solution has all but unloaded get the same restitution
+    impulse but are not counted. Each impact is logged in ``records.events`` (step + fraction,
+    slot, approach velocity m/s) while there is room. Returns the number of steps in which a
+    loaded drive pair stands open."""
     tables = (
-        ops.slot_vectors,
-        ops.slot_vectors_next,
-        ops.slot_law_log,
-        ops.slot_law_log_next,
-        ops.slot_linear_load,
-        ops.slot_linear_load_next,
-        ops.slot_damping,
-        ops.slot_damping_next,
-        ops.slot_gap,
-        ops.slot_gap_next,
-    )
-    n = u.shape[0]
-    s2 = ops.slot_gap.shape[1]
-    half = s2 // 2
-    positions = ops.eigenvalues.shape[0]
-    shaft_damping = ops.shaft_damping
+        ops.slot_vectors, ops.slot_vectors_next, ops.slot_law_log, ops.slot_law_log_next, ops.slot_linear_load,
+        ops.slot_linear_load_next, ops.slot_damping, ops.slot_damping_next, ops.slot_gap, ops.slot_gap_next,
+    )  # fmt: skip
+    n, s2, positions = state.u.shape[0], ops.slot_gap.shape[1], ops.eigenvalues.shape[0]
+    first, substeps, stride = steps.first, steps.substeps, steps.stride
+    vec, vec_start = np.empty((s2, n)), np.empty((s2, n))
+    law_log, load, c, e = np.empty(s2), np.empty(s2), np.empty(s2), np.empty(s2)
+    log_start, load_start, c_start, e_start = np.empty(s2), np.empty(s2), np.empty(s2), np.empty(s2)
+    start = Motion(state.u, state.v, state.a, state.active)
+    end = Motion(np.empty(n), np.empty(n), np.empty(n), np.zeros(s2, dtype=np.bool_))
+    forces, forces_new, forces_last, guess = np.zeros(s2), np.zeros(s2), np.zeros(s2), np.zeros(s2)
+    k_work, offset_work, removed = np.zeros(s2), np.zeros(s2), np.zeros(s2, dtype=np.bool_)
+    counts = np.zeros(3, dtype=np.int64)  # impacts and unconverged trial steps since the last record, events logged
     loss_steps = 0
-    vec = np.empty((s2, n))
-    vec_start = np.empty((s2, n))
-    law_log, load, c = np.empty(s2), np.empty(s2), np.empty(s2)
-    log_start, load_start, c_start = np.empty(s2), np.empty(s2), np.empty(s2)
-    e = np.empty(s2)
-    e_start = np.empty(s2)
-    u_new, v_new, a_new = np.empty(n), np.empty(n), np.empty(n)
-    active_new = np.zeros(s2, dtype=np.bool_)
-    removed = np.zeros(s2, dtype=np.bool_)
-    engaged_next = np.zeros(s2, dtype=np.bool_)
-    d_start = np.empty(s2)
-    tolerance = steps.force_tolerance
-    spring_force, spring_force_new, spring_force_last = np.zeros(s2), np.zeros(s2), np.zeros(s2)
-    guess = np.zeros(s2)
-    k_work, offset_work = np.zeros(s2), np.zeros(s2)
-    if dt.shape[0] > 0:  # the springs' forces at the start: the laws at the compressions
-        z = (first // substeps) % positions if advance else 0
-        _geometry(tables, z, (first % substeps) / substeps if advance else 0.0, vec, law_log, load, c, e)
-        _spring_forces(
-            unilateral, tolerance, slot_exists[z], active, vec, u, e, ops.slot_law_compliance[z], law_log, load,
-            spring_force,
-        )  # fmt: skip
-    impacts = 0
-    unconverged = 0
-    logged = 0
-    for i in range(dt.shape[0]):
+    if steps.dt.shape[0] > 0:  # the springs' forces at the start: the laws at the compressions
+        z = (first // substeps) % positions if steps.advance else 0
+        here = Contacts(ops.slot_exists[z], vec, e, ops.slot_law_compliance[z], law_log, load, c)
+        _geometry(tables, z, (first % substeps) / substeps if steps.advance else 0.0, here)
+        _spring_forces(steps.unilateral, steps.force_tolerance, here, state.u, state.active, forces)
+    for i in range(steps.dt.shape[0]):
         g = first + i
-        z = (g // substeps) % positions if advance else 0
-        j = g % substeps
-        xi0 = j / substeps if advance else 0.0
-        xi1 = (j + 1) / substeps if advance else 0.0
-        force = (
-            brake_torque[i] * brake[z]
-            + alpha_pinion[i] * inertia_pinion[z]
-            + (alpha_pinion[i] / gear_ratio) * inertia_gear[z]
+        z = (g // substeps) % positions if steps.advance else 0
+        system = _system(ops, steps, i, z)
+        contacts = Contacts(ops.slot_exists[z], vec, e, ops.slot_law_compliance[z], law_log, load, c)
+        start_contacts = Contacts(
+            ops.slot_exists[z], vec_start, e_start, ops.slot_law_compliance[z], log_start, load_start, c_start
         )
-        lam, cdamp, dynamic = ops.eigenvalues[z], ops.modal_damping[z], dynamic_modes[z]
-        mesh_rate = dynamic * dte_row[z]
-        shaft_rates = ops.shaft_rows[z] * dynamic
-        law_b = ops.slot_law_compliance[z]
         for s in range(s2):  # Newton's start: the forces extrapolated from the last two steps
-            trend = 2.0 * spring_force[s] - spring_force_last[s]
-            guess[s] = trend if spring_force_last[s] > 0.0 and trend > 0.0 else spring_force[s]
-        spring_force_last[:] = spring_force
-        left = 1.0  # fraction of the step still to integrate
-        d_high = 0.0
-        at_end = False
-        for event in range(2 * s2 + 2):
-            xs = xi1 - left * (xi1 - xi0)
-            _geometry(tables, z, xi1, vec, law_log, load, c, e)
-            unconverged += not _trial(
-                left * dt[i],
-                lam,
-                cdamp,
-                dynamic,
-                force,
-                mesh_rate,
-                shaft_rates,
-                shaft_damping,
-                e,
-                slot_exists[z],
-                unilateral,
-                tolerance,
-                vec,
-                law_b,
-                law_log,
-                load,
-                guess,
-                k_work,
-                offset_work,
-                c,
-                u,
-                v,
-                a,
-                active,
-                u_new,
-                v_new,
-                a_new,
-                active_new,
-                removed,
-                spring_force_new,
-            )
-            target, tau = -1, 2.0
-            if unilateral and event < 2 * s2 + 1:
-                starts_known = False  # the compressions at the step start, only where a contact closes
-                for s in range(s2):  # the earliest open contact that closes within the step
-                    if slot_exists[z, s] and not active_new[s] and not removed[s]:
-                        d_end = -(vec[s] @ u_new) - e[s]
-                        if d_end > 0.0:
-                            if not starts_known:
-                                _geometry(tables, z, xs, vec_start, log_start, load_start, c_start, e_start)
-                                for q in range(s2):
-                                    d_start[q] = -(vec_start[q] @ u) - e_start[q]
-                                starts_known = True
-                            t = d_start[s] / (d_start[s] - d_end) if d_start[s] < 0.0 else 0.0
-                            if t < tau:
-                                target, tau = s, t
-                                d_high = d_end
-            if target < 0:
-                u[:], v[:], a[:], active[:], spring_force[:] = u_new, v_new, a_new, active_new, spring_force_new
-                at_end = True  # vec holds the geometry at xi1
-                break
-            if tau > 0.0:  # regula falsi (Illinois) on the compression of the closing contact
-                low, high, d_low = 0.0, 1.0, d_start[target]
-                side = 0
-                for _ in range(LOCATE_ITERATIONS):
-                    x = xs + tau * left * (xi1 - xi0)
-                    _geometry(tables, z, x, vec, law_log, load, c, e)
-                    unconverged += not _trial(
-                        tau * left * dt[i],
-                        lam,
-                        cdamp,
-                        dynamic,
-                        force,
-                        mesh_rate,
-                        shaft_rates,
-                        shaft_damping,
-                        e,
-                        slot_exists[z],
-                        unilateral,
-                        tolerance,
-                        vec,
-                        law_b,
-                        law_log,
-                        load,
-                        guess,
-                        k_work,
-                        offset_work,
-                        c,
-                        u,
-                        v,
-                        a,
-                        active,
-                        u_new,
-                        v_new,
-                        a_new,
-                        active_new,
-                        removed,
-                        spring_force_new,
-                    )
-                    d = -(vec[target] @ u_new) - e[target]
-                    if abs(d) <= LOCATE_TOLERANCE * abs(d_start[target]):
-                        break
-                    low, d_low, high, d_high, side = illinois_step(tau, d, low, d_low, high, d_high, side)
-                    tau = low + (high - low) * (-d_low) / (d_high - d_low)
-                u[:], v[:], a[:], active[:], spring_force[:] = u_new, v_new, a_new, active_new, spring_force_new
-            else:
-                vec[:, :] = vec_start
-            us = dynamic * vec[target]  # the impulse acts on the modes with inertia
-            approach = -(us @ v)
-            if approach > 0.0 and us @ us > 0.0:
-                v += ((1.0 + steps.restitution) * approach / (us @ us)) * us
-                if engaged[target] and slot_loaded[z, target]:
-                    impacts += 1
-                    if logged < records.events.shape[0]:
-                        records.events[logged, 0] = g + 1.0 - left + tau * left
-                        records.events[logged, 1] = target
-                        records.events[logged, 2] = approach
-                        logged += 1
-            active[target] = True
-            left -= tau * left
-            if left <= 1e-12:
-                break
-        if not at_end:  # the step ended on a located impact
-            _geometry(tables, z, xi1, vec, law_log, load, c, e)
-        lost = False
-        record = (g + 1) % stride == 0
-        row = (i + 1) // stride - 1
-        for s in range(s2):
-            closed = active[s] and slot_exists[z, s]
-            engaged[s] = engaged[s] or closed
-            if slot_loaded[z, s] and not closed and s < half:
-                lost = True
-            if record:
-                records.closed[row, s] = closed
-                rate = mesh_rate @ v if s < half else -(mesh_rate @ v)  # compression rate of the flank
-                records.force[row, s] = spring_force[s] + c[s] * rate if closed else 0.0
-        if lost:
+            trend = 2.0 * forces[s] - forces_last[s]
+            guess[s] = trend if forces_last[s] > 0.0 and trend > 0.0 else forces[s]
+        forces_last[:] = forces
+        trial = Trial(
+            system, steps.unilateral, steps.force_tolerance, guess, start, end, k_work, offset_work, removed, forces,
+            forces_new,
+        )  # fmt: skip
+        _advance(steps, tables, i, z, contacts, start_contacts, trial, state.engaged, ops.slot_loaded[z],
+                 records.events, counts)  # fmt: skip
+        row = (i + 1) // stride - 1 if (g + 1) % stride == 0 else -1
+        if _engagement(records, row, contacts, start, forces, state.engaged, ops.slot_loaded[z], system.mesh_rate):
             loss_steps += 1
-        if advance and j == substeps - 1:
-            nxt = (z + 1) % positions
-            u[:] = ops.transfer_displacement[z] @ u
-            v[:] = dynamic_modes[nxt] * (ops.transfer[z] @ v)
-            _geometry(tables, nxt, 0.0, vec, law_log, load, c, e)
-            active_new[:] = False
-            engaged_next[:] = False
-            spring_force_new[:] = 0.0
-            for s in range(s2):  # each tooth pair keeps its state; entering pairs close where compressed
-                if ops.slot_next[z, s] >= 0:
-                    active_new[ops.slot_next[z, s]] = active[s]
-                    engaged_next[ops.slot_next[z, s]] = engaged[s]
-                    spring_force_new[ops.slot_next[z, s]] = spring_force_last[s]
-            spring_force_last[:] = spring_force_new
-            for s in range(s2):
-                if ops.slot_entering[nxt, s]:
-                    if unilateral:
-                        active_new[s] = (-(vec[s] @ u) - e[s]) >= 0.0
-                    else:  # linear: the drive contacts are springs, the coast flanks stay apart
-                        active_new[s] = s < half
-                    engaged_next[s] = active_new[s]
-            active[:] = active_new
-            engaged[:] = engaged_next
-            z = nxt
-            force = (
-                brake_torque[i] * brake[z]
-                + alpha_pinion[i] * inertia_pinion[z]
-                + (alpha_pinion[i] / gear_ratio) * inertia_gear[z]
-            )
-            _spring_forces(
-                unilateral, tolerance, slot_exists[z], active, vec, u, e, ops.slot_law_compliance[z], law_log, load,
-                spring_force,
-            )  # fmt: skip
-            _equilibrium_acceleration(
-                ops.eigenvalues[z],
-                ops.modal_damping[z],
-                dynamic_modes[z],
-                force,
-                dynamic_modes[z] * dte_row[z],
-                ops.shaft_rows[z] * dynamic_modes[z],
-                shaft_damping,
-                slot_exists[z],
-                vec,
-                c,
-                u,
-                v,
-                active,
-                spring_force,
-                a,
-            )
-        if record:
-            records.dte[row] = dte_row[z] @ u
-            records.impacts[row] = impacts
-            records.unconverged[row] = unconverged
-            impacts = 0
-            unconverged = 0
+        if steps.advance and g % substeps == substeps - 1:
+            z = _next_position(ops, steps, tables, i, z, trial, state.engaged, forces_last, contacts)
+        if row >= 0:
+            records.dte[row] = ops.dte_row[z] @ state.u
+            records.impacts[row] = counts[0]
+            records.unconverged[row] = counts[1]
+            counts[0] = 0
+            counts[1] = 0
     return loss_steps
 
 

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from nlrom.case import Case, NlromInputError
+from nlrom.case import Case
+from nlrom.errors import NlromInputError
 from nlrom.fe.assembly import assemble_stiffness_and_mass
 from nlrom.fe.central_node import BOUNDARY_CONDITIONS, CentralNodeModel, reduce_to_central_node
 from nlrom.fe.solver import body_solver

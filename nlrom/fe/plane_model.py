@@ -49,7 +49,7 @@ def plane_strain_fraction(plane_model: str, face_width: float, root_chord_length
 
 def element_strain_fractions(mesh, plane_model: str, face_width: float, gear) -> np.ndarray:
     """psi per element of a 2D body mesh: the rule's value in the toothed rim, 0 elsewhere."""
-    from nlrom.mesh.sector import REGIONS
+    from nlrom.io.mesh import REGIONS
 
     psi = plane_strain_fraction(plane_model, face_width, root_chord(gear))
     return np.where(mesh.element_region == REGIONS["rim"], psi, 0.0)

@@ -1,7 +1,7 @@
 """The sparse direct solver behind the large FE solves: MKL Pardiso where it is installed.
 
 Measured by ``python tools/bench_solver.py`` on the hcr_spur gear in 3D (tet10, 295,218 DoFs,
-2 cores, A = K - sigma M symmetric positive definite; docs/validation.md): factorisation,
+2 cores, A = K - sigma M symmetric positive definite; docs/performance.md): factorisation,
 100 right-hand sides and 20 shift-invert modes take 57.6 / 15.1 / 34.0 s with SuperLU (5.2 GiB
 peak), 3.8 / 11.0 / 34.7 s with Pardiso for a symmetric positive definite matrix (Cholesky of
 the upper triangle, 3.9 GiB), 7.6 / 13.0 / 46.2 s with Pardiso's general LU, 36.2 / 8.2 /

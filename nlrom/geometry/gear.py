@@ -26,7 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlrom.case import GearSpec, NlromInputError
+from nlrom.case import GearSpec
+from nlrom.errors import NlromInputError
 from nlrom.geometry.involute import involute, pressure_angle_at
 
 #: smallest accepted transverse tip thickness, in normal modules (ISO 21771 rule of thumb)

@@ -55,7 +55,7 @@ import numpy as np
 def with_friction(model, pair, friction_scale: float = 1.0, static_error_amplitude: float = 0.0):
     """The model with tooth friction (``friction_scale`` times Buckingham's mu; 0: none) and
     the STE amplitude e_a (m) from the pair's geometry."""
-    from nlrom.case import NlromInputError
+    from nlrom.errors import NlromInputError
 
     if not pair.transverse_contact_ratio < 4:
         raise NlromInputError(

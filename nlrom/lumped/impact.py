@@ -51,7 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from nlrom.case import NlromInputError
+from nlrom.errors import NlromInputError
 from nlrom.geometry import pair_geometry
 from nlrom.geometry.involute import flank_invariant
 from nlrom.stiffness.iso6336 import iso6336_mesh_stiffness

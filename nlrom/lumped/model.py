@@ -52,7 +52,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from nlrom.case import Case, NlromInputError, study_torques
+from nlrom.case import Case, study_torques
+from nlrom.errors import NlromInputError
 from nlrom.engine import select
 from nlrom.geometry import pair_geometry
 from nlrom.lumped import kernels as K

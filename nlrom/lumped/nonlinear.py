@@ -303,7 +303,7 @@ def torsional_system_from_case(case, torque: float | None = None) -> ClearanceSy
     harmonic of the drive stiffness), f_m = F / (k_m b) (``mean_load_ratio``, else from the
     torque and the normal force F = T_p / (R_bp cos(beta_b))), f_aT =
     ``static_error_amplitude_ratio``."""
-    from nlrom.case import NlromInputError
+    from nlrom.errors import NlromInputError
     from nlrom.lumped.model import helical_pair_model
 
     model = helical_pair_model(case, torque=torque)

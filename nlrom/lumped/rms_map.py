@@ -172,7 +172,7 @@ def rms_map(
 
     ``model_for(torque)`` builds the model (default :func:`helical_pair_model` of the case).
     The runs are independent and go to ``workers`` processes (:func:`parallel_map`)."""
-    from nlrom.case import NlromInputError
+    from nlrom.errors import NlromInputError
     from nlrom.lumped.model import helical_pair_model
 
     if torques is None:

@@ -33,7 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlrom.case import Case, NlromInputError
+from nlrom.case import Case
+from nlrom.errors import NlromInputError
 from nlrom.lumped.model import HelicalPairModel, LumpedResult, helical_pair_model, simulate
 
 RPM = 30.0 / math.pi  # rad/s -> rpm

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlrom.case import SCHEMA, Case, NlromInputError, study_torques
+from nlrom.case import SCHEMA, Case, study_torques
+from nlrom.errors import NlromInputError
 from nlrom.stiffness.iso6336 import iso6336_gvsb_stiffness
 from nlrom.stiffness.series import (
     DEFAULT_HARMONICS,

@@ -7,11 +7,12 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from nlrom.case import Case, NlromInputError, content_hash
+from nlrom.case import Case, content_hash
+from nlrom.errors import NlromInputError
 from nlrom.geometry.pair import PairGeometry, pair_geometry
-from nlrom.mesh.body import BodyMesh, body_mesh_2d, body_mesh_3d, element_quality
+from nlrom.io.mesh import FORMAT_VERSION, BodyMesh, check_formats, load_cache, save_cache, write_exchange
+from nlrom.mesh.body import body_mesh_2d, body_mesh_3d, element_quality
 from nlrom.mesh.estimate import check_memory
-from nlrom.mesh.io import FORMAT_VERSION, check_formats, load_cache, save_cache, write_exchange
 from nlrom.mesh.sector import MeshError, mesh_sector
 
 DEFAULT_FORMATS = ("msh", "vtu")

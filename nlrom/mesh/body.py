@@ -11,40 +11,16 @@ Element node order is VTK's (tri6: corners, then mid-edges 01, 12, 20; tet10: co
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from nlrom.case import GearSpec, MeshSpec
 from nlrom.geometry.gear import GearGeometry
-from nlrom.mesh.sector import REGIONS, SectorMesh, rotate_points
+from nlrom.io.mesh import REGIONS, BodyMesh
+from nlrom.mesh.sector import SectorMesh, rotate_points
+
 
 #: groups whose nodes / boundary cells are kept per tooth
-TOOTH_GROUPS = ("drive_flank", "coast_flank", "root_fillet", "bore")
-
-
-@dataclass(frozen=True)
-class BodyMesh:
-    """FE mesh of one gear body (SI)."""
-
-    name: str
-    dim: int
-    element_type: str  #: "tri6" or "tet10"
-    nodes: np.ndarray  #: (n, dim)
-    elements: np.ndarray  #: (ne, 6 | 10)
-    element_region: np.ndarray  #: (ne,) code of nlrom.mesh.sector.REGIONS
-    element_thickness: np.ndarray  #: (ne,) plane-stress thickness in 2D; empty in 3D
-    teeth: int
-    nodes_per_sector: int
-    tooth_permutation: np.ndarray  #: (n,) node of tooth j -> same node of tooth j + 1
-    node_groups: dict[str, np.ndarray] = field(default_factory=dict)  #: group -> (teeth, k) nodes
-    boundary: dict[str, np.ndarray] = field(default_factory=dict)  #: group -> (teeth, m, 3 | 6) cells
-
-    @property
-    def boundary_type(self) -> str:
-        return "line3" if self.dim == 2 else "triangle6"
-
-
 def _globalise(ext: np.ndarray, n_own: int, teeth: int) -> np.ndarray:
     """Extended sector indices -> global indices for every tooth: shape (teeth, *ext.shape)."""
     j = np.arange(teeth).reshape((teeth,) + (1,) * ext.ndim)

@@ -6,7 +6,7 @@ meshed at the flank size, the rest at the body size; 3D multiplies the nodes by 
 (2 layers + 1) levels of the extrusion (which overestimates 3D by about 2x). Memory: the mesh
 and the sparse stiffness and mass, about 1 kB per DoF in 2D (26 non-zeros a row, K and M) and
 4 kB in 3D (80 a row); a direct factorisation needs more on top (3D: Pardiso about 20 kB per
-DoF, docs/validation.md). The estimate is an order of magnitude, to refuse what would exhaust
+DoF, docs/performance.md). The estimate is an order of magnitude, to refuse what would exhaust
 the machine before meshing, not a forecast.
 """
 
@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 import os
 
-from nlrom.case import Case, NlromInputError
+from nlrom.case import Case
+from nlrom.errors import NlromInputError
 
 BYTES_PER_DOF = {2: 1.0e3, 3: 4.0e3}
 MEMORY_SHARE = 0.8  #: default limit: this share of the machine's memory

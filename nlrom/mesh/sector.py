@@ -18,11 +18,12 @@ from dataclasses import dataclass
 import gmsh
 import numpy as np
 
-from nlrom.case import GearSpec, MeshSpec, NlromInputError
+from nlrom.case import GearSpec, MeshSpec
+from nlrom.errors import NlromInputError
 from nlrom.geometry.gear import GearGeometry, tooth_profile
+from nlrom.io.mesh import REGIONS
 
 #: region codes of the elements
-REGIONS = {"hub": 0, "web": 1, "rim": 2}
 #: curve groups of one tooth that become node groups / boundary groups
 CURVE_GROUPS = ("coast_fillet", "coast_flank", "drive_flank", "drive_fillet", "bore")
 

@@ -32,13 +32,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import h5py
 import numpy as np
 from scipy.signal import find_peaks
 
-from nlrom.case import NlromInputError
+from nlrom.errors import NlromInputError
 from nlrom.post.figures import save_figure
-from nlrom.post.integrity import check_datasets
+from nlrom.io.result import open_result
 
 PEAK_PROMINENCE = 0.1  #: a peak stands out of its surroundings by this share of the largest mean DTE
 #: the mean DTE amplitude as text output and figures name it (module docstring)
@@ -132,32 +131,13 @@ class RunReport:
 
 
 def _read_result(path: Path):
-    """Attributes and the datasets the report needs; NlromInputError naming the file and what is
-    wrong when it is not a readable nlrom result (truncated, damaged: every dataset carries a
-    Fletcher-32 checksum)."""
-    try:
-        with h5py.File(path, "r") as f:
-            check_datasets(f)  # every dataset's checksum, not only those of the report
-            attrs = dict(f.attrs)
-            missing = [
-                k for k in ("torque_Nm", "gear_teeth", "contact_loss_steps", "wall_s", "status") if k not in attrs
-            ]
-            if missing:
-                raise NlromInputError(f"{path}: not an nlrom result file: attribute {missing[0]} missing")
-            data = {k: f[k][()] for k in ("dte_m", "ste_m", "speed_rpm", "impacts")}
-            if "chunk_end_record" in f:  # format 4: records at each revolution's end
-                data["chunk_end"] = f["chunk_end_record"][()]
-            elif "chunk_end_step" in f:  # before: steps, at a constant record stride
-                data["chunk_end"] = f["chunk_end_step"][()] // int(attrs.get("record_stride", 1))
-            else:
-                data["chunk_end"] = np.zeros(0, dtype=np.int64)
-            data["chunk_loss"] = f["chunk_loss_steps"][()] if "chunk_loss_steps" in f else np.zeros(0, dtype=np.int64)
-    except KeyError as err:
-        raise NlromInputError(f"{path}: not an nlrom result file: dataset {err} missing") from None
-    except OSError as err:
-        what = "data checksum mismatch (the file is damaged)" if "filter" in str(err).lower() else str(err)
-        raise NlromInputError(f"{path}: cannot read the result file: {what}") from None
-    return attrs, data
+    """Attributes and the datasets the report needs, of the run result ``path`` in any readable
+    format (:func:`nlrom.io.result.open_result`, which checks every dataset's checksum)."""
+    result = open_result(path)
+    data = {k: result.read(k) for k in ("dte_m", "ste_m", "speed_rpm", "impacts")}
+    data["chunk_end"] = result.read("chunk_end_record")
+    data["chunk_loss"] = result.read("chunk_loss_steps")
+    return result.attrs, data
 
 
 def report(path: Path | str, harmonic_count: int = 20) -> RunReport:

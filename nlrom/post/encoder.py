@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlrom.case import NlromInputError
+from nlrom.errors import NlromInputError
 
 RPM = 30.0 / math.pi
 ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}

@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import math
 
-import h5py
 import numpy as np
 
+from nlrom.io.lumped import open_lumped_result
 from nlrom.post.dte import report
 from nlrom.post.figures import pyplot
 
@@ -47,8 +47,8 @@ def spectrogram(path, study: str) -> tuple[np.ndarray, np.ndarray, str]:
     if study == "run":
         rep = report(path, harmonic_count=SPECTRUM_HARMONICS)
         return rep.speed_rpm, rep.harmonics_um, "DTE [um]"
-    with h5py.File(path, "r") as f:
-        return f["spectrogram/speed_rpm"][()], f["spectrogram/harmonics_m_s2"][()], "d2 lambda/dt2 [m/s2]"
+    result = open_lumped_result(path)
+    return result.read("spectrogram/speed_rpm"), result.read("spectrogram/harmonics_m_s2"), "d2 lambda/dt2 [m/s2]"
 
 
 def order_spectrogram(time, signal, pinion_speed, pinion_teeth, title):

@@ -23,8 +23,9 @@ from __future__ import annotations
 
 import math
 
-import h5py
 import numpy as np
+
+from nlrom.io.result import RunResult, open_result
 
 ZERO_FORCE_SHARE = 0.02  #: a roll angle counts as unloaded below this share of T / r_bp (as the measured traces)
 
@@ -35,12 +36,12 @@ def _pair_forces(forces: np.ndarray, masters_per_line: int) -> np.ndarray:
     return drive.reshape(len(drive), -1, masters_per_line).sum(axis=2)
 
 
-def dynamic_factor(f: h5py.File, speeds_rpm: np.ndarray, per_revolution: int) -> dict:
-    """``{"speeds_rpm", "K_v", "peak_K_v", "speed_at_peak_rpm"}`` of the open result ``f``
+def dynamic_factor(result: RunResult, speeds_rpm: np.ndarray, per_revolution: int) -> dict:
+    """``{"speeds_rpm", "K_v", "peak_K_v", "speed_at_peak_rpm"}`` of the run result ``result``
     (module docstring)."""
-    static = float(f.attrs["torque_Nm"]) / float(f.attrs["base_radius_pinion_m"])
+    static = float(result.attrs["torque_Nm"]) / float(result.attrs["base_radius_pinion_m"])
     revs = len(speeds_rpm)
-    forces = f["contact_force_N"][: revs * per_revolution].astype(float)
+    forces = result.read("contact_force_N", slice(revs * per_revolution)).astype(float)
     mesh = forces[:, : forces.shape[1] // 2].sum(axis=1).reshape(revs, per_revolution)
     k_v = mesh.max(axis=1) / static
     peak = int(np.argmax(k_v))
@@ -52,16 +53,16 @@ def dynamic_factor(f: h5py.File, speeds_rpm: np.ndarray, per_revolution: int) ->
     }
 
 
-def tooth_load(f: h5py.File, revolutions: int, per_revolution: int) -> dict:
+def tooth_load(result: RunResult, revolutions: int, per_revolution: int) -> dict:
     """``{"roll_deg", "force_N": {"mean", "min", "max"}, "static_N", "static_pair_N", "peak_N",
-    "peak_roll_deg", "peak_over_static", "zero_force_roll_deg", "engagements"}`` of the open
-    result ``f`` over the last of ``revolutions`` whole gear revolutions (module docstring)."""
-    a = f.attrs
+    "peak_roll_deg", "peak_over_static", "zero_force_roll_deg", "engagements"}`` of the run
+    result ``result`` over the last of ``revolutions`` whole gear revolutions (module docstring)."""
+    a = result.attrs
     rows = slice((revolutions - 1) * per_revolution, revolutions * per_revolution)
-    forces = f["contact_force_N"][rows].astype(float)
-    angle = f["pinion_angle_rad"][rows]
-    roll_table = f["slot_roll_m"][()]
-    static_table = f["slot_static_load_N"][()]
+    forces = result.read("contact_force_N", rows).astype(float)
+    angle = result.read("pinion_angle_rad", rows)
+    roll_table = result.read("slot_roll_m")
+    static_table = result.read("slot_static_load_N")
     positions, z_p, z_g = int(a["positions"]), int(a["pinion_teeth"]), int(a["gear_teeth"])
     samples, groups = int(a["samples_per_mesh_cycle"]), int(a["masters_per_line"])
     r_bp, r_bg, length = (
@@ -178,13 +179,13 @@ def tooth_load_keys(path, speeds_rpm: np.ndarray) -> dict:
     """The report's ``dynamic_factor``, ``tooth_load`` and ``settle`` (a constant-speed run's
     settling, :func:`nlrom.dynamics.run.settle`; None for other runs) of a result whose whole gear
     revolutions have the mean speeds ``speeds_rpm``."""
-    with h5py.File(path, "r") as f:
-        settle = {k: f.attrs[k].item() for k in SETTLE_KEYS if k in f.attrs} or None
-        if "slot_roll_m" not in f:  # written before tooth loads were stored (format 5)
-            return {"dynamic_factor": None, "tooth_load": None, "settle": settle}
-        per_revolution = int(f.attrs["gear_teeth"]) * int(f.attrs["samples_per_mesh_cycle"])
-        return {
-            "dynamic_factor": dynamic_factor(f, speeds_rpm, per_revolution),
-            "tooth_load": tooth_load(f, len(speeds_rpm), per_revolution),
-            "settle": settle,
-        }
+    result = open_result(path, check=False)  # the report that gives the speeds has checked it
+    settle = {k: result.attrs[k].item() for k in SETTLE_KEYS if k in result.attrs} or None
+    if not result.has("slot_roll_m"):  # written before tooth loads were stored (format 5)
+        return {"dynamic_factor": None, "tooth_load": None, "settle": settle}
+    per_revolution = int(result.attrs["gear_teeth"]) * int(result.attrs["samples_per_mesh_cycle"])
+    return {
+        "dynamic_factor": dynamic_factor(result, speeds_rpm, per_revolution),
+        "tooth_load": tooth_load(result, len(speeds_rpm), per_revolution),
+        "settle": settle,
+    }

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlrom.case import DrivelineSpec, NlromInputError
+from nlrom.case import DrivelineSpec
+from nlrom.errors import NlromInputError
 
 
 @dataclass(frozen=True)

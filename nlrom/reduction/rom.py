@@ -26,19 +26,16 @@ vectors turned by 2 pi / z); Pi^T M Pi = M and Pi^T K Pi = K keep its reduced ma
 from __future__ import annotations
 
 import dataclasses
-import logging
 import math
-import os
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
-import h5py
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from nlrom.case import Case, NlromInputError, content_hash, study_torques
+from nlrom.case import Case, content_hash, study_torques
+from nlrom.errors import NlromInputError
 from nlrom.contact.compliance import contact_weight_vectors
 from nlrom.contact.compliance3d import face_strips, face_weight_vectors
 from nlrom.contact.face_groups import check_masters_given, group_strips, masters_per_contact_line, strip_group_weights
@@ -49,116 +46,13 @@ from nlrom.fe.modal import modal_analysis, mode_clusters
 from nlrom.fe.solver import body_solver
 from nlrom.geometry.pair import FLANKS, pair_geometry
 from nlrom.mesh import body_meshes, mesh_inputs_hash
-from nlrom.provenance import build_environment_json
+from nlrom.io.rom import ROM_FORMAT_VERSION, BodyROM, CoupledROM, load_rom, save_rom
 from nlrom.reduction.driveline import extend
 from nlrom.reduction.basis import BodyOperators, PositionBasis, body_operators, gram, position_basis, shared_columns
 from nlrom.reduction.mogesec import select_auxiliary_nodes
 
-ROM_FORMAT_VERSION = 7  #: 6: 3D ROMs (face groups: slot_axial, group_widths, dim); 7: the tilt rule
 ACCURACY_MODES = 10
 MAC_CLUSTER_GAP = 1e-4  #: full FE modes this close (relative) share one MAC subspace
-
-
-@dataclass
-class BodyROM:
-    """Reduced matrices of one body at every position (padded to ``size``)."""
-
-    name: str
-    stiffness: np.ndarray  #: (N, r, r)
-    mass: np.ndarray  #: (N, r, r)
-    transfer: (
-        np.ndarray
-    )  #: (N, r, r) velocities z -> z + 1 (M-orthogonal projection); the last one -> position 0, re-indexed
-    transfer_displacement: np.ndarray  #: (N, r, r) displacements z -> z + 1 (K + mu M norm)
-    dofs: np.ndarray  #: (N,) true size at each position
-    interface: np.ndarray  #: (N, 2, S) reduced index of each contact slot, -1 if empty
-    rigid_interface: np.ndarray  #: (N, 2, S) slot displacement of a unit rotation (-r_b)
-    rigid_coordinates: np.ndarray  #: (N, r) reduced coordinates of a unit rigid rotation
-    auxiliary_nodes: np.ndarray
-    mode_frequencies_Hz: np.ndarray  #: interior (hub-fixed) modes kept
-    full_frequencies_Hz: np.ndarray  #: free-rotation full FE, rigid + ACCURACY_MODES
-    frequency_error_pct: np.ndarray  #: (N, ACCURACY_MODES)
-    mac: np.ndarray  #: (N, ACCURACY_MODES)
-    tooth_shift: int
-
-    @property
-    def size(self) -> int:
-        return self.stiffness.shape[1]
-
-    def polar_inertia(self, position: int = 0) -> float:
-        """r^T M r: the body's rigid polar inertia (kg m^2) in its reduced coordinates."""
-        r = self.rigid_coordinates[position]
-        return float(r @ self.mass[position] @ r)
-
-
-@dataclass
-class CoupledROM:
-    case_name: str
-    inputs_hash: str
-    positions: np.ndarray  #: (N,)
-    torques: np.ndarray  #: (L,) of the stiffness table
-    pinion: BodyROM
-    gear: BodyROM
-    slot_roll: np.ndarray  #: (N, 2, S) pinion roll distance xi of each slot (nan: empty)
-    slot_reduced_radius: np.ndarray  #: (N, 2, S) R* = rho1 rho2 / (rho1 + rho2)
-    slot_load: np.ndarray  #: (L, N, 2, S) static LTCA load of each slot (drive and coast LTCA)
-    contact_stiffness: np.ndarray  #: (L, N, 2, S) tangent of the local law at that load
-    ste: np.ndarray  #: (L, N, 2) LTCA STE, drive and coast
-    strip_half_width: float
-    face_width: float
-    youngs_modulus: float
-    poisson_ratio: float
-    backlash_line_of_action: float
-    base_radius_pinion: float
-    base_radius_gear: float
-    coupled_modes_Hz: np.ndarray
-    build_s: float
-    full_fe_dofs: float = 0.0  #: FE DoFs of both bodies before reduction
-    dim: int = 2  #: 2: plane stress bodies; 3: tet10 bodies
-    slot_axial: np.ndarray | None = None  #: (N, 2, S) axial centre of each slot's face group (2D: 0)
-    group_widths: np.ndarray | None = None  #: (G,) face width of each of the G masters per contact line
-    masters_ste_error_pct: float = 0.0  #: 3D: STE of the G-group LTCA against all face strips (the rule's figure)
-    masters_tilt_error_pct: float = 0.0  #: 3D: its mesh tilt stiffness against all face strips (the rule's figure)
-
-    @property
-    def coupled_dofs(self) -> int:
-        return self.pinion.size + self.gear.size
-
-    @property
-    def masters_per_line(self) -> int:
-        """G contact masters per contact line: slot s of a flank is pair s // G, face group s % G."""
-        return len(self.group_widths)
-
-    @property
-    def slot_widths(self) -> np.ndarray:
-        """(S,) face width each slot of a flank carries."""
-        return np.tile(self.group_widths, self.slot_roll.shape[2] // self.masters_per_line)
-
-    def accuracy(self) -> dict:
-        return {
-            b.name: {"max_freq_error_pct": float(np.abs(b.frequency_error_pct).max()), "min_mac": float(b.mac.min())}
-            for b in (self.pinion, self.gear)
-        }
-
-    def summary(self) -> dict:
-        return {
-            "positions": int(len(self.positions)),
-            "dofs": {"pinion": self.pinion.size, "gear": self.gear.size, "coupled": self.coupled_dofs},
-            "build_s": self.build_s,
-            "accuracy": self.accuracy(),
-            "coupled_modes_Hz": [float(f) for f in self.coupled_modes_Hz],
-            "interior_modes": {b.name: int(len(b.mode_frequencies_Hz)) for b in (self.pinion, self.gear)},
-            "auxiliary_nodes": {b.name: int(len(b.auxiliary_nodes)) for b in (self.pinion, self.gear)},
-            "full_fe_frequencies_Hz": {
-                b.name: [float(f) for f in b.full_frequencies_Hz[1:]] for b in (self.pinion, self.gear)
-            },
-            "torques_Nm": [float(t) for t in self.torques],
-            "dim": int(self.dim),
-            "full_fe_dofs": int(self.full_fe_dofs),
-            "contact_masters_per_line": self.masters_per_line,
-            "contact_masters_ste_error_pct": float(self.masters_ste_error_pct),
-            "contact_masters_tilt_error_pct": float(self.masters_tilt_error_pct),
-        }
 
 
 # ----------------------------------------------------------------------------- building
@@ -435,6 +329,113 @@ def prepare_body(
     return ops, full, interfaces, aux_columns, aux_local
 
 
+def _contact_masters(case: Case, setup, torques, progress):
+    """The contact masters of each contact line: in 3D the face strips grouped by the
+    contact-master rule (:func:`nlrom.contact.face_groups.masters_per_contact_line`), in 2D the
+    one strip. Returns (the strips' weights in their groups, the grouped setup, the groups'
+    widths, the STE and tilt-stiffness errors of the grouping in %)."""
+    if setup.dim != 3:
+        return None, setup, np.array([setup.slice_width]), 0.0, 0.0
+    rule = masters_per_contact_line(setup, torques, given=case.rom.contact_masters_per_line)
+    groups = rule["per_line"]
+    static_setup = group_strips(setup, groups)
+    masters_error, tilt_error = rule["ste_error_pct"][groups], rule["tilt_error_pct"][groups]
+    if progress:
+        progress(
+            f"contact masters per line: {groups} ({'given' if case.rom.contact_masters_per_line else 'the rule'}; "
+            f"STE within {masters_error:.2f} %, mesh tilt stiffness within {tilt_error:.1f} % of all face strips)"
+        )
+    weights = strip_group_weights(setup.strip_edges, groups)
+    return weights, static_setup, np.diff(static_setup.strip_edges), masters_error, tilt_error
+
+
+def _body(case: Case, pair, mesh, name: str, slots, setup, weights, groups: int, per_flank: int, shift: int, progress):
+    """The :class:`BodyROM` of body ``name`` at the positions of ``slots``, ``groups`` contact
+    masters per contact line (``per_flank`` slots per flank), with its interface index and rigid
+    interface motion per slot."""
+    positions = len(slots)
+    ops, full, interfaces, aux_columns, aux_local = prepare_body(
+        case, pair, mesh, slots, setup.law.strip_half_width, setup.strip_edges, weights
+    )
+    counts = [sum(len(p) for p in per_position) * groups for per_position in slots]
+    free = ops.free_model
+    built = _body_rom(name, ops, full, interfaces, aux_columns, counts, shift, progress)
+    del ops, full, interfaces
+    interface_index = np.full((positions, 2, per_flank), -1)
+    rigid = np.full((positions, 2, per_flank), np.nan)
+    for z, per_position in enumerate(slots):
+        col = 0
+        for f, points in enumerate(per_position):
+            for s in range(len(points) * groups):
+                interface_index[z, f, s] = 1 + col
+                rigid[z, f, s] = built["rigid_interface"][z][col]
+                col += 1
+    return BodyROM(
+        name=name,
+        stiffness=built["stiffness"],
+        mass=built["mass"],
+        transfer=built["transfer"],
+        transfer_displacement=built["transfer_displacement"],
+        dofs=built["dofs"],
+        interface=interface_index,
+        rigid_interface=rigid,
+        rigid_coordinates=built["rigid_coordinates"],
+        auxiliary_nodes=free.central.free_nodes[aux_local],
+        mode_frequencies_Hz=built["mode_frequencies_Hz"],
+        full_frequencies_Hz=built["full_frequencies_Hz"],
+        frequency_error_pct=built["frequency_error_pct"],
+        mac=built["mac"],
+        tooth_shift=shift,
+    )
+
+
+def _slot_coordinates(slots, groups: int, static_setup, per_flank: int):
+    """(N, 2, S) roll distance along the line of action and axial position of each slot (NaN
+    where empty): pair s // G, group s % G."""
+    positions = len(slots)
+    roll = np.full((positions, 2, per_flank), np.nan)
+    axial = np.full((positions, 2, per_flank), np.nan)
+    for z, per_position in enumerate(slots):
+        for f, points in enumerate(per_position):
+            roll[z, f, : groups * len(points)] = np.repeat([p.line_of_action_distance for p in points], groups)
+            axial[z, f, : groups * len(points)] = np.tile(
+                static_setup.slices if static_setup.dim == 3 else [0.0], len(points)
+            )
+    return roll, axial
+
+
+def _static_tables(case: Case, pair, static_setup, torques, tau, roll, strip: float):
+    """The static solution on the ROM's slots at each table torque (the G-group LTCA): the slots'
+    reduced radii, loads (T, N, 2, S) and the secant stiffness of their contact law, and the STE
+    (T, N, 2)."""
+    positions = len(tau)
+    group_widths = np.array([static_setup.slice_width]) if static_setup.dim != 3 else np.diff(static_setup.strip_edges)
+    reduced_radius = pair.reduced_radius(roll)  # as in the LTCA
+    load = np.zeros((len(torques), positions, 2, roll.shape[2]))
+    ste = np.zeros((len(torques), positions, 2))
+    for f, flank in enumerate(FLANKS):
+        static = ltca(static_setup, torques, tau, flank)
+        ste[:, :, f] = static.ste
+        count = np.isfinite(roll[:, f]).sum(axis=1)
+        pair_loads = (
+            static.pair_loads
+            if static_setup.dim == 2
+            else np.nan_to_num(static.face_load * group_widths).reshape(len(torques), positions, -1)
+        )
+        for z in range(positions):
+            load[:, z, f, : count[z]] = pair_loads[:, z, : count[z]]
+    width = np.tile(group_widths, roll.shape[2] // len(group_widths))
+    with np.errstate(invalid="ignore"):
+        _, slope = local_approach(
+            load / width,
+            np.nan_to_num(reduced_radius, nan=1.0),
+            strip,
+            case.material.youngs_modulus,
+            case.material.poisson_ratio,
+        )
+    return reduced_radius, load, ste, np.where(load > 0, 1.0 / (slope / width), 0.0)
+
+
 def build_rom(
     case: Case, positions: int | None = None, mesh_dir: Path | str = "meshes", progress=None, setup=None
 ) -> CoupledROM:
@@ -465,89 +466,15 @@ def build_rom(
     strip = setup.law.strip_half_width
     torques = np.array(study_torques(case, purpose="table"))
     shifts = dict(zip(("pinion", "gear"), _tooth_shift(pair)))
-    if dim == 3:
-        rule = masters_per_contact_line(setup, torques, given=case.rom.contact_masters_per_line)
-        groups = rule["per_line"]
-        weights = strip_group_weights(setup.strip_edges, groups)
-        static_setup = group_strips(setup, groups)
-        group_widths = np.diff(static_setup.strip_edges)
-        masters_error, tilt_error = rule["ste_error_pct"][groups], rule["tilt_error_pct"][groups]
-        if progress:
-            progress(
-                f"contact masters per line: {groups} ({'given' if case.rom.contact_masters_per_line else 'the rule'}; "
-                f"STE within {masters_error:.2f} %, mesh tilt stiffness within {tilt_error:.1f} % of all face strips)"
-            )
-    else:
-        weights, static_setup, group_widths = None, setup, np.array([setup.slice_width])
-        masters_error, tilt_error = 0.0, 0.0
+    weights, static_setup, group_widths, masters_error, tilt_error = _contact_masters(case, setup, torques, progress)
     groups = len(group_widths)
     per_flank = pairs_per_flank * groups
-    bodies = {}
-    for name in ("pinion", "gear"):
-        ops, full, interfaces, aux_columns, aux_local = prepare_body(
-            case, pair, meshes[name], slots, strip, setup.strip_edges, weights
-        )
-        counts = [sum(len(p) for p in per_position) * groups for per_position in slots]
-        free = ops.free_model
-        built = _body_rom(name, ops, full, interfaces, aux_columns, counts, shifts[name], progress)
-        del ops, full, interfaces
-        interface_index = np.full((positions, 2, per_flank), -1)
-        rigid = np.full((positions, 2, per_flank), np.nan)
-        for z, per_position in enumerate(slots):
-            col = 0
-            for f, points in enumerate(per_position):
-                for s in range(len(points) * groups):
-                    interface_index[z, f, s] = 1 + col
-                    rigid[z, f, s] = built["rigid_interface"][z][col]
-                    col += 1
-        bodies[name] = BodyROM(
-            name=name,
-            stiffness=built["stiffness"],
-            mass=built["mass"],
-            transfer=built["transfer"],
-            transfer_displacement=built["transfer_displacement"],
-            dofs=built["dofs"],
-            interface=interface_index,
-            rigid_interface=rigid,
-            rigid_coordinates=built["rigid_coordinates"],
-            auxiliary_nodes=free.central.free_nodes[aux_local],
-            mode_frequencies_Hz=built["mode_frequencies_Hz"],
-            full_frequencies_Hz=built["full_frequencies_Hz"],
-            frequency_error_pct=built["frequency_error_pct"],
-            mac=built["mac"],
-            tooth_shift=shifts[name],
-        )
-
-    roll = np.full((positions, 2, per_flank), np.nan)
-    axial = np.full((positions, 2, per_flank), np.nan)
-    for z, per_position in enumerate(slots):
-        for f, points in enumerate(per_position):
-            roll[z, f, : groups * len(points)] = np.repeat([p.line_of_action_distance for p in points], groups)
-            axial[z, f, : groups * len(points)] = np.tile(static_setup.slices if dim == 3 else [0.0], len(points))
-    reduced_radius = pair.reduced_radius(roll)  # as in the LTCA
-    load = np.zeros((len(torques), positions, 2, per_flank))
-    ste = np.zeros((len(torques), positions, 2))
-    for f, flank in enumerate(FLANKS):
-        static = ltca(static_setup, torques, tau, flank)
-        ste[:, :, f] = static.ste
-        count = np.isfinite(roll[:, f]).sum(axis=1)
-        pair_loads = (
-            static.pair_loads
-            if dim == 2
-            else np.nan_to_num(static.face_load * group_widths).reshape(len(torques), positions, -1)
-        )
-        for z in range(positions):
-            load[:, z, f, : count[z]] = pair_loads[:, z, : count[z]]
-    width = np.tile(group_widths, pairs_per_flank)
-    with np.errstate(invalid="ignore"):
-        _, slope = local_approach(
-            load / width,
-            np.nan_to_num(reduced_radius, nan=1.0),
-            strip,
-            case.material.youngs_modulus,
-            case.material.poisson_ratio,
-        )
-    stiffness_table = np.where(load > 0, 1.0 / (slope / width), 0.0)
+    bodies = {
+        name: _body(case, pair, meshes[name], name, slots, setup, weights, groups, per_flank, shifts[name], progress)
+        for name in ("pinion", "gear")
+    }
+    roll, axial = _slot_coordinates(slots, groups, static_setup, per_flank)
+    reduced_radius, load, ste, stiffness_table = _static_tables(case, pair, static_setup, torques, tau, roll, strip)
     rom = CoupledROM(
         case_name=case.name,
         inputs_hash=rom_inputs_hash(case, positions),
@@ -652,112 +579,6 @@ def rom_static_ste(
         compliance, gaps[position, flank, slots], radius, rom.slot_widths[slots], torque, law, arm
     )
     return rom.base_radius_pinion * theta, force
-
-
-# ----------------------------------------------------------------------------- file
-
-_BODY_ARRAYS = (
-    "stiffness",
-    "mass",
-    "transfer",
-    "transfer_displacement",
-    "dofs",
-    "interface",
-    "rigid_interface",
-    "rigid_coordinates",
-    "auxiliary_nodes",
-    "mode_frequencies_Hz",
-    "full_frequencies_Hz",
-    "frequency_error_pct",
-    "mac",
-)
-_ROM_ARRAYS = (
-    "positions",
-    "slot_axial",
-    "group_widths",
-    "torques",
-    "slot_roll",
-    "slot_reduced_radius",
-    "slot_load",
-    "contact_stiffness",
-    "ste",
-    "coupled_modes_Hz",
-)
-_ROM_SCALARS = (
-    "strip_half_width",
-    "face_width",
-    "youngs_modulus",
-    "poisson_ratio",
-    "backlash_line_of_action",
-    "base_radius_pinion",
-    "base_radius_gear",
-    "build_s",
-    "full_fe_dofs",
-    "masters_ste_error_pct",
-    "masters_tilt_error_pct",
-)
-
-
-def save_rom(rom: CoupledROM, path: Path | str) -> Path:
-    """Write the ROM to HDF5 (``path.partial`` renamed on success)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".partial")
-    try:
-        with h5py.File(tmp, "w") as f:
-            f.attrs.update(
-                format_version=ROM_FORMAT_VERSION, inputs_hash=rom.inputs_hash, case_name=rom.case_name, dim=rom.dim
-            )
-            f.attrs["built_with"] = build_environment_json()  # versions, BLAS kernel and threads, CPU
-            for key in _ROM_ARRAYS:  # Fletcher-32 checksums, checked when the ROM is read back
-                f.create_dataset(key, data=getattr(rom, key), fletcher32=True)
-            for key in _ROM_SCALARS:
-                f.attrs[key] = getattr(rom, key)
-            for body in (rom.pinion, rom.gear):
-                group = f.create_group(body.name)
-                group.attrs["tooth_shift"] = body.tooth_shift
-                for key in _BODY_ARRAYS:
-                    group.create_dataset(key, data=getattr(body, key), fletcher32=True)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
-
-
-def load_rom(path: Path | str, inputs_hash: str | None = None) -> CoupledROM | None:
-    """The ROM in ``path``, or None when it is missing, unreadable or damaged (its datasets carry
-    Fletcher-32 checksums; reported), of another format version or built from other inputs
-    (never silently used)."""
-    try:
-        with h5py.File(path, "r") as f:
-            if f.attrs["format_version"] != ROM_FORMAT_VERSION:
-                return None
-            if inputs_hash is not None and f.attrs["inputs_hash"] != inputs_hash:
-                return None
-            bodies = {
-                name: BodyROM(
-                    name=name,
-                    tooth_shift=int(f[name].attrs["tooth_shift"]),
-                    **{k: f[name][k][()] for k in _BODY_ARRAYS},
-                )
-                for name in ("pinion", "gear")
-            }
-            return CoupledROM(
-                case_name=str(f.attrs["case_name"]),
-                inputs_hash=str(f.attrs["inputs_hash"]),
-                dim=int(f.attrs["dim"]),
-                pinion=bodies["pinion"],
-                gear=bodies["gear"],
-                **{k: f[k][()] for k in _ROM_ARRAYS},
-                **{k: float(f.attrs[k]) for k in _ROM_SCALARS},
-            )
-    except (OSError, KeyError, ValueError, TypeError) as err:
-        if Path(path).exists():
-            logging.getLogger("nlrom").warning(
-                "%s: cached ROM unreadable or damaged (%s): rebuilding it", path, type(err).__name__
-            )
-        return None
 
 
 def rom_path(case: Case, positions: int, mesh_dir: Path | str = "meshes") -> Path:

@@ -28,7 +28,8 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from nlrom.case import Case, NlromInputError
+from nlrom.case import Case
+from nlrom.errors import NlromInputError
 from nlrom.geometry.pair import FLANKS
 from nlrom.mesh import body_meshes
 from nlrom.reduction.basis import position_basis, shared_columns

@@ -71,7 +71,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlrom.case import Case, NlromInputError
+from nlrom.case import Case
+from nlrom.errors import NlromInputError
 
 #: Sainsot, Velex, Duverger (2004) coefficients A..F of L*, M*, P*, Q* (REFERENCES.md)
 SAINSOT_COEFFICIENTS = {

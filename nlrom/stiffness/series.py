@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlrom.case import NlromInputError
+from nlrom.errors import NlromInputError
 
 #: harmonics kept from a shape given in closed form (GVSB) or sampled (PEM)
 DEFAULT_HARMONICS = 10

@@ -11,7 +11,8 @@ inputs and headline results. The figures of ``nlrom sweep-report`` are in
     outcome = run_sweep(spec, scheduler="tcp://head:8786")
 """
 
-from nlrom.sweep.catalogue import read_catalogue, write_catalogue
+from nlrom.io.catalogue import read_catalogue
+from nlrom.sweep.catalogue import write_catalogue
 from nlrom.sweep.execute import SweepOutcome, default_output, run_sweep
 from nlrom.sweep.spec import Point, SweepError, SweepSpec, expand_points, load_sweep, parse_sweep
 

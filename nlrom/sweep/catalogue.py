@@ -9,25 +9,20 @@ for lumped run-ups), then ``case_file``, ``result_file`` (relative to the sweep 
 ``geometry`` (the preprocessing group). ``status`` is ``done``,
 ``failed`` (``error`` says why) or ``pending`` (not run yet: the sweep was stopped).
 
-The HDF5 file holds one dataset per column along the dimension ``index`` (a dimension scale:
-the layout netCDF-4 readers expect of a table), strings as UTF-8, missing numbers as NaN; its
-attributes list the columns, the parameters, the study and the sweep file's text.
+The files' layout, writer and reader: :mod:`nlrom.io.catalogue`.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 import math
-import os
 from pathlib import Path
 
-import h5py
-import numpy as np
 
 from nlrom import __version__
-from nlrom.case import NlromInputError
-from nlrom.sweep.runners import HEADLINES, failure_path, headline, result_complete
+from nlrom.io.catalogue import write_catalogue_files
+from nlrom.io.integrity import file_of_case
+from nlrom.sweep.runners import HEADLINES, failure_path, headline
 from nlrom.sweep.spec import TORQUE, Point, SweepSpec
 
 FIXED_COLUMNS = ("index", "point", "status", "error", "wall_s")
@@ -54,7 +49,7 @@ def catalogue_rows(spec: SweepSpec, points: list[Point], output: Path, records: 
         record = records.get(p.hash)
         if p.error is not None:
             row.update(status="failed", error=p.error)
-        elif result_complete(result, p.case.inputs_hash):
+        elif file_of_case(result, p.case.inputs_hash):
             row.update(headline(result, spec.study), status="done")
         elif record is not None and record["status"] == "failed":
             row.update(status="failed", error=record["error"], wall_s=record.get("wall_s", math.nan))
@@ -70,86 +65,20 @@ def catalogue_rows(spec: SweepSpec, points: list[Point], output: Path, records: 
     return rows
 
 
-def _write_csv(path: Path, rows: list[dict], columns: list[str]) -> None:
-    tmp = path.with_name(path.name + ".partial")
-    with open(tmp, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=columns)
-        writer.writeheader()
-        for row in rows:
-            writer.writerow(
-                {
-                    k: ("" if isinstance(v, float) and math.isnan(v) else repr(v) if isinstance(v, float) else v)
-                    for k, v in row.items()
-                }
-            )
-    os.replace(tmp, path)
-
-
-def _column_array(values: list):
-    if all(isinstance(v, (bool, np.bool_)) for v in values):
-        return np.array(values, dtype=bool)
-    if all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in values):
-        return np.array(values, dtype=np.int64)
-    if all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) for v in values):
-        return np.array(values, dtype=np.float64)
-    encoded = [str(v).encode("utf-8") for v in values]  # fixed-length UTF-8: Fletcher-32 guards it
-    return np.array(encoded, dtype=f"S{max(1, *(len(e) for e in encoded))}")
-
-
-def _write_h5(path: Path, rows: list[dict], columns: list[str], spec: SweepSpec) -> None:
-    tmp = path.with_name(path.name + ".partial")
-    with h5py.File(tmp, "w") as f:
-        f.attrs.update(
-            nlrom_version=__version__,
-            sweep=spec.name,
-            description=spec.description,
-            study=spec.study,
-            sweep_toml=spec.text,
-            base_case=spec.base_path,
-            columns=json.dumps(columns),
-            parameters=json.dumps(spec.parameters),
-            headlines=json.dumps(list(HEADLINES[spec.study])),
-        )
-        index = f.create_dataset("index", data=np.array([r["index"] for r in rows], dtype=np.int64), fletcher32=True)
-        index.make_scale("index")
-        for column in columns[1:]:
-            data = _column_array([r[column] for r in rows])
-            ds = f.create_dataset(column, data=data, fletcher32=True)  # every column, text too
-            ds.dims[0].attach_scale(index)
-    os.replace(tmp, path)
-
-
 def write_catalogue(spec: SweepSpec, points: list[Point], output: Path, records: dict[str, dict]):
     """Write ``catalogue.csv`` and ``catalogue.h5`` into ``output``; returns (rows, paths)."""
     rows = catalogue_rows(spec, points, output, records)
     parameters = spec.parameters + ([] if TORQUE in spec.parameters else [TORQUE])
     columns = list(FIXED_COLUMNS) + parameters + list(HEADLINES[spec.study]) + list(FILE_COLUMNS)
     output.mkdir(parents=True, exist_ok=True)
-    csv_path, h5_path = output / "catalogue.csv", output / "catalogue.h5"
-    _write_csv(csv_path, rows, columns)
-    _write_h5(h5_path, rows, columns, spec)
-    return rows, [csv_path, h5_path]
-
-
-def read_catalogue(path: Path | str) -> tuple[list[dict], dict]:
-    """Rows and attributes of a ``catalogue.h5`` (or of the sweep folder that holds one)."""
-    path = Path(path)
-    if path.is_dir():
-        path = path / "catalogue.h5"
-    try:
-        with h5py.File(path, "r") as f:
-            attrs = {k: f.attrs[k] for k in f.attrs}
-            columns = json.loads(attrs["columns"])
-            data = {c: f[c][()] for c in columns}
-        for key in ("columns", "parameters", "headlines"):
-            attrs[key] = json.loads(attrs[key])
-    except (OSError, KeyError, ValueError) as err:
-        raise NlromInputError(
-            f"{path}: not a readable sweep catalogue ({type(err).__name__}: {err}); run the sweep again to rewrite it"
-        ) from None
-    decoded = {
-        c: [v.decode() if isinstance(v, bytes) else v.item() if hasattr(v, "item") else v for v in data[c]]
-        for c in columns
-    }
-    rows = [{c: decoded[c][i] for c in columns} for i in range(len(decoded["index"]))]
-    return rows, attrs
+    attrs = dict(
+        nlrom_version=__version__,
+        sweep=spec.name,
+        description=spec.description,
+        study=spec.study,
+        sweep_toml=spec.text,
+        base_case=spec.base_path,
+        parameters=json.dumps(spec.parameters),
+        headlines=json.dumps(list(HEADLINES[spec.study])),
+    )
+    return rows, write_catalogue_files(output, rows, columns, attrs)

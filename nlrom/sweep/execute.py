@@ -29,11 +29,12 @@ import uuid
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Callable, NamedTuple
 
-from nlrom.case import NlromInputError
+from nlrom.errors import NlromInputError
 from nlrom.sweep.catalogue import write_catalogue
-from nlrom.sweep.runners import PointTask, failure_path, prepare_geometry, result_complete, run_point
+from nlrom.io.integrity import file_of_case
+from nlrom.sweep.runners import PointTask, failure_path, prepare_geometry, run_point
 from nlrom.sweep.spec import Point, SweepSpec, expand_points, write_points
 
 DEFAULT_WORKERS = 2
@@ -253,7 +254,7 @@ def run_sweep(
         if p.error is not None:
             continue
         task = point_task(spec, p, output, None)
-        if result_complete(task.result_file, p.case.inputs_hash):
+        if file_of_case(task.result_file, p.case.inputs_hash):
             outcome.skipped += 1
         elif failure_path(task.result_file).exists() and not retry_failed:
             failed_before += 1  # reported from its record; --retry-failed runs it again
@@ -261,64 +262,56 @@ def run_sweep(
             tasks[p.hash] = (p, task)
     try:
         if tasks:
-            _run_tasks(
-                spec,
-                tasks,
-                outcome,
-                output,
-                scheduler,
-                workers,
-                dashboard_address,
-                client,
-                cache_dir,
-                progress,
-                message,
-                failed_before,
-                dask_logs,
-            )
+            cluster = _Cluster(scheduler, workers, dashboard_address, client, dask_logs)
+            _run_tasks(spec, tasks, outcome, output, cluster, cache_dir, progress, message, failed_before)
     finally:  # after the cluster is closed, so that points finished while it stopped are counted too
         outcome.rows, outcome.catalogue = write_catalogue(spec, points, output, outcome.statuses)
     outcome.wall_s = time.perf_counter() - start
     return outcome
 
 
-def _run_tasks(
-    spec,
-    tasks,
-    outcome,
-    output,
-    scheduler,
-    workers,
-    dashboard_address,
-    client,
-    cache_dir,
-    progress,
-    message,
-    failed_before,
-    dask_logs,
-) -> None:
+class _Cluster(NamedTuple):
+    """Where the sweep's tasks run (:func:`run_sweep`'s arguments of the same names)."""
+
+    scheduler: str | None
+    workers: int
+    dashboard_address: str | None
+    client: object
+    dask_logs: bool
+
+
+def _connect(stack: contextlib.ExitStack, cluster: _Cluster, outcome, message):
+    """The Dask client of ``cluster`` (a LocalCluster where no scheduler or client is given),
+    closed with ``stack``; its dashboard goes to ``outcome.dashboard``."""
+    if not cluster.dask_logs:  # entered first, so that the cluster's shutdown is quiet too
+        stack.enter_context(quiet_dask_logs())
+    if cluster.client is not None:
+        outcome.dashboard = cluster.client.dashboard_link
+        return cluster.client
+    client, outcome.dashboard = stack.enter_context(
+        dask_client(cluster.scheduler, cluster.workers, cluster.dashboard_address)
+    )
+    if cluster.scheduler is None:
+        board = (
+            ""
+            if outcome.dashboard is None
+            else f"; dashboard {outcome.dashboard}"
+            + ("" if _has_dashboard() else " (served only with bokeh>=3.1 installed)")
+        )
+        message(f"Dask LocalCluster: {cluster.workers} workers x 1 thread{board}")
+    else:
+        message(f"Dask scheduler {cluster.scheduler}: {len(client.nthreads())} workers; dashboard {outcome.dashboard}")
+    return client
+
+
+def _run_tasks(spec, tasks, outcome, output, cluster, cache_dir, progress, message, failed_before) -> None:
     """Connect (or start a LocalCluster), run the tasks, fill ``outcome.statuses``."""
     token = uuid.uuid4().hex[:8]
     topic = f"nlrom-sweep-{token}"
     tasks = {key: (p, dataclasses.replace(task, topic=topic)) for key, (p, task) in tasks.items()}
     groups = {p.geometry: p for p, _ in tasks.values() if p.geometry}
     with contextlib.ExitStack() as stack:
-        if not dask_logs:  # entered first, so that the cluster's shutdown is quiet too
-            stack.enter_context(quiet_dask_logs())
-        if client is None:
-            client, outcome.dashboard = stack.enter_context(dask_client(scheduler, workers, dashboard_address))
-            if scheduler is None:
-                board = (
-                    ""
-                    if outcome.dashboard is None
-                    else f"; dashboard {outcome.dashboard}"
-                    + ("" if _has_dashboard() else " (served only with bokeh>=3.1 installed)")
-                )
-                message(f"Dask LocalCluster: {workers} workers x 1 thread{board}")
-            else:
-                message(f"Dask scheduler {scheduler}: {len(client.nthreads())} workers; dashboard {outcome.dashboard}")
-        else:
-            outcome.dashboard = client.dashboard_link
+        client = _connect(stack, cluster, outcome, message)
         message(
             f"{spec.name}: {len(outcome.points)} points, {outcome.skipped} done before, "
             + (f"{failed_before} failed before (--retry-failed runs them), " if failed_before else "")

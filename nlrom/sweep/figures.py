@@ -186,7 +186,7 @@ def spectrogram_grid(rows: list[dict], attrs: dict, sweep_folder: Path, folder: 
 
 def sweep_figures(sweep_folder: Path | str, folder: Path | str | None = None) -> list[Path]:
     """All figures of a sweep folder into ``folder`` (default ``<sweep>/figures``)."""
-    from nlrom.sweep.catalogue import read_catalogue
+    from nlrom.io.catalogue import read_catalogue
 
     sweep_folder = Path(sweep_folder)
     rows, attrs = read_catalogue(sweep_folder)

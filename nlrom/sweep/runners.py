@@ -28,13 +28,14 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
-import h5py
 
 from nlrom import __version__
-from nlrom.case import NlromInputError, load_case
+from nlrom.case import load_case
+from nlrom.errors import NlromInputError
+from nlrom.io.integrity import file_of_case
+from nlrom.io.lumped import open_lumped_result, write_lumped_result
 from nlrom.post.spectrogram import order_tracked_harmonics
 
-LUMPED_FORMAT_VERSION = 1
 #: headline columns of the catalogue, per study, and the units of each
 HEADLINES = {
     "run": ("peak_mean_dte_um", "speed_at_peak_rpm", "peak_p2p_dte_um", "impacts", "contact_loss_steps", "mesh_cycles"),
@@ -151,57 +152,46 @@ def _run_nlrom(case, task: PointTask) -> None:
 
     output = Path(task.result_file)
     partial = output.with_name(output.name + ".partial")
-    if partial.exists():  # resume a run that was stopped, never one that diverged or another case's
-        try:
-            with h5py.File(partial, "r") as f:
-                keep = f.attrs.get("status") == "running" and f.attrs.get("case_hash") == case.inputs_hash
-        except OSError:
-            keep = False
-        if not keep:
-            partial.unlink()
+    if partial.exists() and not file_of_case(partial, case.inputs_hash, "running"):
+        partial.unlink()  # resume a run that was stopped, never one that diverged or another case's
     rom, _ = reduced_model(case, None, task.preprocessing_dir or "meshes")
     simulate(case, rom, task.torque, output, resume=True, force=True, progress=False)  # the point is to be (re)run
 
 
-def write_lumped_result(path: Path, case, runup, wall_s: float) -> Path:
-    """The run-up of a lumped point as HDF5: the summary's scalars as attributes, the envelope
-    and an order-tracked spectrogram of d2 lambda/dt2; written as ``.partial`` and renamed."""
+def lumped_result_data(case, runup, wall_s: float) -> tuple[dict, dict]:
+    """The attributes and datasets of a lumped point's result (:mod:`nlrom.io.lumped`): the
+    run-up summary's scalars, the envelope and an order-tracked spectrogram of d2 lambda/dt2."""
     summary = runup.summary()
     result = runup.result
     _, acceleration = result.force_and_acceleration()
     phase = result.model.pinion_teeth * (result.speed_start * result.time + 0.5 * result.acceleration * result.time**2)
     speeds, harmonics = order_tracked_harmonics(acceleration, phase, result.pinion_speed * 30 / math.pi)
-    partial = path.with_name(path.name + ".partial")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with h5py.File(partial, "w") as f:
-        f.attrs.update(
-            format_version=LUMPED_FORMAT_VERSION,
-            nlrom_version=__version__,
-            study="lumped-runup",
-            case_name=case.name,
-            case_hash=case.inputs_hash,
-            status="complete",
-            wall_s=wall_s,
-            case_toml=Path(case.path).read_text(),
-        )
-        for key, value in summary.items():
-            if isinstance(value, (int, float, str)):
-                f.attrs[key] = value
-        f.attrs["peak_amplitude_um"] = summary["peak_amplitude"]
-        f["speed_bins_rpm"] = runup.speed_bins_rpm
-        f["dte_amplitude_um"] = runup.dte_amplitude * 1e6
-        f["acceleration_rms_m_s2"] = runup.acceleration_rms
-        f["spectrogram/speed_rpm"] = speeds
-        f["spectrogram/harmonics_m_s2"] = harmonics
-    os.replace(partial, path)
-    return path
+    attrs = {key: value for key, value in summary.items() if isinstance(value, (int, float, str))}
+    attrs |= dict(
+        nlrom_version=__version__,
+        study="lumped-runup",
+        case_name=case.name,
+        case_hash=case.inputs_hash,
+        status="complete",
+        wall_s=wall_s,
+        case_toml=Path(case.path).read_text(),
+        peak_amplitude_um=summary["peak_amplitude"],
+    )
+    arrays = {
+        "speed_bins_rpm": runup.speed_bins_rpm,
+        "dte_amplitude_um": runup.dte_amplitude * 1e6,
+        "acceleration_rms_m_s2": runup.acceleration_rms,
+        "spectrogram/speed_rpm": speeds,
+        "spectrogram/harmonics_m_s2": harmonics,
+    }
+    return attrs, arrays
 
 
 def _run_lumped(case, task: PointTask, start: float) -> None:
     from nlrom.lumped.runup import run_up
 
     runup = run_up(case, torque=task.torque)
-    write_lumped_result(Path(task.result_file), case, runup, time.perf_counter() - start)
+    write_lumped_result(Path(task.result_file), *lumped_result_data(case, runup, time.perf_counter() - start))
 
 
 def run_point(task: PointTask, geometry: dict | None = None) -> dict:
@@ -235,18 +225,6 @@ def run_point(task: PointTask, geometry: dict | None = None) -> dict:
 # ----------------------------------------------------------------------------- reading results
 
 
-def result_complete(path, case_hash: str) -> bool:
-    """A finished result of this very case (a partial, failed or stale file is not)."""
-    path = Path(path)
-    if not path.exists():
-        return False
-    try:
-        with h5py.File(path, "r") as f:
-            return f.attrs.get("status") == "complete" and f.attrs.get("case_hash") == case_hash
-    except OSError:
-        return False
-
-
 def headline(path, study: str) -> dict:
     """The catalogue's headline results of a finished point (``nlrom report``'s metrics for
     NL-ROM runs, the run-up's RMS and DTE peaks for lumped points) and its wall time."""
@@ -257,7 +235,7 @@ def headline(path, study: str) -> dict:
         out = {k: summary[k] for k in HEADLINES[study]}
         out["wall_s"] = summary["wall_s"]
         return out
-    with h5py.File(path, "r") as f:
-        out = {k: f.attrs[k].item() if hasattr(f.attrs[k], "item") else f.attrs[k] for k in HEADLINES[study]}
-        out["wall_s"] = float(f.attrs["wall_s"])
+    attrs = open_lumped_result(path).attrs
+    out = {k: attrs[k].item() if hasattr(attrs[k], "item") else attrs[k] for k in HEADLINES[study]}
+    out["wall_s"] = float(attrs["wall_s"])
     return out

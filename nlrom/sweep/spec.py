@@ -61,6 +61,7 @@ from nlrom.case import (
     parse_case,
     study_torques,
 )
+from nlrom.case.parse import read_text
 
 SWEEP_FORMAT_VERSION = 1
 STUDIES = ("run", "lumped-runup")
@@ -361,13 +362,7 @@ def parse_sweep(text: str, file: str = "<sweep>") -> SweepSpec:
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep file."""
     path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except OSError as err:
-        raise SweepError(f"{path}: cannot read sweep file: {err.strerror}") from None
-    except UnicodeDecodeError as err:
-        raise SweepError(f"{path}: not a UTF-8 text file (byte {err.start}); allowed: a TOML sweep file") from None
-    return parse_sweep(text, str(path))
+    return parse_sweep(read_text(path, "sweep", SweepError), str(path))
 
 
 # ----------------------------------------------------------------------------- points
@@ -470,7 +465,7 @@ def _geometry_without_torques(case: Case) -> tuple[str, tuple[float, ...]]:
     a placeholder stiffness table, and the ``[contact] torques_Nm`` the case states."""
     from nlrom.reduction.rom import rom_inputs_hash
 
-    placeholder = dataclasses.replace(case, contact=dataclasses.replace(case.contact, torques=(1.0,)))
+    placeholder = case.with_values({"contact.torques_Nm": [1.0]})
     return rom_inputs_hash(placeholder, case.rom.positions_per_mesh), case.contact.torques
 
 

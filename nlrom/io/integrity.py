@@ -18,7 +18,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from nlrom.case import NlromInputError, content_hash
+from nlrom.case import content_hash
+from nlrom.errors import NlromInputError
 
 #: the attributes that make a run (``nlrom.dynamics.run.run_inputs``), guarded by ``inputs_checksum``
 RUN_INPUTS = ("case_hash", "rom_hash", "torque_Nm", "manoeuvre_hash", "dynamics_hash", "format_version")
@@ -158,3 +159,17 @@ def verify(path: Path | str) -> dict:
             return summary | check_datasets(f)
     except OSError as err:
         raise NlromInputError(f"{path}: not a readable HDF5 file ({err})") from None
+
+
+def file_of_case(path: Path | str, case_hash: str, status: str = "complete") -> bool:
+    """Whether ``path`` is a result (run or lumped) of the case ``case_hash`` with ``status``
+    (``complete``: finished; ``running``: a partial that may resume); False for any other file,
+    a damaged one, or none."""
+    path = Path(path)
+    if not path.exists():
+        return False
+    try:
+        with h5py.File(path, "r") as f:
+            return f.attrs.get("status") == status and f.attrs.get("case_hash") == case_hash
+    except OSError:
+        return False

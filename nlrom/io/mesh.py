@@ -1,5 +1,7 @@
-"""Mesh files: the cache (.npz, no pickle) and the exchange formats written by meshio
-(.msh with physical groups, .vtu, and on request any format meshio writes: .inp, .bdf, ...).
+"""Mesh files: the body mesh (:class:`BodyMesh`), its cache (.npz, no pickle; version
+:data:`FORMAT_VERSION`, a cache of another version or other inputs is rebuilt, never used) and
+the exchange formats written by meshio (.msh with physical groups, .vtu, and on request any
+format meshio writes: .inp, .bdf, ...).
 
 Every file is written under a temporary name and renamed, so an interrupted run leaves no
 partial mesh behind.
@@ -10,16 +12,41 @@ from __future__ import annotations
 import logging
 import os
 import zipfile
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import meshio
 import numpy as np
 
-from nlrom.case import NlromInputError
-from nlrom.mesh.body import TOOTH_GROUPS, BodyMesh
-from nlrom.mesh.sector import REGIONS
+from nlrom.errors import NlromInputError
 
 FORMAT_VERSION = 2  # bump whenever the mesher changes what it produces
+REGIONS = {"hub": 0, "web": 1, "rim": 2}  #: element region codes (``BodyMesh.element_region``)
+TOOTH_GROUPS = ("drive_flank", "coast_flank", "root_fillet", "bore")
+
+
+@dataclass(frozen=True)
+class BodyMesh:
+    """FE mesh of one gear body (SI)."""
+
+    name: str
+    dim: int
+    element_type: str  #: "tri6" or "tet10"
+    nodes: np.ndarray  #: (n, dim)
+    elements: np.ndarray  #: (ne, 6 | 10)
+    element_region: np.ndarray  #: (ne,) code of :data:`REGIONS`
+    element_thickness: np.ndarray  #: (ne,) plane-stress thickness in 2D; empty in 3D
+    teeth: int
+    nodes_per_sector: int
+    tooth_permutation: np.ndarray  #: (n,) node of tooth j -> same node of tooth j + 1
+    node_groups: dict[str, np.ndarray] = field(default_factory=dict)  #: group -> (teeth, k) nodes
+    boundary: dict[str, np.ndarray] = field(default_factory=dict)  #: group -> (teeth, m, 3 | 6) cells
+
+    @property
+    def boundary_type(self) -> str:
+        return "line3" if self.dim == 2 else "triangle6"
+
+
 _MESHIO_CELL = {"tri6": "triangle6", "tet10": "tetra10", "line3": "line3", "triangle6": "triangle6"}
 
 
