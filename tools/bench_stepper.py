@@ -10,8 +10,9 @@ Prints, in one process on this machine:
   at the first torque, unless --no-sweep (or --sweep-torque T).
 
 - with --baseline REV: the same blocks on the stepper module of git revision REV
-  (nlrom/dynamics/stepper.py there, on today's operators), interleaved with today's, and the
-  ratio of the medians (after / before): a refactoring of the kernel is held to it.
+  (nlrom/dynamics/stepper.py there, on today's operators), interleaved with today's in
+  alternating order, and the ratio of the medians (after / before): a refactoring of the kernel
+  is held to it.
 
 Run: python tools/bench_stepper.py [--positions 32] [--no-sweep] [--sweep-torque 15] [--baseline REV]
 """
@@ -72,17 +73,19 @@ def _stepper_at(revision: str, folder: Path):
 
 
 def _compare(ops, plan, block, revision: str) -> None:
-    """Steps per second of today's stepper and of ``revision``'s, interleaved, 5 blocks each."""
+    """Steps per second of today's stepper and of ``revision``'s, interleaved in alternating order,
+    6 blocks each."""
     with tempfile.TemporaryDirectory() as tmp:
         before = _stepper_at(revision, Path(tmp))
         _block(ops, plan, plan.substeps[0], module=before)  # compile
         rates = {"after": [], "before": []}
-        for _ in range(5):
-            rates["before"].append(_block(ops, plan, block, module=before))
-            rates["after"].append(_block(ops, plan, block))
+        for r in range(6):  # the order alternates: the block run second was up to 7 % slower (an A/A check)
+            order = (("before", before), ("after", stepper))[:: 1 if r % 2 == 0 else -1]
+            for name, module in order:
+                rates[name].append(_block(ops, plan, block, module=module))
     after, old = statistics.median(rates["after"]), statistics.median(rates["before"])
     print(
-        f"stepper of {revision}: {old:,.0f} steps/s; today's: {after:,.0f} steps/s (medians of 5 x {block} steps, interleaved)"
+        f"stepper of {revision}: {old:,.0f} steps/s; today's: {after:,.0f} steps/s (medians of 6 x {block} steps, interleaved in alternating order)"
     )
     print(f"ratio after / before: {after / old:.3f}")
 
