@@ -1,7 +1,7 @@
 """Unit suffixes of case-file keys and their conversion to SI.
 
 A case key ends in its unit (``module_mm``, ``torque_Nm``, ``speed_rpm``); the suffix is
-looked up here once, in ``case.py``, and the library sees SI values only (metres, radians,
+looked up here once, in :mod:`nlrom.case.parse`, and the library sees SI values only (metres, radians,
 pascals, kg/m3, rad/s, seconds, newtons).
 """
 

@@ -131,6 +131,7 @@ def test_case_errors_name_key_value_and_range(label, text, fragments):
 def test_impossible_geometry_is_refused(label, text, fragments):
     with pytest.raises(GeometryError) as err:
         pair_geometry(parse_case(text, "bad.toml"))
+    assert str(err.value).startswith("bad.toml: ")  # the file first, as a bad key names it
     for fragment in fragments:
         assert fragment in str(err.value)
 

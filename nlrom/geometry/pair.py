@@ -308,7 +308,16 @@ def working_pressure_angle_from_shifts(case: Case) -> float:
 
 
 def pair_geometry(case: Case) -> PairGeometry:
-    """Build both gears (teeth thinned for the backlash) and the pair kinematics."""
+    """Build both gears (teeth thinned for the backlash) and the pair kinematics; a geometry that
+    cannot be built is refused naming the case file first, as a bad key is
+    (:class:`GeometryError`)."""
+    try:
+        return _pair_geometry(case)
+    except GeometryError as err:
+        raise GeometryError(f"{case.path}: {err}") from None
+
+
+def _pair_geometry(case: Case) -> PairGeometry:
     p_spec, g_spec = case.pinion, case.gear
     beta = p_spec.helix_angle
     alpha_n = p_spec.pressure_angle
