@@ -124,7 +124,8 @@ def test_lumped_results_and_catalogues_of_other_formats_are_refused(tmp_path):
     write_catalogue_files(
         tmp_path, rows, ["index", "point", "status"], {"sweep": "s", "parameters": "[]", "headlines": "[]"}
     )
-    assert read_catalogue(tmp_path)[0] == rows
+    catalogue = read_catalogue(tmp_path)
+    assert catalogue.rows == rows and catalogue.attrs["format_version"] == CATALOGUE_FORMAT_VERSION
     with h5py.File(tmp_path / "catalogue.h5", "a") as f:
         del f.attrs["format_version"]  # format 1 as written before the attribute
     assert read_catalogue(tmp_path)[0] == rows

@@ -7,7 +7,7 @@ versions in that one place (docs/files.md):
 * ROM (``rom_<N>.h5``): :mod:`nlrom.io.rom`, ``read_rom`` / ``load_rom`` -> :class:`CoupledROM`;
 * run result (``nlrom run``): :mod:`nlrom.io.result`, ``open_result`` -> :class:`RunResult`
   (``.to_xarray()``);
-* sweep catalogue: :mod:`nlrom.io.catalogue`, ``read_catalogue`` -> rows and attributes;
+* sweep catalogue: :mod:`nlrom.io.catalogue`, ``read_catalogue`` -> :class:`Catalogue` (rows, attributes);
 * lumped sweep point: :mod:`nlrom.io.lumped`, ``open_lumped_result`` -> :class:`LumpedResult`.
 
 :mod:`nlrom.io.integrity` checks any of the HDF5 files (``nlrom verify``). The package imports
@@ -25,6 +25,7 @@ _PUBLIC = {
     "save_rom": "nlrom.io.rom",
     "RunResult": "nlrom.io.result",
     "open_result": "nlrom.io.result",
+    "Catalogue": "nlrom.io.catalogue",
     "read_catalogue": "nlrom.io.catalogue",
     "LumpedResult": "nlrom.io.lumped",
     "open_lumped_result": "nlrom.io.lumped",

@@ -15,6 +15,7 @@ import json
 import math
 import os
 from pathlib import Path
+from typing import NamedTuple
 
 import h5py
 import numpy as np
@@ -22,6 +23,14 @@ import numpy as np
 from nlrom.errors import NlromInputError
 
 CATALOGUE_FORMAT_VERSION = 1
+
+
+class Catalogue(NamedTuple):
+    """A sweep catalogue as :func:`read_catalogue` found it: one dict per point (the columns'
+    values) and the file's attributes (``columns``, ``parameters`` and ``headlines`` as lists)."""
+
+    rows: list[dict]
+    attrs: dict
 
 
 def _write_csv(path: Path, rows: list[dict], columns: list[str]) -> None:
@@ -74,8 +83,8 @@ def write_catalogue_files(folder: Path, rows: list[dict], columns: list[str], at
     return [csv_path, h5_path]
 
 
-def read_catalogue(path: Path | str) -> tuple[list[dict], dict]:
-    """Rows and attributes of a ``catalogue.h5`` (or of the sweep folder that holds one)."""
+def read_catalogue(path: Path | str) -> Catalogue:
+    """The :class:`Catalogue` of a ``catalogue.h5`` (or of the sweep folder that holds one)."""
     path = Path(path)
     if path.is_dir():
         path = path / "catalogue.h5"
@@ -101,4 +110,4 @@ def read_catalogue(path: Path | str) -> tuple[list[dict], dict]:
         for c in columns
     }
     rows = [{c: decoded[c][i] for c in columns} for i in range(len(decoded["index"]))]
-    return rows, attrs
+    return Catalogue(rows, attrs)
