@@ -224,10 +224,12 @@ def _geometry(tables, z, xi, out):
     for k in range(vectors.shape[1]):  # (S2, n): contiguous slot rows, no temporaries
         for s in range(vectors.shape[2]):
             out_u[s, k] = (1.0 - xi) * vectors[z, k, s] + xi * vectors_next[z, k, s]
-    out.gap[:] = (1.0 - xi) * gaps[z] + xi * gaps_next[z]
-    out.law_log[:] = (1.0 - xi) * log[z] + xi * log_next[z]
-    out.linear_load[:] = (1.0 - xi) * load[z] + xi * load_next[z]
-    out.c[:] = (1.0 - xi) * damping[z] + xi * damping_next[z]
+    out_e, out_log, out_load, out_c = out.gap, out.law_log, out.linear_load, out.c
+    for s in range(out_e.shape[0]):  # element loops: no temporary arrays
+        out_e[s] = (1.0 - xi) * gaps[z, s] + xi * gaps_next[z, s]
+        out_log[s] = (1.0 - xi) * log[z, s] + xi * log_next[z, s]
+        out_load[s] = (1.0 - xi) * load[z, s] + xi * load_next[z, s]
+        out_c[s] = (1.0 - xi) * damping[z, s] + xi * damping_next[z, s]
 
 
 @kernel
@@ -308,9 +310,12 @@ def _woodbury_solve(diag, left_vectors, right_vectors, rhs):
     pivots = np.empty(cols, dtype=np.int64)
     _lu_factor(small, pivots)
     w = y - scaled @ _lu_solve(small, pivots, right_vectors.T @ y)
-    residual = rhs - diag * w - left_vectors @ (right_vectors.T @ w)
-    y = residual / diag
-    w += y - scaled @ _lu_solve(small, pivots, right_vectors.T @ y)
+    lr = left_vectors @ (right_vectors.T @ w)
+    for q in range(n):  # y = residual / d, the residual rhs - d w - L R^T w: no temporary arrays
+        y[q] = (rhs[q] - diag[q] * w[q] - lr[q]) / diag[q]
+    correction = scaled @ _lu_solve(small, pivots, right_vectors.T @ y)
+    for q in range(n):
+        w[q] += y[q] - correction[q]
     return w
 
 
@@ -360,6 +365,7 @@ def _linear_trial(h, system, contacts, unilateral, k, offset, start, end, remove
     idx_buffer = np.zeros(s2, dtype=np.int64)
     flank = np.zeros(2)
     rate_star = mesh_rate @ v_star
+    rhs = np.empty(n)
     for _ in range(s2 + 1):
         m = 0
         for s in range(s2):
@@ -371,27 +377,34 @@ def _linear_trial(h, system, contacts, unilateral, k, offset, start, end, remove
         dashpot = flank[0] + flank[1]
         mesh_cols = m + (1 if dashpot > 0.0 else 0)
         cols = mesh_cols + shaft_damping.shape[0]
-        rhs = base.copy()
+        rhs[:] = base
         left_vectors = np.empty((n, cols))
         right_vectors = np.empty((n, cols))
-        for j in range(m):
+        for j in range(m):  # element loops: no temporary arrays (the same operations in the same order)
             s = idx[j]
             us = vec[s]
-            left_vectors[:, j] = us
-            right_vectors[:, j] = k[s] * scale * us
-            rhs -= us * (k[s] * (us @ u_star + offset[s]))
+            load = k[s] * (us @ u_star + offset[s])
+            for q in range(n):
+                left_vectors[q, j] = us[q]
+                right_vectors[q, j] = k[s] * scale[q] * us[q]
+                rhs[q] -= us[q] * load
         if dashpot > 0.0:
-            left_vectors[:, m] = mesh_rate
-            right_vectors[:, m] = dashpot * GAMMA * h * mesh_rate
-            rhs -= mesh_rate * (dashpot * rate_star)
+            load = dashpot * rate_star
+            for q in range(n):
+                left_vectors[q, m] = mesh_rate[q]
+                right_vectors[q, m] = dashpot * GAMMA * h * mesh_rate[q]
+                rhs[q] -= mesh_rate[q] * load
         for d in range(shaft_damping.shape[0]):
-            left_vectors[:, mesh_cols + d] = shaft_rates[d]
-            right_vectors[:, mesh_cols + d] = shaft_damping[d] * GAMMA * h * shaft_rates[d]
-            rhs -= shaft_rates[d] * (shaft_damping[d] * (shaft_rates[d] @ v_star))
+            rate, load = shaft_rates[d], shaft_damping[d] * (shaft_rates[d] @ v_star)
+            for q in range(n):
+                left_vectors[q, mesh_cols + d] = rate[q]
+                right_vectors[q, mesh_cols + d] = shaft_damping[d] * GAMMA * h * rate[q]
+                rhs[q] -= rate[q] * load
         w = _woodbury_solve(diag, left_vectors, right_vectors, rhs)
-        u_new[:] = u_star + scale * w
-        a_new[:] = dynamic * w
-        v_new[:] = v_star + GAMMA * h * a_new
+        for q in range(n):
+            u_new[q] = u_star[q] + scale[q] * w[q]
+            a_new[q] = dynamic[q] * w[q]
+            v_new[q] = v_star[q] + GAMMA * h * a_new[q]
         if not unilateral:
             return
         worst, worst_delta = -1, 0.0
