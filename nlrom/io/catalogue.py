@@ -13,7 +13,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 from pathlib import Path
 from typing import NamedTuple
 
@@ -21,6 +20,7 @@ import h5py
 import numpy as np
 
 from nlrom.errors import NlromInputError
+from nlrom.io.atomic import atomic_path
 
 CATALOGUE_FORMAT_VERSION = 1
 
@@ -34,8 +34,7 @@ class Catalogue(NamedTuple):
 
 
 def _write_csv(path: Path, rows: list[dict], columns: list[str]) -> None:
-    tmp = path.with_name(path.name + ".partial")
-    with open(tmp, "w", newline="") as f:
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=columns)
         writer.writeheader()
         for row in rows:
@@ -45,7 +44,6 @@ def _write_csv(path: Path, rows: list[dict], columns: list[str]) -> None:
                     for k, v in row.items()
                 }
             )
-    os.replace(tmp, path)
 
 
 def _column_array(values: list):
@@ -60,8 +58,7 @@ def _column_array(values: list):
 
 
 def _write_h5(path: Path, rows: list[dict], columns: list[str], attrs: dict) -> None:
-    tmp = path.with_name(path.name + ".partial")
-    with h5py.File(tmp, "w") as f:
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs.update(attrs)
         f.attrs.update(format_version=CATALOGUE_FORMAT_VERSION, columns=json.dumps(columns))
         index = f.create_dataset("index", data=np.array([r["index"] for r in rows], dtype=np.int64), fletcher32=True)
@@ -70,7 +67,6 @@ def _write_h5(path: Path, rows: list[dict], columns: list[str], attrs: dict) -> 
             data = _column_array([r[column] for r in rows])
             ds = f.create_dataset(column, data=data, fletcher32=True)  # every column, text too
             ds.dims[0].attach_scale(index)
-    os.replace(tmp, path)
 
 
 def write_catalogue_files(folder: Path, rows: list[dict], columns: list[str], attrs: dict) -> list[Path]:

@@ -8,7 +8,6 @@ format.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,6 +15,7 @@ import h5py
 import numpy as np
 
 from nlrom.errors import NlromInputError
+from nlrom.io.atomic import atomic_path
 
 LUMPED_FORMAT_VERSION = 1
 
@@ -23,14 +23,12 @@ LUMPED_FORMAT_VERSION = 1
 def write_lumped_result(path: Path, attrs: dict, arrays: dict) -> Path:
     """The result file ``path`` with ``attrs`` and the datasets ``arrays`` (name -> values, a
     name with "/" in a group); written as ``.partial`` and renamed."""
-    partial = path.with_name(path.name + ".partial")
     path.parent.mkdir(parents=True, exist_ok=True)
-    with h5py.File(partial, "w") as f:
+    with atomic_path(path) as partial, h5py.File(partial, "w") as f:
         f.attrs.update(attrs)
         f.attrs["format_version"] = LUMPED_FORMAT_VERSION
         for name, values in arrays.items():
             f[name] = values
-    os.replace(partial, path)
     return path
 
 

@@ -10,7 +10,6 @@ partial mesh behind.
 from __future__ import annotations
 
 import logging
-import os
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +18,7 @@ import meshio
 import numpy as np
 
 from nlrom.errors import NlromInputError
+from nlrom.io.atomic import atomic_path
 
 FORMAT_VERSION = 2  # bump whenever the mesher changes what it produces
 REGIONS = {"hub": 0, "web": 1, "rim": 2}  #: element region codes (``BodyMesh.element_region``)
@@ -50,16 +50,6 @@ class BodyMesh:
 _MESHIO_CELL = {"tri6": "triangle6", "tet10": "tetra10", "line3": "line3", "triangle6": "triangle6"}
 
 
-def _atomic(path: Path, write) -> None:
-    tmp = path.with_name(path.name + ".partial")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
 def save_cache(body: BodyMesh, path: Path, inputs_hash: str) -> None:
     arrays = {f"group_{g}": v for g, v in body.node_groups.items()}
     arrays |= {f"boundary_{g}": v for g, v in body.boundary.items()}
@@ -80,7 +70,8 @@ def save_cache(body: BodyMesh, path: Path, inputs_hash: str) -> None:
                 **arrays,
             )
 
-    _atomic(path, write)
+    with atomic_path(path) as tmp:
+        write(tmp)
 
 
 def load_cache(path: Path, inputs_hash: str) -> BodyMesh | None:
@@ -173,8 +164,10 @@ def write_exchange(body: BodyMesh, stem: Path, formats: list[str]) -> list[Path]
                     if i < len(mesh.cells) and mesh.cells[i].type == _MESHIO_CELL[body.element_type]
                 ],
             )
-            _atomic(path, lambda tmp: meshio.write(tmp, volume, file_format="vtu"))
+            with atomic_path(path) as tmp:
+                meshio.write(tmp, volume, file_format="vtu")
         else:
-            _atomic(path, lambda tmp: meshio.write(tmp, mesh, file_format=file_format))
+            with atomic_path(path) as tmp:
+                meshio.write(tmp, mesh, file_format=file_format)
         written.append(path)
     return written

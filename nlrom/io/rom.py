@@ -12,7 +12,6 @@ reduce"), a damaged one (every dataset carries a Fletcher-32 checksum) or one th
 from __future__ import annotations
 
 import logging
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,6 +19,7 @@ import h5py
 import numpy as np
 
 from nlrom.errors import NlromInputError
+from nlrom.io.atomic import atomic_path
 from nlrom.provenance import build_environment_json
 
 ROM_FORMAT_VERSION = 7  #: 6: 3D ROMs (face groups: slot_axial, group_widths, dim); 7: the tilt rule
@@ -173,26 +173,20 @@ def save_rom(rom: CoupledROM, path: Path | str) -> Path:
     """Write the ROM to HDF5 (``path.partial`` renamed on success)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".partial")
-    try:
-        with h5py.File(tmp, "w") as f:
-            f.attrs.update(
-                format_version=ROM_FORMAT_VERSION, inputs_hash=rom.inputs_hash, case_name=rom.case_name, dim=rom.dim
-            )
-            f.attrs["built_with"] = build_environment_json()  # versions, BLAS kernel and threads, CPU
-            for key in ROM_ARRAYS:  # Fletcher-32 checksums, checked when the ROM is read back
-                f.create_dataset(key, data=getattr(rom, key), fletcher32=True)
-            for key in ROM_SCALARS:
-                f.attrs[key] = getattr(rom, key)
-            for body in (rom.pinion, rom.gear):
-                group = f.create_group(body.name)
-                group.attrs["tooth_shift"] = body.tooth_shift
-                for key in BODY_ARRAYS:
-                    group.create_dataset(key, data=getattr(body, key), fletcher32=True)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        f.attrs.update(
+            format_version=ROM_FORMAT_VERSION, inputs_hash=rom.inputs_hash, case_name=rom.case_name, dim=rom.dim
+        )
+        f.attrs["built_with"] = build_environment_json()  # versions, BLAS kernel and threads, CPU
+        for key in ROM_ARRAYS:  # Fletcher-32 checksums, checked when the ROM is read back
+            f.create_dataset(key, data=getattr(rom, key), fletcher32=True)
+        for key in ROM_SCALARS:
+            f.attrs[key] = getattr(rom, key)
+        for body in (rom.pinion, rom.gear):
+            group = f.create_group(body.name)
+            group.attrs["tooth_shift"] = body.tooth_shift
+            for key in BODY_ARRAYS:
+                group.create_dataset(key, data=getattr(body, key), fletcher32=True)
     return path
 
 
