@@ -25,10 +25,14 @@ ENGINES = ("numba", "python")
 _KERNELS: dict[int, object] = {}  #: id -> every dispatcher made by :func:`kernel` (they live as long as their modules)
 
 
-def kernel(function):
+def kernel(function=None, *, inline: bool = False):
     """``numba.njit(cache=True)(function)``, registered so that :func:`python_twin` can find it
-    among the globals of the functions that call it."""
-    compiled = njit(cache=True)(function)
+    among the globals of the functions that call it. ``inline=True``: numba inlines it into its
+    callers (``inline="always"``), for the small helpers of hot loops, whose calls and array
+    arguments would otherwise cost reference counts."""
+    if function is None:
+        return lambda f: kernel(f, inline=inline)
+    compiled = njit(cache=True, inline="always" if inline else "never")(function)
     _KERNELS[id(compiled)] = compiled
     return compiled
 

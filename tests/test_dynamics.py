@@ -71,7 +71,7 @@ def _constant_speed(ops, rpm, cycles, substeps, engine="numba", restitution=0.6)
 
 def test_numba_kernel_equals_the_numpy_twin_through_contact_loss_and_impacts(demo_rom_32):
     """The python engine (the interpreted twin with dense Newmark solves) against the numba
-    kernel (Woodbury solves); tip-corner pairs included: they enter open and close within their window."""
+    kernel (the column forces from the columns' Gram matrix); tip-corner pairs included: they enter open and close within their window."""
     case, rom = demo_rom_32
     ops = _operators(case, rom, torque=2.0, mesh_damping=0.01)
     rpm = 3 * mesh_mode_frequencies(ops).mean()  # primary resonance: contacts open and close
@@ -83,28 +83,65 @@ def test_numba_kernel_equals_the_numpy_twin_through_contact_loss_and_impacts(dem
     assert fast["unconverged"].sum() == 0  # the spring laws converge through contact loss and impacts
 
 
-def test_woodbury_solve_and_its_lu_equal_lapack_and_their_twins():
-    """The step's solve, [diag(d) + L R^T] w = rhs with d spanning 13 decades (the modal
-    stiffnesses) and a small matrix that needs row swaps, against LAPACK on the assembled
-    matrix (:func:`_dense_solve`); the LU kernels (numba and twin) against LAPACK."""
-    from nlrom.dynamics.stepper import _dense_solve, _lu_factor, _lu_solve, _woodbury_solve
+def test_column_forces_of_a_step_equal_the_assembled_newmark_solve_and_the_lu_lapack():
+    """A trial step's column forces from the columns' Gram matrix (:func:`_free_step`, then
+    :func:`_solve_columns` in the columns alone), numba and twin, against the Newmark matrix
+    assembled in full and solved by LAPACK (:func:`_dense_columns`): modal stiffnesses spanning
+    13 decades, quasi-static modes with and without damping, a nearly free quasi-static mode under
+    a large load (the pair's rotation above a band of 1e-3 Hz), closed and open springs, the mesh
+    dashpot and a shaft dashpot. At the end state (:func:`_end_motion`) each spring column's force
+    is its linear spring at the spring's compression there: without the iterative refinement the
+    nearly free mode leaves more than REFINE_FRACTION of a step's law tolerance there, with the
+    step's criterion less. The LU kernels (numba and twin) against LAPACK on a matrix that needs
+    row swaps."""
+    from nlrom.dynamics.stepper import (
+        LAW_TOLERANCE, REFINE_FRACTION, Contacts, ModalSystem, Motion, _dense_columns, _end_motion, _free_step, _lu_factor,
+        _lu_solve, _solve_columns, _step_work,
+    )  # fmt: skip
     from nlrom.engine import python_twin
 
     rng = np.random.default_rng(7)
-    n, cols = 60, 9
-    diag = 10.0 ** rng.uniform(0, 13, n)
-    left, right = rng.normal(size=(n, cols)), rng.normal(size=(n, cols)) * diag.reshape(n, 1) * 1e-2
-    rhs = rng.normal(size=n)
-    reference = _dense_solve(diag, left, right, rhs)
-    for solve in (_woodbury_solve, python_twin(_woodbury_solve)):
-        assert np.abs(solve(diag, left, right, rhs) - reference).max() < 1e-12 * np.abs(reference).max()
-    small = rng.normal(size=(cols, cols))
+    n, s2, h = 60, 6, 2e-6
+    lam = 10.0 ** rng.uniform(0, 13, n)
+    lam[0] = 0.2  # a nearly free quasi-static mode (a rigid rotation above a band of 1e-3 Hz) under a large load
+    dynamic = ((lam > 1.0) & (lam < 1e11)).astype(float)
+    cdamp = np.where((rng.random(n) < 0.5) & (lam > 1.0), 1e-6 * lam, 0.0)
+    shaft_rates = dynamic * rng.normal(size=(1, n))
+    load = rng.normal(size=n)
+    load[0] = 1e8
+    system = ModalSystem(lam, cdamp, dynamic, load, dynamic * rng.normal(size=n), shaft_rates, np.array([3.0]))
+    exists, active = np.array([1, 1, 1, 1, 0, 1], bool), np.array([1, 0, 1, 1, 1, 1], bool)
+    vectors = rng.normal(size=(s2, n)) * 1e-3
+    vectors[:, 0] = 3.0  # every spring on the nearly free mode (the pair's rigid rotation)
+    contacts = Contacts(exists, vectors, rng.normal(size=s2) * 1e-6, *(np.ones(s2),) * 3, rng.random(s2))
+    start = Motion(*(rng.normal(size=n) for _ in range(3)), active)
+    for free_step, solve in ((_free_step, _solve_columns), (python_twin(_free_step), python_twin(_solve_columns))):
+        work = _step_work(n, s2, s2 + 2)
+        count = free_step(h, system, contacts, active, start, work)
+        assert count == (exists & active).sum() + 2
+        kappa, offsets = 10.0 ** rng.uniform(6, 9, count), rng.normal(size=count) * 1e-6
+        kappa[1] = 0.0  # a column that carries nothing (a spring opened by the contact-loss iteration)
+        _dense_columns(work, count, kappa, offsets, 0.0)
+        dense = work.forces[:count].copy()
+        tolerance = LAW_TOLERANCE * np.abs(dense).max()  # a step's
+        errors = {}
+        for name, tol in (("unrefined", np.inf), ("step", tolerance), ("refined", 0.0)):
+            end = Motion(np.zeros(n), np.zeros(n), np.zeros(n), active.copy())
+            _end_motion(h, work, count, solve(work, count, kappa, offsets, tol), dynamic, end)
+            fast, slots = work.forces[:count], work.slot[: count - 2]
+            assert fast[1] == 0.0
+            assert name == "unrefined" or np.abs(fast - dense).max() < 1e-10 * np.abs(dense).max()
+            springs = -kappa[: count - 2] * (offsets[: count - 2] + vectors[slots] @ end.u - work.const[: count - 2])
+            errors[name] = np.abs(fast[: count - 2] - springs).max()  # each spring's force at the end state
+        assert errors["unrefined"] > REFINE_FRACTION * tolerance  # the nearly free mode's round-off
+        assert errors["step"] <= REFINE_FRACTION * tolerance and errors["refined"] <= 1e-4 * errors["unrefined"]
+    small = rng.normal(size=(9, 9))
     small[0, 0] = 1e-14  # a zero pivot without row swaps
-    b = rng.normal(size=cols)
-    for factor, solve in ((_lu_factor, _lu_solve), (python_twin(_lu_factor), python_twin(_lu_solve))):
-        lu, pivots = small.copy(), np.zeros(cols, dtype=np.int64)
+    b = rng.normal(size=9)
+    for factor, lu_solve in ((_lu_factor, _lu_solve), (python_twin(_lu_factor), python_twin(_lu_solve))):
+        lu, pivots = small.copy(), np.zeros(9, dtype=np.int64)
         factor(lu, pivots)
-        assert np.allclose(solve(lu, pivots, b), np.linalg.solve(small, b), rtol=1e-12, atol=0)
+        assert np.allclose(lu_solve(lu, pivots, b), np.linalg.solve(small, b), rtol=1e-12, atol=0)
 
 
 def test_the_kernel_compiles_once_whatever_arrays_the_caller_passes(demo):

@@ -9,7 +9,7 @@ import pytest
 from numba.core.registry import CPUDispatcher
 
 from nlrom.errors import NlromInputError
-from nlrom.dynamics.stepper import _dense_solve, _woodbury_solve, integrate, run_steps
+from nlrom.dynamics.stepper import _dense_columns, _solve_columns, integrate, run_steps
 from nlrom.engine import python_twin
 from nlrom.fe.elements import element_mass_matrices
 from nlrom.lumped.clearance import clearance_parameters, simulate_clearance
@@ -18,7 +18,7 @@ from nlrom.lumped.clearance import clearance_parameters, simulate_clearance
 def test_a_twin_reaches_only_twins_across_modules():
     """run_steps' twin with the dense solve: every kernel it reaches, in its module or another
     (illinois_step in nlrom.bracketing), is a plain Python function; the solve is replaced."""
-    twin = python_twin(run_steps, {_woodbury_solve: _dense_solve})
+    twin = python_twin(run_steps, {_solve_columns: _dense_columns})
     reached, todo = {}, [twin]
     while todo:
         function = todo.pop()
@@ -29,7 +29,7 @@ def test_a_twin_reaches_only_twins_across_modules():
                 reached[name] = value
                 todo.append(value)
     assert {"_geometry", "_trial", "_flank_dashpots", "_equilibrium_acceleration", "illinois_step"} <= set(reached)
-    assert reached["_woodbury_solve"] is _dense_solve
+    assert reached["_solve_columns"] is _dense_columns
 
 
 @pytest.mark.parametrize(

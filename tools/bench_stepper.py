@@ -1,7 +1,7 @@
-"""Benchmark of the NL-ROM stepper on hcr_spur (2D, 32 positions).
+"""Benchmark of the NL-ROM stepper on hcr_spur (2D, 32 positions; ``--case`` another, e.g. hcr_spur_3d).
 
 Prints, in one process on this machine:
-- steps per second of the numba stepper (Woodbury, modal) at the hcr_spur ROM size, median of
+- steps per second of the numba stepper (modal, the contacts solved in their columns) at the ROM's size, median of
   repeats over one mesh-cycle-rich block at 3000 rpm;
 - the same for the straightforward reference: the dense numpy twin, which assembles the full
   Newmark matrix of the ROM and solves it with LAPACK every step (integrate(..., engine="python")),
@@ -14,7 +14,8 @@ Prints, in one process on this machine:
   alternating order, and the ratio of the medians (after / before): a refactoring of the kernel
   is held to it.
 
-Run: python tools/bench_stepper.py [--positions 32] [--no-sweep] [--sweep-torque 15] [--baseline REV]
+Run: python tools/bench_stepper.py [--case cases/hcr_spur.toml] [--mesh-dir meshes] [--positions 32] [--no-sweep]
+[--sweep-torque 15] [--baseline REV]
 """
 
 from __future__ import annotations
@@ -96,16 +97,18 @@ def main() -> None:
     parser.add_argument("--no-sweep", action="store_true")
     parser.add_argument("--sweep-torque", type=float, default=None)
     parser.add_argument("--baseline", default=None, help="git revision whose stepper to compare with")
+    parser.add_argument("--case", default=str(ROOT / "cases" / "hcr_spur.toml"))
+    parser.add_argument("--mesh-dir", default=str(ROOT / "meshes"))
     args = parser.parse_args()
-    case = load_case(ROOT / "cases" / "hcr_spur.toml")
+    case = load_case(args.case)
     print(
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, python "
         f"{platform.python_version()}, numpy {np.__version__}"
     )
     start = time.perf_counter()
-    rom, cached = reduced_model(case, args.positions, ROOT / "meshes")
+    rom, cached = reduced_model(case, args.positions, args.mesh_dir)
     print(
-        f"hcr_spur ROM: {len(rom.positions)} positions, {rom.coupled_dofs} coupled DoFs "
+        f"{case.name} ROM: {len(rom.positions)} positions, {rom.coupled_dofs} coupled DoFs "
         f"({'cached' if cached else f'built in {time.perf_counter() - start:.1f} s'})"
     )
     torque = args.sweep_torque or case.manoeuvre.torques[0]

@@ -8,9 +8,15 @@ contact, x' the backward difference over the step: Kelvin-Voigt; c = 0 unless th
 their damping), so their static flexibility stays and their unresolved ringing does not. Each step
 solves for the dynamic modes' end accelerations and the quasi-static modes' end displacements
 (:func:`_trial`): a diagonal matrix plus the closed contacts' springs k_s U_s U_s^T and each
-flank's mesh dashpot on the DTE rate, a low-rank update inverted by the Woodbury identity, so
-no matrix is refactorised per step; one step of iterative refinement on the Woodbury residual
-keeps the round-off at the level of a direct solve (the modal stiffnesses span 13 decades).
+flank's mesh dashpot on the DTE rate, a low-rank update. The step is solved in its few columns
+(springs and dashpots): the n-sized work (predictors, the columns' Gram matrix H) is done once per
+trial step (:func:`_free_step`), the Newton and contact-loss iterations solve the columns' forces
+from (I + diag(kappa) H) F = -kappa o (p + g_0) alone (:func:`_solve_columns`; the Schur
+complement of the Newmark matrix, the Woodbury identity's small matrix), and the end state follows
+once (:func:`_end_motion`), so no matrix is refactorised per step. Where a nearly free
+quasi-static mode makes the columns' round-off exceed a thousandth of the law tolerance, one step
+of iterative refinement on the state keeps it at the level of a direct solve (the modal
+stiffnesses span 13 decades).
 
 Contact springs: each closed contact carries the local contact law at its instantaneous
 compression, F_s(delta_s) (:func:`nlrom.contact.local.law_force`: the Hertzian approach over
@@ -18,8 +24,9 @@ the FE strip load, delta = B F (Lambda - ln(F) / 2)), not a spring fixed at the 
 that a face strip or a pair the static solution leaves unloaded, or one loaded far above it,
 meets its true stiffness. Each step is Newton's method on the laws, every iteration the linear
 step above with each closed law replaced by its tangent spring (:func:`nlrom.contact.local.law_linearisation`), started at
-the predicted compressions; most steps take one iteration (the law is smooth, the predictor
-second order). At the static load the law gives the static solution exactly (the LTCA's
+the predicted compressions; a step takes one or two iterations (the law is smooth, the
+predictor second order; on hcr_spur_3d the forces' ringing at the band's top leaves the
+predicted forces 0.2-1 % off, so most steps take two), each in the step's columns alone. At the static load the law gives the static solution exactly (the LTCA's
 STE); small vibrations about it see the law's tangent, stiffer than its secant.
 
 Time steps: each mesh position is crossed in ``substeps`` equal pinion-angle increments
@@ -54,7 +61,7 @@ motion there (modal mass = identity).
 substep, :func:`_next_position`; their inputs are the named tuples :class:`ModalSystem`,
 :class:`Contacts`, :class:`Motion` and :class:`Trial`.
 ``integrate(..., engine="python")`` runs its plain Python/numpy twin with the full Newmark
-matrix assembled and solved every step (:func:`_dense_solve`): the reference the tests compare with.
+matrix assembled and solved every step (:func:`_dense_columns`): the reference the tests compare with.
 """
 
 from __future__ import annotations
@@ -72,11 +79,15 @@ LOCATE_ITERATIONS = 30  #: Illinois iterations to locate a closing instant
 LOCATE_TOLERANCE = 1e-6  #: relative compression left at the located instant
 NEWTON_ITERATIONS = 30  #: linearisations of the spring laws per step (2 to 4 where the contact set changes)
 LAW_TOLERANCE = 1e-7  #: spring-law force error accepted per step, relative to the largest linearisation load
+EPSILON = float(np.finfo(float).eps)
+REFINE_ROUND_OFF = 8.0  #: round-off of a step's column equations: this many eps times their terms' size
+REFINE_FRACTION = 1e-3  #: refine a step's column forces where their round-off exceeds this part of the law tolerance
 
 
 class KernelOperators(NamedTuple):
     """The arrays of :class:`nlrom.dynamics.operators.StepperOperators` that :func:`run_steps`
-    reads (same names and meaning), one row per mesh position."""
+    reads (same names and meaning), one row per mesh position; the slot vectors as (N, S2, n),
+    each slot's vector contiguous."""
 
     eigenvalues: np.ndarray
     modal_damping: np.ndarray
@@ -106,9 +117,12 @@ class KernelOperators(NamedTuple):
     shaft_rows: np.ndarray  #: (N, D, n) the drive-line shafts' twists (D = 0 without a drive-line)
     shaft_damping: np.ndarray  #: (D,) their dashpots
 
+    _SLOT_ROWS = ("slot_vectors", "slot_vectors_next")
+
     @classmethod
     def of(cls, ops) -> "KernelOperators":
-        return cls(*(getattr(ops, name) for name in cls._fields))
+        rows = {name: np.ascontiguousarray(getattr(ops, name).transpose(0, 2, 1)) for name in cls._SLOT_ROWS}
+        return cls(*(rows[name] if name in rows else getattr(ops, name) for name in cls._fields))
 
 
 class Steps(NamedTuple):
@@ -195,6 +209,51 @@ class Motion(NamedTuple):
     active: np.ndarray
 
 
+class StepWork(NamedTuple):
+    """Work arrays of a trial step (:func:`_free_step` writes them; n modal DoFs, C = S2 + 1 + D
+    columns at most): the step without its column forces and the columns' Gram matrix."""
+
+    u_star: np.ndarray  #: (n,) u~*, the displacement predictor on the dynamic modes
+    v_star: np.ndarray  #: (n,) v*
+    scale: np.ndarray  #: (n,) S: beta h^2 on the dynamic modes, 1 on the quasi-static
+    diag: np.ndarray  #: (n,) D
+    inverse: np.ndarray  #: (n,) 1 / D
+    free: np.ndarray  #: (n,) w_0 = b / D, the unknowns without the column forces
+    scaled_free: np.ndarray  #: (n,) S o w_0
+    weight: np.ndarray  #: (n,) S / D
+    vectors: np.ndarray  #: (C, n) the columns' force directions X_j
+    weighted: np.ndarray  #: (C, n) X_j o S / D
+    gram: np.ndarray  #: (C, C) H_ij = M_i . (X_j / D)
+    const: np.ndarray  #: (C,) p_j: U_s . u~* (a spring), r . v* (a rate)
+    free_measure: np.ndarray  #: (C,) g_0 = M . w_0
+    ratio: np.ndarray  #: (C,) rho_j
+    slot: np.ndarray  #: (C,) the slot of a spring column; -1 the mesh dashpot, -2 - d shaft d
+    kappa: np.ndarray  #: (C,) the columns' stiffness or damping in the current solve
+    offsets: np.ndarray  #: (C,) p_j + e'_j
+    forces: np.ndarray  #: (C,) the column forces F_j
+    lu: np.ndarray  #: (C, C)
+    pivots: np.ndarray  #: (C,)
+    rhs: np.ndarray  #: (C,)
+    measure: np.ndarray  #: (C,) M . w
+    carrying: np.ndarray  #: (C,) int: the columns that carry a force in the current solve
+    solution: np.ndarray  #: (n,) w
+    scaled_solution: np.ndarray  #: (n,) S o w
+    reach: np.ndarray  #: (S2,) -(U_s . u) of the closed springs at the trial step's end
+
+
+@kernel
+def _step_work(n, slots, columns):
+    """Zeroed :class:`StepWork` for n modal DoFs, ``slots`` slots and at most ``columns`` columns."""
+    return StepWork(
+        np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
+        np.zeros((columns, n)), np.zeros((columns, n)), np.zeros((columns, columns)), np.zeros(columns),
+        np.zeros(columns), np.zeros(columns), np.zeros(columns, dtype=np.int64), np.zeros(columns),
+        np.zeros(columns), np.zeros(columns), np.zeros((columns, columns)), np.zeros(columns, dtype=np.int64),
+        np.zeros(columns), np.zeros(columns), np.zeros(columns, dtype=np.int64), np.zeros(n), np.zeros(n),
+        np.zeros(slots),
+    )  # fmt: skip
+
+
 class Trial(NamedTuple):
     """What a trial step (:func:`_trial`) reads besides its length and the contact geometry, and
     where it writes."""
@@ -212,6 +271,41 @@ class Trial(NamedTuple):
     forces_end: np.ndarray  #: the springs' forces at the trial step's end
 
 
+@kernel(inline=True)
+def _dot(x, y):
+    """x . y of two contiguous vectors with four partial sums (lanes q mod 4, added in pairs):
+    a loop the compiler turns into SIMD without reordering any sum, unlike one accumulator (a
+    chain of dependent additions) or a BLAS call (its overhead exceeds the work at these sizes)."""
+    n = x.shape[0]
+    s0 = s1 = s2 = s3 = 0.0
+    top = n - n % 4
+    for q in range(0, top, 4):
+        s0 += x[q] * y[q]
+        s1 += x[q + 1] * y[q + 1]
+        s2 += x[q + 2] * y[q + 2]
+        s3 += x[q + 3] * y[q + 3]
+    for q in range(top, n):
+        s0 += x[q] * y[q]
+    return (s0 + s1) + (s2 + s3)
+
+
+@kernel(inline=True)
+def _rows_dot(x, i, y, j):
+    """x[i] . y[j] of two rows of C-contiguous matrices, as :func:`_dot` (no row views: each view
+    costs a reference count)."""
+    n = x.shape[1]
+    s0 = s1 = s2 = s3 = 0.0
+    top = n - n % 4
+    for q in range(0, top, 4):
+        s0 += x[i, q] * y[j, q]
+        s1 += x[i, q + 1] * y[j, q + 1]
+        s2 += x[i, q + 2] * y[j, q + 2]
+        s3 += x[i, q + 3] * y[j, q + 3]
+    for q in range(top, n):
+        s0 += x[i, q] * y[j, q]
+    return (s0 + s1) + (s2 + s3)
+
+
 @kernel
 def _geometry(tables, z, xi, out):
     """Slot vectors, spring-law constant Lambda, linearisation load, damping and initial
@@ -221,10 +315,12 @@ def _geometry(tables, z, xi, out):
     slot_gap, slot_gap_next) of :class:`KernelOperators` (only these: numba passes every array of
     a tuple argument, and a call with all the operators cost 3-5 % of the stepper's speed)."""
     vectors, vectors_next, log, log_next, load, load_next, damping, damping_next, gaps, gaps_next = tables
-    out_u = out.vec
-    for k in range(vectors.shape[1]):  # (S2, n): contiguous slot rows, no temporaries
-        for s in range(vectors.shape[2]):
-            out_u[s, k] = (1.0 - xi) * vectors[z, k, s] + xi * vectors_next[z, k, s]
+    out_u, exists = out.vec, out.exists
+    for s in range(vectors.shape[1]):
+        if exists[s]:  # the rows of the slots that do not exist are never read
+            here, there, row = vectors[z, s], vectors_next[z, s], out_u[s]
+            for q in range(row.shape[0]):  # contiguous rows, no temporaries
+                row[q] = (1.0 - xi) * here[q] + xi * there[q]
     out_e, out_log, out_load, out_c = out.gap, out.law_log, out.linear_load, out.c
     for s in range(out_e.shape[0]):  # element loops: no temporary arrays
         out_e[s] = (1.0 - xi) * gaps[z, s] + xi * gaps_next[z, s]
@@ -243,7 +339,7 @@ def _slot_force(delta, unilateral, compliance, log_constant, linear_load, floor)
     return k * (delta - offset)
 
 
-@kernel
+@kernel(inline=True)
 def _flank_dashpots(c, active, exists, out):
     """Mesh dashpot of each flank: the sum of the closed pairs' shares c_s (0 when the flank is open)."""
     half = max(c.shape[0] // 2, 1)
@@ -257,7 +353,7 @@ def _flank_dashpots(c, active, exists, out):
 def _lu_factor(a, pivots):
     """LU factorisation with partial pivoting, in place (Golub & Van Loan, Algorithm 3.4.1): the
     unit lower factor below the diagonal of ``a``, the upper on and above it; ``pivots[k]`` the
-    row swapped with row k. For the Woodbury matrix of a step (a few to a few tens of columns):
+    row swapped with row k. For the columns' matrix of a step (a few to a few tens of columns):
     numba's ``np.linalg.solve`` costs about 10 s of compilation and factorises at every call."""
     n = a.shape[0]
     for k in range(n):
@@ -296,174 +392,271 @@ def _lu_solve(lu, pivots, b):
 
 
 @kernel
-def _woodbury_solve(diag, left_vectors, right_vectors, rhs):
-    """w with [diag(d) + L R^T] w = rhs by the Woodbury identity,
-    (D + L R^T)^-1 = D^-1 - D^-1 L (I + R^T D^-1 L)^-1 R^T D^-1, and one step of iterative
-    refinement on its residual, solved the same way (the small matrix factorised once)."""
-    n, cols = left_vectors.shape
-    y = rhs / diag
-    if cols == 0:
-        return y
-    scaled = left_vectors / diag.reshape(n, 1)
-    small = right_vectors.T @ scaled
-    for j in range(cols):
-        small[j, j] += 1.0
-    pivots = np.empty(cols, dtype=np.int64)
-    _lu_factor(small, pivots)
-    w = y - scaled @ _lu_solve(small, pivots, right_vectors.T @ y)
-    lr = left_vectors @ (right_vectors.T @ w)
-    for q in range(n):  # y = residual / d, the residual rhs - d w - L R^T w: no temporary arrays
-        y[q] = (rhs[q] - diag[q] * w[q] - lr[q]) / diag[q]
-    correction = scaled @ _lu_solve(small, pivots, right_vectors.T @ y)
-    for q in range(n):
-        w[q] += y[q] - correction[q]
-    return w
-
-
-def _dense_solve(diag, left_vectors, right_vectors, rhs):
-    """The system of :func:`_woodbury_solve` assembled in full, diag(d) + sum_j L_j R_j^T, and
-    solved by LAPACK: what the python engine of :func:`integrate` runs in its place."""
-    matrix = np.diag(diag)
-    for j in range(left_vectors.shape[1]):
-        matrix += np.outer(left_vectors[:, j], right_vectors[:, j])
-    return np.linalg.solve(matrix, rhs)
-
-
-@kernel
-def _linear_trial(h, system, contacts, unilateral, k, offset, start, end, removed):
-    """One Newmark step of length h from ``start`` (:class:`Motion`) with the closed contacts as
-    the linear springs k_s (-(U_s.u) - e'_s) (:func:`nlrom.contact.local.law_linearisation`) and
-    the contact-loss iteration ([Bruzzone-NLROM] Fig. 2): closed springs whose compression
-    -(U_s.u) - e_s (the true gap e_s) ends negative are opened one at a time (the most open
-    first) and the step is repeated. Writes ``end``; ``removed`` flags the springs opened.
+def _free_step(h, system, contacts, active, start, work):
+    """The trial step of length h from ``start`` without its column forces, into ``work``
+    (:class:`StepWork`); returns the number of columns.
 
     Unknowns w: the end accelerations of the dynamic modes (``dynamic`` = 1; Newmark,
     u = u* + beta h^2 a, v = v* + gamma h a) and the end displacements of the quasi-static
     modes (0: above the resolved band, no inertia, lambda x + c (x - x_0) / h = f - contact:
     their static flexibility and the modal damping of their deformation, its rate the backward
     difference from the step's start x_0, stay in the model, their unresolved ringing does not).
-    With u = u~* + S w (S = beta h^2 on dynamic modes, 1 on quasi-static ones, u~* the
-    predictor on the dynamic modes) the step solves (:func:`_woodbury_solve`)
-        [D + sum_A k_s U_s (S o U_s)^T + sum_f c_f gamma h r r^T] w
-            = f - d o (c v* + lambda u*) + (1 - d) o c u_0 / h - sum_A k_s U_s (U_s.u~* + e'_s)
-              - sum_f c_f r (r.v*),
-    D = d o (1 + gamma h c + beta h^2 lambda) + (1 - d) o (lambda + c / h). The mesh dashpot of a flank
-    in contact, c_f, acts on the DTE rate r.v (r = ``mesh_rate``, the DTE row on the dynamic
-    modes), as the lumped models' mesh damping does; each drive-line shaft's dashpot c_d on its
-    twist rate (rows of ``shaft_rates``, on the dynamic modes) enters the same way, always."""
+    With u = u~* + S o w (S = beta h^2 on dynamic modes, 1 on quasi-static ones, u~* the
+    predictor on the dynamic modes) the step is D o w = b + sum_j F_j X_j, with
+    D = d o (1 + gamma h c + beta h^2 lambda) + (1 - d) o (lambda + c / h),
+    b = f - d o (c v* + lambda u*) + (1 - d) o c u_0 / h, and the column forces F_j along X_j:
+    each spring closed at the start (X_j = U_s), the mesh dashpot on the DTE rate (X_j = r, the
+    DTE row on the dynamic modes) and each drive-line shaft's dashpot on its twist rate (X_j = r_d).
+    Each column reads its measure M_j . w, M_j = rho_j S o X_j (rho_j = 1 for a spring, whose
+    compression is -(U_s . u) - e_s; gamma / (beta h) for a rate, r . v = r . v* + gamma h r . w):
+    so w = w_0 + sum_j F_j X_j / D with w_0 = b / D, and M . w = g_0 + H F with
+    g_0 = M . w_0 and H_ij = M_i . (X_j / D) = rho_i sum_q S_q X_iq X_jq / D_q (a symmetric Gram
+    matrix, row-scaled). What depends on the forces is then a problem in the few columns
+    (:func:`_column_forces`); the n-sized work is done once per trial step."""
     lam, cdamp, dynamic, force, mesh_rate, shaft_rates, shaft_damping = system
-    exists, vec, gap, c = contacts.exists, contacts.vec, contacts.gap, contacts.c
+    exists, vec = contacts.exists, contacts.vec
     u, v, a = start.u, start.v, start.a  # locals: a field read in a loop costs a reference count each time
-    u_new, v_new, a_new, active_new = end
+    u_star, v_star, scale, diag, inverse, free, scaled_free, weight = work[:8]
+    vectors, weighted, gram, const, free_measure, ratio, slot = work[8:15]
     n = u.shape[0]
-    s2 = gap.shape[0]
-    quasi = 1.0 - dynamic
-    u_star = dynamic * (u + h * v + (0.5 - BETA) * h * h * a)
-    v_star = dynamic * (v + (1.0 - GAMMA) * h * a)
-    scale = dynamic * (BETA * h * h) + quasi
-    diag = dynamic * (1.0 + GAMMA * h * cdamp + BETA * h * h * lam) + quasi * (lam + cdamp / h)
-    base = force - dynamic * (cdamp * v_star + lam * u_star) + quasi * (cdamp / h) * u
-    active_new[:] = start.active
-    removed[:] = False
-    idx_buffer = np.zeros(s2, dtype=np.int64)
-    flank = np.zeros(2)
-    rate_star = mesh_rate @ v_star
-    rhs = np.empty(n)
-    for _ in range(s2 + 1):
-        m = 0
-        for s in range(s2):
-            if active_new[s] and exists[s]:
-                idx_buffer[m] = s
-                m += 1
-        idx = idx_buffer[:m]
-        _flank_dashpots(c, active_new, exists, flank)
-        dashpot = flank[0] + flank[1]
-        mesh_cols = m + (1 if dashpot > 0.0 else 0)
-        cols = mesh_cols + shaft_damping.shape[0]
-        rhs[:] = base
-        left_vectors = np.empty((n, cols))
-        right_vectors = np.empty((n, cols))
-        for j in range(m):  # element loops: no temporary arrays (the same operations in the same order)
-            s = idx[j]
-            us = vec[s]
-            load = k[s] * (us @ u_star + offset[s])
-            for q in range(n):
-                left_vectors[q, j] = us[q]
-                right_vectors[q, j] = k[s] * scale[q] * us[q]
-                rhs[q] -= us[q] * load
-        if dashpot > 0.0:
-            load = dashpot * rate_star
-            for q in range(n):
-                left_vectors[q, m] = mesh_rate[q]
-                right_vectors[q, m] = dashpot * GAMMA * h * mesh_rate[q]
-                rhs[q] -= mesh_rate[q] * load
-        for d in range(shaft_damping.shape[0]):
-            rate, load = shaft_rates[d], shaft_damping[d] * (shaft_rates[d] @ v_star)
-            for q in range(n):
-                left_vectors[q, mesh_cols + d] = rate[q]
-                right_vectors[q, mesh_cols + d] = shaft_damping[d] * GAMMA * h * rate[q]
-                rhs[q] -= rate[q] * load
-        w = _woodbury_solve(diag, left_vectors, right_vectors, rhs)
+    for q in range(n):  # element loops: no temporary arrays
+        d = dynamic[q]
+        u_star[q] = d * (u[q] + h * v[q] + (0.5 - BETA) * h * h * a[q])
+        v_star[q] = d * (v[q] + (1.0 - GAMMA) * h * a[q])
+        scale[q] = d * (BETA * h * h) + (1.0 - d)
+        diag[q] = d * (1.0 + GAMMA * h * cdamp[q] + BETA * h * h * lam[q]) + (1.0 - d) * (lam[q] + cdamp[q] / h)
+        base = force[q] - d * (cdamp[q] * v_star[q] + lam[q] * u_star[q]) + (1.0 - d) * (cdamp[q] / h) * u[q]
+        inverse[q] = 1.0 / diag[q]
+        free[q] = base * inverse[q]
+        scaled_free[q] = scale[q] * free[q]
+        weight[q] = scale[q] * inverse[q]
+    count = 0
+    for s in range(exists.shape[0]):
+        if exists[s] and active[s]:  # the iterations only open springs: the open ones need no column
+            vectors[count] = vec[s]
+            slot[count], ratio[count], const[count] = s, 1.0, _dot(vec[s], u_star)
+            count += 1
+    rate_ratio = GAMMA / (BETA * h)
+    vectors[count] = mesh_rate
+    slot[count], ratio[count], const[count] = -1, rate_ratio, _dot(mesh_rate, v_star)
+    count += 1
+    for d in range(shaft_damping.shape[0]):
+        vectors[count] = shaft_rates[d]
+        slot[count], ratio[count], const[count] = -2 - d, rate_ratio, _dot(shaft_rates[d], v_star)
+        count += 1
+    for j in range(count):
+        row, out = vectors[j], weighted[j]
         for q in range(n):
-            u_new[q] = u_star[q] + scale[q] * w[q]
-            a_new[q] = dynamic[q] * w[q]
-            v_new[q] = v_star[q] + GAMMA * h * a_new[q]
-        if not unilateral:
-            return
-        worst, worst_delta = -1, 0.0
-        for j in range(m):
-            s = idx[j]
-            delta = -(vec[s] @ u_new) - gap[s]
-            if delta < worst_delta:
-                worst, worst_delta = s, delta
-        if worst < 0:
-            return
-        active_new[worst] = False  # tension: open the contact and repeat the step
-        removed[worst] = True
+            out[q] = row[q] * weight[q]
+        free_measure[j] = ratio[j] * _dot(row, scaled_free)
+    for i in range(count):
+        for j in range(i, count):
+            g = _rows_dot(vectors, i, weighted, j)
+            gram[i, j], gram[j, i] = ratio[i] * g, ratio[j] * g
+    return count
 
 
 @kernel
-def _trial(h, contacts, trial):
+def _solve_columns(work, count, kappa, offsets, tolerance):
+    """The column forces F of a trial step (:func:`_free_step`) whose columns act as
+    F_j = -kappa_j (p_j + M_j . w) (``offsets`` = p, ``kappa`` 0 for a column that carries none):
+    (I + diag(kappa) H) F = -kappa o (p + g_0) by LU with partial pivoting, into ``work.forces``,
+    and the columns' measures M . w = g_0 + H F into ``work.measure``. Returns whether it also
+    wrote the unknowns w into ``work.solution``.
+
+    Where the round-off of that equation, REFINE_ROUND_OFF eps max_i kappa_i (|p_i| + |g_0,i| +
+    sum_j |H_ij F_j|), exceeds REFINE_FRACTION of the spring laws' force ``tolerance`` (N), one step
+    of iterative refinement follows: w = w_0 + sum_j F_j X_j / D, the columns' residual
+    r = -kappa o (p + M . w) - F from M . w of that w, dF = (I + diag(kappa) H)^-1 r,
+    w += sum_j dF_j X_j / D, M . w += H dF. That happens where a quasi-static mode is nearly
+    free: w_0 is then far larger than w, and w holds round-off of w_0's size that g_0 + H F
+    cannot see and the residual sees through the springs' stiffness, as a direct solve's
+    refinement would."""
+    gram, free_measure, lu, pivots, rhs = work.gram, work.free_measure, work.lu, work.pivots, work.rhs
+    vectors, inverse, scale, ratio = work.vectors, work.inverse, work.scale, work.ratio
+    forces, measure, w, sw, carrying = work.forces, work.measure, work.solution, work.scaled_solution, work.carrying
+    m = 0
+    for j in range(count):  # the columns that carry a force: the others' equation is F_j = 0
+        forces[j] = 0.0
+        if kappa[j] != 0.0:
+            carrying[m] = j
+            m += 1
+    for a in range(m):
+        i = carrying[a]
+        for b in range(m):
+            lu[a, b] = kappa[i] * gram[i, carrying[b]]
+        lu[a, a] += 1.0
+        rhs[a] = -kappa[i] * (offsets[i] + free_measure[i])
+    _lu_factor(lu[:m, :m], pivots[:m])
+    solved = _lu_solve(lu[:m, :m], pivots[:m], rhs[:m])
+    for a in range(m):
+        forces[carrying[a]] = solved[a]
+    round_off = 0.0
+    for i in range(count):
+        size = abs(offsets[i]) + abs(free_measure[i])
+        g = free_measure[i]
+        for j in range(count):
+            g += gram[i, j] * forces[j]
+            size += abs(gram[i, j] * forces[j])
+        measure[i] = g
+        round_off = max(round_off, REFINE_ROUND_OFF * EPSILON * kappa[i] * size)
+    if round_off <= REFINE_FRACTION * tolerance:
+        return False
+    w[:] = work.free
+    _add_columns(w, vectors, inverse, forces, count)
+    for q in range(w.shape[0]):
+        sw[q] = scale[q] * w[q]
+    for i in range(count):
+        measure[i] = ratio[i] * _dot(vectors[i], sw)
+    for a in range(m):
+        i = carrying[a]
+        rhs[a] = -kappa[i] * (offsets[i] + measure[i]) - forces[i]
+    correction = _lu_solve(lu[:m, :m], pivots[:m], rhs[:m])
+    rhs[:count] = 0.0  # now dF of every column
+    for a in range(m):
+        rhs[carrying[a]] = correction[a]
+        forces[carrying[a]] += correction[a]
+    _add_columns(w, vectors, inverse, rhs, count)
+    for i in range(count):
+        for j in range(count):
+            measure[i] += gram[i, j] * rhs[j]
+    return True
+
+
+@kernel(inline=True)
+def _add_columns(w, vectors, inverse, forces, count):
+    """w += sum_j F_j X_j / D over the first ``count`` columns."""
+    for j in range(count):
+        f = forces[j]
+        for q in range(w.shape[0]):
+            w[q] += f * vectors[j, q] * inverse[q]
+
+
+def _dense_columns(work, count, kappa, offsets, tolerance):
+    """What :func:`_solve_columns` computes, from the Newmark matrix assembled in full,
+    D + sum_j kappa_j X_j M_j^T, solved by LAPACK: [D + sum_j kappa_j X_j M_j^T] w =
+    D o w_0 - sum_j kappa_j p_j X_j with one step of iterative refinement, then
+    M . w and F_j = -kappa_j (p_j + M_j . w). The python engine of :func:`integrate` runs it in
+    its place."""
+    vectors, scale, diag, ratio = work.vectors[:count], work.scale, work.diag, work.ratio[:count]
+    measures = ratio.reshape(-1, 1) * scale * vectors
+    matrix = np.diag(diag) + vectors.T @ (kappa[:count].reshape(-1, 1) * measures)
+    rhs = diag * work.free - vectors.T @ (kappa[:count] * offsets[:count])
+    w = np.linalg.solve(matrix, rhs)
+    work.solution[:] = w + np.linalg.solve(matrix, rhs - matrix @ w)  # one step of iterative refinement
+    work.measure[:count] = measures @ work.solution
+    work.forces[:count] = -kappa[:count] * (offsets[:count] + work.measure[:count])
+    return True
+
+
+@kernel
+def _end_motion(h, work, count, solved, dynamic, end):
+    """The trial step's end state from its column forces: the unknowns w = w_0 + sum_j F_j X_j / D
+    into ``work.solution`` unless ``solved`` (:func:`_solve_columns` wrote them), then
+    u = u~* + S o w, a = d o w, v = v* + gamma h a (:func:`_free_step`)."""
+    u_star, v_star, scale, w = work.u_star, work.v_star, work.scale, work.solution
+    if not solved:
+        w[:] = work.free
+        _add_columns(w, work.vectors, work.inverse, work.forces, count)
+    u_new, v_new, a_new = end.u, end.v, end.a
+    for q in range(w.shape[0]):
+        u_new[q] = u_star[q] + scale[q] * w[q]
+        a_new[q] = dynamic[q] * w[q]
+        v_new[q] = v_star[q] + GAMMA * h * a_new[q]
+
+
+@kernel
+def _column_forces(work, count, contacts, trial):
+    """The trial step's column forces (:func:`_solve_columns`) with the closed springs linear,
+    k_s (-(U_s.u) - e'_s) (:func:`nlrom.contact.local.law_linearisation`), and each closed
+    spring's reach -(U_s.u) = -(p_s + M_s . w) at the step's end into ``work.reach``, with the
+    contact-loss iteration ([Bruzzone-NLROM] Fig. 2): closed springs whose compression
+    -(U_s.u) - e_s (the true gap e_s) ends negative are opened one at a time (the most open first)
+    and the forces solved again. The mesh dashpot of a flank in contact acts on the DTE rate, as
+    the lumped models' mesh damping does: the sum of the closed pairs' shares c_s. Writes
+    ``trial.end.active``, ``trial.removed`` (the springs opened); returns whether the last solve
+    wrote the unknowns w (:func:`_end_motion`)."""
+    k, offset, removed, active_new = trial.k, trial.offset, trial.removed, trial.end.active
+    exists, gap, c = contacts.exists, contacts.gap, contacts.c
+    slot, const, kappa, offsets = work.slot, work.const, work.kappa, work.offsets
+    reach, measure = work.reach, work.measure
+    shaft_damping = trial.system.shaft_damping
+    active_new[:] = trial.start.active
+    removed[:] = False
+    flank = np.zeros(2)
+    solved = False
+    for _ in range(gap.shape[0] + 1):
+        _flank_dashpots(c, active_new, exists, flank)
+        for j in range(count):
+            s = slot[j]
+            if s >= 0:
+                kappa[j] = k[s] if active_new[s] else 0.0
+                offsets[j] = const[j] + offset[s]
+            else:
+                kappa[j] = flank[0] + flank[1] if s == -1 else shaft_damping[-2 - s]
+                offsets[j] = const[j]
+        solved = _solve_columns(work, count, kappa, offsets, trial.tolerance)
+        worst, worst_delta = -1, 0.0
+        for j in range(count):
+            s = slot[j]
+            if s >= 0 and active_new[s]:
+                reach[s] = -(const[j] + measure[j])
+                delta = reach[s] - gap[s]
+                if delta < worst_delta:
+                    worst, worst_delta = s, delta
+        if worst < 0 or not trial.unilateral:
+            return solved
+        active_new[worst] = False  # tension: open the contact and repeat the step
+        removed[worst] = True
+    return solved
+
+
+@kernel
+def _trial(h, contacts, trial, work):
     """One Newmark step of length h with every closed contact on its spring law
     delta_s = delta(F_s) (:func:`nlrom.contact.local.law_compression`, the local contact law at
-    the instantaneous compression): Newton's method on the forces, each iteration a
-    :func:`_linear_trial` with the laws linearised at the last iteration's forces (the first at
-    ``trial.guess``), until every closed spring's force is within ``trial.tolerance`` (N) of its
-    law at the end compression (the error (delta(F) - delta) / delta'(F)); the end forces go to
-    ``trial.forces_end``. The contact-loss iteration runs inside each, on the true gaps.
+    the instantaneous compression): Newton's method on the forces, each iteration the column
+    forces of :func:`_column_forces` with the laws linearised at the last iteration's forces (the
+    first at ``trial.guess``), until every closed spring's force is within ``trial.tolerance``
+    (N) of its law at the end compression (the error (delta(F) - delta) / delta'(F)); the end
+    forces go to ``trial.forces_end``, the end state to ``trial.end`` (:func:`_end_motion`). The
+    contact-loss iteration runs inside each, on the true gaps. The step's n-sized work is done
+    once before the iterations (:func:`_free_step`) and once after them; they work in the columns.
     ``unilateral`` False: one linear step, each law linearised at the linearisation load.
     Returns False where NEWTON_ITERATIONS did not converge (the last iteration's state is kept)."""
     exists, vec, gap, law_b, law_log, linear_load = contacts[:6]
-    system, unilateral, tolerance, guess, start, end, k, offset, removed, _, forces = trial
-    active, active_new, u_new = start.active, end.active, end.u
+    unilateral, tolerance, guess, start, end, k, offset = trial[1:8]
+    forces, active, active_new, reach = trial.forces_end, start.active, end.active, work.reach
     s2 = gap.shape[0]
     for s in range(s2):
         if exists[s] and active[s]:  # the iteration only opens springs: the open ones need no linearisation
             f0 = guess[s] if unilateral else linear_load[s]
             k[s], offset[s] = law_linearisation(f0, law_b[s], law_log[s], gap[s], tolerance)
+    count = _free_step(h, trial.system, contacts, active, start, work)
+    converged, solved = False, False
     for _ in range(NEWTON_ITERATIONS):
-        _linear_trial(h, system, contacts, unilateral, k, offset, start, end, removed)
+        solved = _column_forces(work, count, contacts, trial)
         converged = True
         for s in range(s2):
             forces[s] = 0.0
             if active_new[s] and exists[s]:
-                reach = -(vec[s] @ u_new)
-                linear = k[s] * (reach - offset[s])
+                linear = k[s] * (reach[s] - offset[s])
                 forces[s] = linear
                 if not unilateral:
                     continue
                 if linear > tolerance:
                     law, slope = law_compression(linear, law_b[s], law_log[s])
-                    error = (law - (reach - gap[s])) / slope
+                    error = (law - (reach[s] - gap[s])) / slope
                 else:  # (nearly) unloaded by the linearisation though compressed: the law's own force
-                    linear = law_force(reach - gap[s], law_b[s], law_log[s])
+                    linear = law_force(reach[s] - gap[s], law_b[s], law_log[s])
                     error = linear - forces[s]
                 if abs(error) > tolerance:
                     converged = False
                     k[s], offset[s] = law_linearisation(linear, law_b[s], law_log[s], gap[s], tolerance)
         if converged:
-            return True
-    return False
+            break
+    _end_motion(h, work, count, solved, trial.system.dynamic, end)
+    return converged
 
 
 @kernel
@@ -493,7 +686,7 @@ def _spring_forces(unilateral, tolerance, contacts, u, active, out):
     for s in range(exists.shape[0]):
         out[s] = 0.0
         if active[s] and exists[s]:
-            out[s] = _slot_force(-(vec[s] @ u) - gap[s], unilateral, law_b[s], law_log[s], linear_load[s], tolerance)
+            out[s] = _slot_force(-_dot(vec[s], u) - gap[s], unilateral, law_b[s], law_log[s], linear_load[s], tolerance)
 
 
 @kernel
@@ -535,12 +728,12 @@ def _closing_contact(tables, z, xs, start_contacts, contacts, trial, d_start):
     starts_known = False
     for s in range(gap.shape[0]):
         if exists[s] and not active_end[s] and not removed[s]:
-            d_end = -(vec[s] @ u_end) - gap[s]
+            d_end = -_dot(vec[s], u_end) - gap[s]
             if d_end > 0.0:
                 if not starts_known:
                     _geometry(tables, z, xs, start_contacts)
                     for q in range(gap.shape[0]):
-                        d_start[q] = -(start_vec[q] @ u_start) - start_gap[q]
+                        d_start[q] = -_dot(start_vec[q], u_start) - start_gap[q]
                     starts_known = True
                 t = d_start[s] / (d_start[s] - d_end) if d_start[s] < 0.0 else 0.0
                 if t < tau:
@@ -550,10 +743,10 @@ def _closing_contact(tables, z, xs, start_contacts, contacts, trial, d_start):
 
 
 @kernel
-def _locate_impact(tables, z, xs, width, dt, left, target, tau, d_start, d_high, contacts, trial):
+def _locate_impact(tables, z, xs, width, dt, target, tau, d_start, d_high, contacts, trial, work):
     """Regula falsi (Illinois, :func:`nlrom.bracketing.illinois_step`) on the compression of the
-    closing contact ``target`` within the remaining fraction ``left`` of a step of length dt that
-    spans ``width`` of position z's interval and starts at xs, from the compressions ``d_start``
+    closing contact ``target`` within what is left of a step: dt long, spanning ``width`` of
+    position z's interval from xs, from the compressions ``d_start``
     (< 0) and ``d_high`` (> 0) at its ends: the trial step to the located instant, whose end is
     left in ``trial.end``. Returns (tau, the trial steps whose spring laws missed the tolerance)."""
     low, high, d_low = 0.0, 1.0, d_start
@@ -561,10 +754,10 @@ def _locate_impact(tables, z, xs, width, dt, left, target, tau, d_start, d_high,
     missed = 0
     vec, gap, u_end = contacts.vec, contacts.gap, trial.end.u
     for _ in range(LOCATE_ITERATIONS):
-        _geometry(tables, z, xs + tau * left * width, contacts)
-        if not _trial(tau * left * dt, contacts, trial):
+        _geometry(tables, z, xs + tau * width, contacts)
+        if not _trial(tau * dt, contacts, trial, work):
             missed += 1
-        d = -(vec[target] @ u_end) - gap[target]
+        d = -_dot(vec[target], u_end) - gap[target]
         if abs(d) <= LOCATE_TOLERANCE * abs(d_start):
             break
         low, d_low, high, d_high, side = illinois_step(tau, d, low, d_low, high, d_high, side)
@@ -586,7 +779,7 @@ def _impulse(dynamic, slot_vector, restitution, v):
 
 
 @kernel
-def _advance(steps, tables, i, z, contacts, start_contacts, trial, engaged, loaded, events, counts):
+def _advance(steps, tables, i, z, contacts, start_contacts, trial, work, engaged, loaded, events, counts):
     """Step i of ``steps`` at position z, in place of ``trial.start``: trial steps, each split at
     the earliest contact that closes within it (:func:`_closing_contact`, :func:`_locate_impact`)
     and given its restitution impulse (:func:`_impulse`) there. The re-closing of an ``engaged``
@@ -612,7 +805,7 @@ def _advance(steps, tables, i, z, contacts, start_contacts, trial, engaged, load
     for event in range(2 * s2 + 2):
         xs = xi1 - left * (xi1 - xi0)
         _geometry(tables, z, xi1, contacts)
-        if not _trial(left * dt, contacts, trial):
+        if not _trial(left * dt, contacts, trial, work):
             counts[1] += 1
         target, tau, d_high = -1, 2.0, 0.0
         if unilateral and event < 2 * s2 + 1:
@@ -622,7 +815,18 @@ def _advance(steps, tables, i, z, contacts, start_contacts, trial, engaged, load
             return  # contacts hold the geometry at xi1
         if tau > 0.0:
             tau, missed = _locate_impact(
-                tables, z, xs, xi1 - xi0, dt, left, target, tau, d_start[target], d_high, contacts, trial
+                tables,
+                z,
+                xs,
+                left * (xi1 - xi0),
+                left * dt,
+                target,
+                tau,
+                d_start[target],
+                d_high,
+                contacts,
+                trial,
+                work,
             )
             counts[1] += missed
             _accept(trial)
@@ -660,7 +864,7 @@ def _engagement(records, row, contacts, motion, spring_force, engaged, loaded, m
             lost = True
         if row >= 0:
             closed_rows[row, s] = closed
-            rate = mesh_rate @ v if s < half else -(mesh_rate @ v)  # compression rate of the flank
+            rate = _dot(mesh_rate, v) if s < half else -_dot(mesh_rate, v)  # compression rate of the flank
             force_rows[row, s] = spring_force[s] + c[s] * rate if closed else 0.0
     return lost
 
@@ -736,6 +940,7 @@ def run_steps(ops, steps, state, records):
     end = Motion(np.empty(n), np.empty(n), np.empty(n), np.zeros(s2, dtype=np.bool_))
     forces, forces_new, forces_last, guess = np.zeros(s2), np.zeros(s2), np.zeros(s2), np.zeros(s2)
     k_work, offset_work, removed = np.zeros(s2), np.zeros(s2), np.zeros(s2, dtype=np.bool_)
+    work = _step_work(n, s2, s2 + 1 + ops.shaft_damping.shape[0])
     counts = np.zeros(3, dtype=np.int64)  # impacts and unconverged trial steps since the last record, events logged
     loss_steps = 0
     if steps.dt.shape[0] > 0:  # the springs' forces at the start: the laws at the compressions
@@ -759,7 +964,7 @@ def run_steps(ops, steps, state, records):
             system, steps.unilateral, steps.force_tolerance, guess, start, end, k_work, offset_work, removed, forces,
             forces_new,
         )  # fmt: skip
-        _advance(steps, tables, i, z, contacts, start_contacts, trial, state.engaged, ops.slot_loaded[z],
+        _advance(steps, tables, i, z, contacts, start_contacts, trial, work, state.engaged, ops.slot_loaded[z],
                  records.events, counts)  # fmt: skip
         row = (i + 1) // stride - 1 if (g + 1) % stride == 0 else -1
         if _engagement(records, row, contacts, start, forces, state.engaged, ops.slot_loaded[z], system.mesh_rate):
@@ -801,7 +1006,7 @@ def integrate(
     ``alpha`` and the gear brake torque ``brake_torque`` (N m, scalar or per step; default
     T r_bg / r_bp at the operators' torque). ``engine="python"`` runs the plain Python/numpy
     twin of :func:`run_steps` (:mod:`nlrom.engine`) with the Newmark matrix assembled in full
-    and solved by LAPACK every step (:func:`_dense_solve` in place of :func:`_woodbury_solve`).
+    and solved by LAPACK every step (:func:`_dense_columns` in place of :func:`_solve_columns`).
     Returns the records (``dte``, ``force``, ``closed``, ``impacts``, ``unconverged``: trial steps
     whose spring laws missed the tolerance; one per ``stride`` steps;
     ``events``: (E, 3) global step of each impact (with its fraction), slot, approach velocity)
@@ -811,7 +1016,7 @@ def integrate(
     entering the mesh one; meant for ROMs on the nominal path of contact
     (``[contact] corner_contact_gap_um = 0``), where a tip-corner pair would be a spring across
     its separation."""
-    kernel_run = select(run_steps, engine, {_woodbury_solve: _dense_solve})
+    kernel_run = select(run_steps, engine, {_solve_columns: _dense_columns})
     tolerance = LAW_TOLERANCE * max(float(np.max(ops.slot_linear_load)), 1e-300)
     # fresh writable C arrays: a read-only one is another numba type, another compilation
     dt = np.array(dt, dtype=float)
