@@ -144,6 +144,30 @@ def test_column_forces_of_a_step_equal_the_assembled_newmark_solve_and_the_lu_la
         assert np.allclose(lu_solve(lu, pivots, b), np.linalg.solve(small, b), rtol=1e-12, atol=0)
 
 
+def test_the_velocity_transfer_block_gives_the_whole_transfer_on_the_dynamic_modes(demo):
+    """The kernel's velocity transfers are the leading block of the dynamic modes (they lead:
+    sorted eigenvalues): for any velocity on position z's dynamic modes the block's product,
+    masked by z + 1's, is the whole transfer's; where the dynamic modes do not lead, the whole
+    transfers are kept."""
+    from nlrom.dynamics.stepper import KernelOperators, _velocity_block
+
+    case, rom = demo
+    ops = _operators(case, rom)
+    block = KernelOperators.of(ops).transfer
+    k = int(ops.dynamic_modes.sum(axis=1).max())
+    assert block.shape == (ops.positions, k, k) and k < ops.eigenvalues.shape[1]
+    rng = np.random.default_rng(3)
+    for z in range(ops.positions):
+        nxt = (z + 1) % ops.positions
+        v = ops.dynamic_modes[z] * rng.normal(size=ops.eigenvalues.shape[1])
+        whole = ops.dynamic_modes[nxt] * (ops.transfer[z] @ v)
+        part = np.zeros_like(v)
+        part[:k] = block[z] @ v[:k]
+        assert np.allclose(ops.dynamic_modes[nxt] * part, whole, rtol=0, atol=1e-13 * np.abs(whole).max())
+    shuffled = ops.dynamic_modes[:, ::-1].copy()
+    assert _velocity_block(ops.transfer, shuffled) is ops.transfer
+
+
 def test_the_kernel_compiles_once_whatever_arrays_the_caller_passes(demo):
     """A read-only step or brake array (e.g. a view from ``np.broadcast_to``) is another numba
     type than a writable one: without the copies in ``integrate`` each would

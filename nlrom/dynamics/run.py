@@ -53,9 +53,10 @@ from nlrom.reduction.rom import CoupledROM
 #: small, resolved to 60 kHz it is within 2 % of all modes dynamic (docs/dynamics.md)
 TORQUE_DRIVE_RESOLVED_FACTOR = 3.0
 #: the file is written (rows, impact log, checkpoint) once the revolutions stepped since hold
-#: this many steps: after every revolution of the usual step plans (thousands of steps each),
-#: after groups of short ones, whose every write (about 20 ms) would take longer than their steps
-WRITE_STEPS = 4096
+#: this many steps (about 1.2 s of stepping on hcr_spur_3d, 0.6 s in 2D: what a run that dies
+#: loses at most): a write costs about 20 ms, and one per revolution took 20 s of the seed's 2D
+#: speed-up (1000 revolutions, 8,000 to 36,000 steps each)
+WRITE_STEPS = 65536
 #: a constant-speed run settles until the drive pairs' forces of one gear revolution repeat the
 #: previous revolution's within this share of the static mesh force T / r_bp at every sample
 SETTLE_TOLERANCE = 3e-4

@@ -110,7 +110,7 @@ class KernelOperators(NamedTuple):
     brake: np.ndarray
     inertia_pinion: np.ndarray
     inertia_gear: np.ndarray
-    transfer: np.ndarray
+    transfer: np.ndarray  #: (N, K, K) the velocity transfers' block on the leading K modes (:func:`_velocity_block`)
     transfer_displacement: np.ndarray
     dte_row: np.ndarray
     gear_ratio: float
@@ -121,8 +121,22 @@ class KernelOperators(NamedTuple):
 
     @classmethod
     def of(cls, ops) -> "KernelOperators":
-        rows = {name: np.ascontiguousarray(getattr(ops, name).transpose(0, 2, 1)) for name in cls._SLOT_ROWS}
-        return cls(*(rows[name] if name in rows else getattr(ops, name) for name in cls._fields))
+        derived = {name: np.ascontiguousarray(getattr(ops, name).transpose(0, 2, 1)) for name in cls._SLOT_ROWS}
+        derived["transfer"] = _velocity_block(ops.transfer, ops.dynamic_modes)
+        return cls(*(derived[name] if name in derived else getattr(ops, name) for name in cls._fields))
+
+
+def _velocity_block(transfer, dynamic) -> np.ndarray:
+    """The velocity transfers' leading K x K block (K the most dynamic modes of any position),
+    contiguous, where the dynamic modes lead every position (sorted eigenvalues: they do); else
+    the transfers whole. The velocity lives on the dynamic modes, so the block gives the same
+    product at a third of the memory traffic: on hcr_spur_3d the 32 transfers (9 MB) do not stay in
+    the cache, and at 6 steps per position their products cost as much as the steps."""
+    counts = dynamic.sum(axis=1).astype(int)
+    if not all(np.all(d[:k] == 1.0) and np.all(d[k:] == 0.0) for d, k in zip(dynamic, counts)):
+        return transfer
+    k = int(counts.max())
+    return np.ascontiguousarray(transfer[:, :k, :k])
 
 
 class Steps(NamedTuple):
@@ -391,7 +405,7 @@ def _lu_solve(lu, pivots, b):
     return x
 
 
-@kernel
+@kernel(inline=True)
 def _free_step(h, system, contacts, active, start, work):
     """The trial step of length h from ``start`` without its column forces, into ``work``
     (:class:`StepWork`); returns the number of columns.
@@ -456,7 +470,7 @@ def _free_step(h, system, contacts, active, start, work):
     return count
 
 
-@kernel
+@kernel(inline=True)
 def _solve_columns(work, count, kappa, offsets, tolerance):
     """The column forces F of a trial step (:func:`_free_step`) whose columns act as
     F_j = -kappa_j (p_j + M_j . w) (``offsets`` = p, ``kappa`` 0 for a column that carries none):
@@ -549,7 +563,7 @@ def _dense_columns(work, count, kappa, offsets, tolerance):
     return True
 
 
-@kernel
+@kernel(inline=True)
 def _end_motion(h, work, count, solved, dynamic, end):
     """The trial step's end state from its column forces: the unknowns w = w_0 + sum_j F_j X_j / D
     into ``work.solution`` unless ``solved`` (:func:`_solve_columns` wrote them), then
@@ -565,7 +579,7 @@ def _end_motion(h, work, count, solved, dynamic, end):
         v_new[q] = v_star[q] + GAMMA * h * a_new[q]
 
 
-@kernel
+@kernel(inline=True)
 def _column_forces(work, count, contacts, trial):
     """The trial step's column forces (:func:`_solve_columns`) with the closed springs linear,
     k_s (-(U_s.u) - e'_s) (:func:`nlrom.contact.local.law_linearisation`), and each closed
@@ -884,7 +898,10 @@ def _next_position(ops, steps, tables, i, z, trial, engaged, forces_last, contac
         contacts.linear_load, contacts.c,
     )  # fmt: skip
     u[:] = ops.transfer_displacement[z] @ u
-    v[:] = ops.dynamic_modes[nxt] * (ops.transfer[z] @ v)
+    leading = ops.transfer.shape[1]  # the velocity lives on the leading (dynamic) modes: their block
+    v[:leading] = ops.transfer[z] @ v[:leading]
+    v[leading:] = 0.0
+    v *= ops.dynamic_modes[nxt]
     _geometry(tables, nxt, 0.0, here)
     active_new, forces_new = trial.end.active, trial.forces_end  # work arrays here
     engaged_next = np.zeros(s2, dtype=np.bool_)
