@@ -516,8 +516,7 @@ def _solve_columns(work, count, kappa, offsets, tolerance):
         round_off = max(round_off, REFINE_ROUND_OFF * EPSILON * kappa[i] * size)
     if round_off <= REFINE_FRACTION * tolerance:
         return False
-    w[:] = work.free
-    _add_columns(w, vectors, inverse, forces, count)
+    _unknowns(work, count)
     for q in range(w.shape[0]):
         sw[q] = scale[q] * w[q]
     for i in range(count):
@@ -546,12 +545,20 @@ def _add_columns(w, vectors, inverse, forces, count):
             w[q] += f * vectors[j, q] * inverse[q]
 
 
+@kernel(inline=True)
+def _unknowns(work, count):
+    """The unknowns w = w_0 + sum_j F_j X_j / D of the column forces ``work.forces``, into
+    ``work.solution``."""
+    work.solution[:] = work.free
+    _add_columns(work.solution, work.vectors, work.inverse, work.forces, count)
+
+
 def _dense_columns(work, count, kappa, offsets, tolerance):
     """What :func:`_solve_columns` computes, from the Newmark matrix assembled in full,
     D + sum_j kappa_j X_j M_j^T, solved by LAPACK: [D + sum_j kappa_j X_j M_j^T] w =
     D o w_0 - sum_j kappa_j p_j X_j with one step of iterative refinement, then
     M . w and F_j = -kappa_j (p_j + M_j . w). The python engine of :func:`integrate` runs it in
-    its place."""
+    its place (``tolerance`` unused: it always refines)."""
     vectors, scale, diag, ratio = work.vectors[:count], work.scale, work.diag, work.ratio[:count]
     measures = ratio.reshape(-1, 1) * scale * vectors
     matrix = np.diag(diag) + vectors.T @ (kappa[:count].reshape(-1, 1) * measures)
@@ -570,8 +577,7 @@ def _end_motion(h, work, count, solved, dynamic, end):
     u = u~* + S o w, a = d o w, v = v* + gamma h a (:func:`_free_step`)."""
     u_star, v_star, scale, w = work.u_star, work.v_star, work.scale, work.solution
     if not solved:
-        w[:] = work.free
-        _add_columns(w, work.vectors, work.inverse, work.forces, count)
+        _unknowns(work, count)
     u_new, v_new, a_new = end.u, end.v, end.a
     for q in range(w.shape[0]):
         u_new[q] = u_star[q] + scale[q] * w[q]
@@ -638,7 +644,7 @@ def _trial(h, contacts, trial, work):
     once before the iterations (:func:`_free_step`) and once after them; they work in the columns.
     ``unilateral`` False: one linear step, each law linearised at the linearisation load.
     Returns False where NEWTON_ITERATIONS did not converge (the last iteration's state is kept)."""
-    exists, vec, gap, law_b, law_log, linear_load = contacts[:6]
+    exists, _, gap, law_b, law_log, linear_load = contacts[:6]
     unilateral, tolerance, guess, start, end, k, offset = trial[1:8]
     forces, active, active_new, reach = trial.forces_end, start.active, end.active, work.reach
     s2 = gap.shape[0]
